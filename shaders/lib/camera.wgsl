@@ -1,0 +1,26 @@
+// Primary rays of the pinhole camera, one sub-pixel position per sample drawn
+// from the pixel filter (FILTER, FILTER_SIGMA are override constants).
+
+fn camera_ray(pixel: vec2<u32>, rng: ptr<function, Rng>) -> Ray {
+    var offset = vec2<f32>(0.5, 0.5);
+    if FILTER == FILTER_BOX {
+        offset = vec2<f32>(rand(rng), rand(rng));
+    } else if FILTER == FILTER_GAUSSIAN {
+        offset += FILTER_SIGMA * gaussian_pair(rand(rng), rand(rng));
+    }
+    let film = vec2<f32>(pixel) + offset;
+    let size = vec2<f32>(f32(frame.width), f32(frame.height));
+    // Screen coordinates in [-1, 1], +y at the top row.
+    let sx = 2.0 * film.x / size.x - 1.0;
+    let sy = 1.0 - 2.0 * film.y / size.y;
+    let dir = normalize(frame.forward + sx * frame.right + sy * frame.up);
+    return Ray(frame.origin, dir);
+}
+
+// Pixel filters: Filter in src/scene/mod.rs, tags from src/specialise.rs.
+const FILTER_POINT: u32 = 0u;
+const FILTER_BOX: u32 = 1u;
+const FILTER_GAUSSIAN: u32 = 2u;
+override FILTER: u32 = 1u;
+// Standard deviation of the Gaussian filter, in pixels.
+override FILTER_SIGMA: f32 = 0.5;

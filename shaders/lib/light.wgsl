@@ -1,0 +1,32 @@
+// Next-event estimation for point lights.
+
+// Sum over the lights of the irradiance each delivers at p on a surface of
+// unit normal n: I·max(n·ω, 0)/d², with a shadow ray per light unless
+// SHADOWS is off. A diffuse BRDF albedo/π times this is the seed's
+// P·albedo·max(N·ω, 0)/(4π²d²).
+fn direct_irradiance(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    var e = vec3<f32>(0.0);
+#ifdef LIGHTS
+    let origin = offset_ray_origin(p, n);
+    for (var i = 0u; i < arrayLength(&lights); i++) {
+        let light = lights[i];
+        let to_light = light.position - p;
+        let d2 = dot(to_light, to_light);
+        let cos_theta = dot(n, to_light) * inverseSqrt(d2);
+        if cos_theta <= 0.0 {
+            continue;
+        }
+        if SHADOWS {
+            // Stop just short of the light so a surface through the light
+            // itself does not shadow it.
+            let to_light_o = light.position - origin;
+            let dist = length(to_light_o);
+            if occluded(Ray(origin, to_light_o / dist), dist * (1.0 - 1e-5)) {
+                continue;
+            }
+        }
+        e += light.intensity * (cos_theta / d2);
+    }
+#endif
+    return e;
+}

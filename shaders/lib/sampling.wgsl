@@ -1,0 +1,28 @@
+// Sampling routines: orthonormal bases, cosine-weighted directions, Gaussians.
+
+// Orthonormal basis around a unit vector n without branches on n's direction:
+// Duff et al., "Building an Orthonormal Basis, Revisited", JCGT 6(1), 2017.
+fn basis_tangent(n: vec3<f32>) -> mat3x3<f32> {
+    let s = select(-1.0, 1.0, n.z >= 0.0);
+    let a = -1.0 / (s + n.z);
+    let b = n.x * n.y * a;
+    let t = vec3<f32>(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
+    let bt = vec3<f32>(b, s + n.y * n.y * a, -n.y);
+    return mat3x3<f32>(t, bt, n);
+}
+
+// Cosine-weighted direction on the hemisphere around unit n, pdf cos/π:
+// Malley's method, a uniform disk point lifted to the hemisphere.
+fn sample_cosine_hemisphere(n: vec3<f32>, u1: f32, u2: f32) -> vec3<f32> {
+    let r = sqrt(u1);
+    let phi = 2.0 * PI * u2;
+    let z = sqrt(max(0.0, 1.0 - u1));
+    return normalize(basis_tangent(n) * vec3<f32>(r * cos(phi), r * sin(phi), z));
+}
+
+// Two independent standard normal values (Box-Muller transform); u1 in [0,1).
+fn gaussian_pair(u1: f32, u2: f32) -> vec2<f32> {
+    let r = sqrt(-2.0 * log(1.0 - u1));
+    let phi = 2.0 * PI * u2;
+    return vec2<f32>(r * cos(phi), r * sin(phi));
+}

@@ -1,0 +1,273 @@
+//! Accumulate: the trace pipeline for one scene and its progressive
+//! accumulation buffer. Each [`Renderer::accumulate`] call is one dispatch
+//! that adds `k` samples to every pixel's running f32 sum; the film is read
+//! back whenever the caller wants an image.
+
+use std::sync::mpsc;
+
+use wgpu::util::DeviceExt;
+
+use crate::error::{Error, Result};
+use crate::film::Accumulation;
+use crate::flatten::{self, GpuStats};
+use crate::scene::{CameraBasis, Scene};
+use crate::specialise::{self, Features};
+
+/// Bytes per pixel of the accumulation buffer: vec4<f32>.
+const ACCUM_TEXEL: u64 = 16;
+
+/// A scene uploaded to a device, ready to accumulate samples.
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pipeline: wgpu::ComputePipeline,
+    bind_group: wgpu::BindGroup,
+    frame_buffer: wgpu::Buffer,
+    accum_buffer: wgpu::Buffer,
+    stats_buffer: wgpu::Buffer,
+    scene: Scene,
+    basis: CameraBasis,
+    samples: u32,
+}
+
+impl Renderer {
+    /// Specialises the shader for `scene`, uploads its buffers and zeroes the
+    /// accumulation. Fails with [`Error::DeviceLimit`] when a buffer exceeds
+    /// the device's storage binding size.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) -> Result<Self> {
+        let features = Features::of(scene);
+        let source = specialise::compose(&features).map_err(Error::Gpu)?;
+        // Validate on the host first: naga's message is far clearer than a
+        // device error, and it never reaches the driver.
+        specialise::validate(&source).map_err(Error::Gpu)?;
+
+        let limits = device.limits();
+        let (width, height) = (scene.film.width, scene.film.height);
+        let accum_size = u64::from(width) * u64::from(height) * ACCUM_TEXEL;
+        let flat = flatten::flatten(scene);
+        check_binding("accumulation buffer", accum_size, &limits, &format!("{width}x{height} pixels"))?;
+        check_binding(
+            "sphere buffer",
+            std::mem::size_of_val(flat.spheres.as_slice()) as u64,
+            &limits,
+            &format!("{} spheres", flat.spheres.len()),
+        )?;
+        check_binding(
+            "light buffer",
+            std::mem::size_of_val(flat.lights.as_slice()) as u64,
+            &limits,
+            &format!("{} lights", flat.lights.len()),
+        )?;
+
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("trace.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+        let constants = specialise::overrides(scene);
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("trace"),
+            layout: None,
+            module: &module,
+            entry_point: Some(specialise::ENTRY_POINT),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: &constants,
+                zero_initialize_workgroup_memory: false,
+            },
+            cache: None,
+        });
+
+        // Buffers: the frame uniform is rewritten before every dispatch.
+        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame"),
+            size: std::mem::size_of::<flatten::GpuFrame>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let accum_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("accumulation"),
+            size: accum_size,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let stats_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("stats"),
+            contents: bytemuck::bytes_of(&GpuStats::default()),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+        });
+        let storage = |label: &str, bytes: &[u8]| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytes,
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        };
+        // The shader always declares the material array; a scene without
+        // objects still binds one (unused) record since bindings can't be empty.
+        let materials = if flat.materials.is_empty() {
+            vec![flatten::GpuMaterial::default()]
+        } else {
+            flat.materials.clone()
+        };
+        let material_buffer = storage("materials", bytemuck::cast_slice(&materials));
+        let sphere_buffer = features
+            .spheres
+            .then(|| storage("spheres", bytemuck::cast_slice(&flat.spheres)));
+        let light_buffer = features
+            .lights
+            .then(|| storage("lights", bytemuck::cast_slice(&flat.lights)));
+
+        // Bind only what the specialised shader declares.
+        let mut entries = vec![
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: frame_buffer.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: accum_buffer.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: stats_buffer.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: material_buffer.as_entire_binding(),
+            },
+        ];
+        if let Some(b) = &sphere_buffer {
+            entries.push(wgpu::BindGroupEntry {
+                binding: 4,
+                resource: b.as_entire_binding(),
+            });
+        }
+        if let Some(b) = &light_buffer {
+            entries.push(wgpu::BindGroupEntry {
+                binding: 5,
+                resource: b.as_entire_binding(),
+            });
+        }
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("trace"),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &entries,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(e.to_string()));
+        }
+
+        let aspect = width as f32 / height as f32;
+        Ok(Renderer {
+            device: device.clone(),
+            queue: queue.clone(),
+            pipeline,
+            bind_group,
+            frame_buffer,
+            accum_buffer,
+            stats_buffer,
+            basis: scene.camera.basis(aspect),
+            scene: scene.clone(),
+            samples: 0,
+        })
+    }
+
+    /// Samples per pixel accumulated so far.
+    pub fn samples(&self) -> u32 {
+        self.samples
+    }
+
+    /// The scene being rendered.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// One dispatch adding `k` samples per pixel; returns when the device is
+    /// done, so the caller can time dispatches and stay responsive.
+    pub fn accumulate(&mut self, k: u32) -> Result<()> {
+        if k == 0 {
+            return Ok(());
+        }
+        let total = self
+            .samples
+            .checked_add(k)
+            .ok_or_else(|| Error::Gpu("sample count would overflow u32".into()))?;
+        let frame = flatten::frame(&self.scene, &self.basis, self.samples, k);
+        self.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("accumulate") });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("trace"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            let (wx, wy) = specialise::WORKGROUP_SIZE;
+            pass.dispatch_workgroups(self.scene.film.width.div_ceil(wx), self.scene.film.height.div_ceil(wy), 1);
+        }
+        self.queue.submit([encoder.finish()]);
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::Gpu(e.to_string()))?;
+        self.samples = total;
+        Ok(())
+    }
+
+    /// Copies the accumulation and counters back to the host.
+    pub fn read_back(&self) -> Result<Accumulation> {
+        let sums: Vec<[f32; 4]> = self.read_buffer(&self.accum_buffer)?;
+        let stats: Vec<GpuStats> = self.read_buffer(&self.stats_buffer)?;
+        Ok(Accumulation {
+            width: self.scene.film.width,
+            height: self.scene.film.height,
+            sums,
+            samples: self.samples,
+            nonfinite: u64::from(stats[0].nonfinite),
+        })
+    }
+
+    fn read_buffer<T: bytemuck::Pod>(&self, source: &wgpu::Buffer) -> Result<Vec<T>> {
+        let size = source.size();
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
+        encoder.copy_buffer_to_buffer(source, 0, &staging, 0, size);
+        self.queue.submit([encoder.finish()]);
+        let (tx, rx) = mpsc::channel();
+        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::Gpu(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| Error::Gpu(e.to_string()))?
+            .map_err(|e| Error::Gpu(e.to_string()))?;
+        let data = {
+            let view = staging.get_mapped_range(..).map_err(|e| Error::Gpu(e.to_string()))?;
+            bytemuck::cast_slice::<u8, T>(&view).to_vec()
+        };
+        staging.unmap();
+        Ok(data)
+    }
+}
+
+/// Fails clearly when one storage binding would exceed the device's limit.
+fn check_binding(what: &str, size: u64, limits: &wgpu::Limits, detail: &str) -> Result<()> {
+    let max = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+    if size > max {
+        return Err(Error::DeviceLimit(format!(
+            "the {what} needs {size} bytes ({detail}), over this device's storage binding limit of {max} bytes ({} MiB)",
+            max >> 20
+        )));
+    }
+    Ok(())
+}

@@ -1,0 +1,171 @@
+//! Film: the accumulated sums turned into images. Linear radiance goes to
+//! EXR unchanged; the display image applies exposure, clamps to [0, 1] and
+//! encodes with gamma (the seed's Figure 3 step) before 8-bit quantisation.
+//! Files are written to a temporary name beside the target and renamed into
+//! place, so a failed write never leaves a partial image.
+
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+
+/// The raw accumulation read back from the device.
+#[derive(Clone, Debug)]
+pub struct Accumulation {
+    pub width: u32,
+    pub height: u32,
+    /// Per pixel: rgb sum of accepted samples, and their count.
+    pub sums: Vec<[f32; 4]>,
+    /// Samples per pixel dispatched.
+    pub samples: u32,
+    /// Non-finite samples dropped (summed over all pixels).
+    pub nonfinite: u64,
+}
+
+/// Linear radiance, row-major from the top-left, RGB per pixel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<[f32; 3]>,
+}
+
+impl Accumulation {
+    /// The per-pixel mean of the accepted samples (0 where none was).
+    pub fn image(&self) -> Image {
+        let pixels = self
+            .sums
+            .iter()
+            .map(|&[r, g, b, n]| if n > 0.0 { [r / n, g / n, b / n] } else { [0.0; 3] })
+            .collect();
+        Image {
+            width: self.width,
+            height: self.height,
+            pixels,
+        }
+    }
+}
+
+/// An output format, chosen by file extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// 8-bit sRGB-ish display image: exposure, clamp, gamma.
+    Png,
+    /// 32-bit float linear radiance.
+    Exr,
+}
+
+impl Format {
+    /// The format for a path's extension (case-insensitive), or an error
+    /// naming the path.
+    pub fn from_path(path: &Path) -> Result<Self> {
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+            Some("png") => Ok(Format::Png),
+            Some("exr") => Ok(Format::Exr),
+            _ => Err(Error::invalid(
+                "command line",
+                format!("-o {}", path.display()),
+                "the output extension must be .png (display image) or .exr (linear radiance)",
+            )),
+        }
+    }
+}
+
+impl Image {
+    /// Radiance at pixel (x, y).
+    pub fn get(&self, x: u32, y: u32) -> [f32; 3] {
+        self.pixels[(y * self.width + x) as usize]
+    }
+
+    /// 8-bit display values: `round(255 · clamp(exposure·L, 0, 1)^(1/gamma))`.
+    pub fn to_display(&self, exposure: f32, gamma: f32) -> Vec<u8> {
+        let inv_gamma = 1.0 / gamma;
+        self.pixels
+            .iter()
+            .flat_map(|p| p.map(|c| display_value(c, exposure, inv_gamma)))
+            .collect()
+    }
+
+    /// Writes the image in the format the extension names.
+    pub fn save(&self, path: &Path, exposure: f32, gamma: f32) -> Result<()> {
+        match Format::from_path(path)? {
+            Format::Png => {
+                let rgb = image::RgbImage::from_raw(self.width, self.height, self.to_display(exposure, gamma))
+                    .expect("display buffer matches image size");
+                write_atomically(path, |tmp| rgb.save_with_format(tmp, image::ImageFormat::Png))
+            }
+            Format::Exr => {
+                let data: Vec<f32> = self.pixels.iter().flatten().copied().collect();
+                let rgb = image::Rgb32FImage::from_raw(self.width, self.height, data)
+                    .expect("radiance buffer matches image size");
+                write_atomically(path, |tmp| rgb.save_with_format(tmp, image::ImageFormat::OpenExr))
+            }
+        }
+    }
+
+    /// Reads a linear-radiance EXR (any renderer's, RGB or RGBA).
+    pub fn load_exr(path: &Path) -> Result<Image> {
+        let img = image::open(path).map_err(|e| Error::Parse {
+            path: path.to_owned(),
+            message: format!("not a readable EXR image: {e}"),
+        })?;
+        let rgb = img.to_rgb32f();
+        Ok(Image {
+            width: rgb.width(),
+            height: rgb.height(),
+            pixels: rgb.pixels().map(|p| p.0).collect(),
+        })
+    }
+}
+
+fn display_value(c: f32, exposure: f32, inv_gamma: f32) -> u8 {
+    let v = (c * exposure).clamp(0.0, 1.0);
+    // NaN fails clamp's ordering and would pass through: map it to black.
+    if v.is_nan() {
+        return 0;
+    }
+    (v.powf(inv_gamma) * 255.0).round() as u8
+}
+
+/// Writes to `path.<pid>.tmp` and renames over `path`: readers never see a
+/// half-written file and a failure leaves nothing behind.
+fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> image::ImageResult<()>) -> Result<()> {
+    let file_name = path.file_name().ok_or_else(|| Error::Write {
+        path: path.to_owned(),
+        message: "not a file path".into(),
+    })?;
+    let mut tmp_name = file_name.to_owned();
+    tmp_name.push(format!(".{}.tmp", std::process::id()));
+    let tmp: PathBuf = path.with_file_name(tmp_name);
+    // The encoder picks the format from the extension of the path it is given;
+    // we pass the format explicitly, so the .tmp suffix is harmless.
+    let result = write(&tmp)
+        .map_err(|e| e.to_string())
+        .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
+    result.map_err(|message| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::Write {
+            path: path.to_owned(),
+            message,
+        }
+    })
+}
+
+/// Relative mean squared error of `x` against `reference`: the mean over
+/// pixels and channels of (x − ref)² / (ref² + ε), with ε = 1e-2·mean(ref)²
+/// so black reference pixels don't divide by zero.
+pub fn rel_mse(x: &Image, reference: &Image) -> f64 {
+    assert_eq!((x.width, x.height), (reference.width, reference.height), "image sizes differ");
+    let n = (reference.pixels.len() * 3) as f64;
+    let mean: f64 = reference.pixels.iter().flatten().map(|&c| f64::from(c)).sum::<f64>() / n;
+    let eps = 1e-2 * mean * mean;
+    x.pixels
+        .iter()
+        .flatten()
+        .zip(reference.pixels.iter().flatten())
+        .map(|(&a, &r)| {
+            let (a, r) = (f64::from(a), f64::from(r));
+            (a - r).powi(2) / (r * r + eps)
+        })
+        .sum::<f64>()
+        / n
+}

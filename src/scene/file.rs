@@ -1,0 +1,406 @@
+//! The TOML scene format (every key is documented in README.md).
+//!
+//! Parsing is two steps: serde maps the text onto `*Def` structs, which
+//! rejects unknown keys and wrong types with toml's line/column message; then
+//! `validate` checks values (finite, positive, in range, names resolve) and
+//! builds the [`Scene`]. Errors name the file, the line of the table and the
+//! dotted key.
+
+use std::path::Path;
+
+use glam::Vec3;
+use serde::Deserialize;
+use toml::Spanned;
+
+use super::{Camera, Film, Filter, Fresnel, Material, MaterialKind, PointLight, RenderSettings, Scene, Sphere};
+use crate::error::{Error, Result};
+
+/// The embedded default scene: the seed's three spheres (figure 7).
+pub const DEFAULT_SCENE: &str = include_str!("../../scenes/fig7.toml");
+
+/// Reads and validates a scene file.
+pub fn load(path: &Path) -> Result<Scene> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    parse(&text, &path.display().to_string())
+}
+
+/// Parses scene text; `origin` names the source in error messages.
+pub fn parse(text: &str, origin: &str) -> Result<Scene> {
+    let def: SceneDef = toml::from_str(text).map_err(|e| Error::Parse {
+        path: origin.into(),
+        message: e.to_string().trim_end().replace('\n', "\n  "),
+    })?;
+    Validator { text, origin }.scene(def)
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneDef {
+    camera: Spanned<CameraDef>,
+    #[serde(default)]
+    film: Option<Spanned<FilmDef>>,
+    #[serde(default)]
+    render: Option<Spanned<RenderDef>>,
+    #[serde(default)]
+    material: Vec<Spanned<MaterialDef>>,
+    #[serde(default)]
+    sphere: Vec<Spanned<SphereDef>>,
+    #[serde(default)]
+    light: Vec<Spanned<LightDef>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CameraDef {
+    position: [f32; 3],
+    look_at: [f32; 3],
+    #[serde(default = "default_up")]
+    up: [f32; 3],
+    #[serde(default = "default_vfov")]
+    vfov: f32,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct FilmDef {
+    width: Option<u32>,
+    height: Option<u32>,
+    exposure: Option<f32>,
+    gamma: Option<f32>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RenderDef {
+    spp: Option<u32>,
+    max_bounces: Option<u32>,
+    seed: Option<u32>,
+    background: Option<[f32; 3]>,
+    filter: Option<FilterName>,
+    filter_sigma: Option<f32>,
+    indirect: Option<bool>,
+    shadows: Option<bool>,
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "lowercase")]
+enum FilterName {
+    Point,
+    Box,
+    Gaussian,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MaterialDef {
+    name: String,
+    #[serde(rename = "type")]
+    kind: MaterialName,
+    albedo: Option<[f32; 3]>,
+    ior: Option<f32>,
+    fresnel: Option<FresnelName>,
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "lowercase")]
+enum MaterialName {
+    Diffuse,
+    Mirror,
+    Glass,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum FresnelName {
+    Exact,
+    Schlick,
+    None,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SphereDef {
+    center: [f32; 3],
+    radius: f32,
+    material: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LightDef {
+    #[serde(rename = "type")]
+    kind: LightName,
+    position: [f32; 3],
+    power: Power,
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum LightName {
+    Point,
+}
+
+/// Light power: one number for white light or one per channel.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum Power {
+    Gray(f32),
+    Rgb([f32; 3]),
+}
+
+fn default_up() -> [f32; 3] {
+    [0.0, 1.0, 0.0]
+}
+fn default_vfov() -> f32 {
+    60.0
+}
+
+/// Checks values and reports errors against the source text's lines.
+struct Validator<'a> {
+    text: &'a str,
+    origin: &'a str,
+}
+
+impl Validator<'_> {
+    fn line_of<T>(&self, spanned: &Spanned<T>) -> usize {
+        let start = spanned.span().start.min(self.text.len());
+        self.text[..start].matches('\n').count() + 1
+    }
+
+    fn err<T>(&self, at: &Spanned<T>, key: String, message: String) -> Error {
+        Error::Invalid {
+            origin: self.origin.into(),
+            line: Some(self.line_of(at)),
+            key,
+            message,
+        }
+    }
+
+    fn scene(&self, def: SceneDef) -> Result<Scene> {
+        let camera = self.camera(&def.camera)?;
+        let film = match &def.film {
+            Some(f) => self.film(f)?,
+            None => self.film(&Spanned::new(0..0, FilmDef::default()))?,
+        };
+        let render = match &def.render {
+            Some(r) => self.render(r)?,
+            None => self.render(&Spanned::new(0..0, RenderDef::default()))?,
+        };
+
+        let mut materials = Vec::with_capacity(def.material.len());
+        for (i, m) in def.material.iter().enumerate() {
+            let material = self.material(i, m)?;
+            if materials.iter().any(|other: &Material| other.name == material.name) {
+                return Err(self.err(m, format!("material[{i}].name"), format!("duplicate material name {:?}", material.name)));
+            }
+            materials.push(material);
+        }
+
+        let spheres = def
+            .sphere
+            .iter()
+            .enumerate()
+            .map(|(i, s)| self.sphere(i, s, &materials))
+            .collect::<Result<Vec<_>>>()?;
+        let lights = def
+            .light
+            .iter()
+            .enumerate()
+            .map(|(i, l)| self.light(i, l))
+            .collect::<Result<Vec<_>>>()?;
+
+        Ok(Scene {
+            camera,
+            film,
+            render,
+            materials,
+            spheres,
+            lights,
+        })
+    }
+
+    fn finite3<T>(&self, at: &Spanned<T>, key: &str, v: [f32; 3]) -> Result<Vec3> {
+        if v.iter().all(|c| c.is_finite()) {
+            Ok(Vec3::from(v))
+        } else {
+            Err(self.err(at, key.into(), format!("components must be finite numbers, got {v:?}")))
+        }
+    }
+
+    fn non_negative3<T>(&self, at: &Spanned<T>, key: &str, v: [f32; 3]) -> Result<Vec3> {
+        let v3 = self.finite3(at, key, v)?;
+        if v3.min_element() < 0.0 {
+            return Err(self.err(at, key.into(), format!("components must be >= 0, got {v:?}")));
+        }
+        Ok(v3)
+    }
+
+    fn camera(&self, c: &Spanned<CameraDef>) -> Result<Camera> {
+        let d = c.get_ref();
+        let position = self.finite3(c, "camera.position", d.position)?;
+        let look_at = self.finite3(c, "camera.look_at", d.look_at)?;
+        let up = self.finite3(c, "camera.up", d.up)?;
+        let view = look_at - position;
+        if view.length() <= f32::MIN_POSITIVE || !view.length().is_finite() {
+            return Err(self.err(c, "camera.look_at".into(), "must differ from camera.position".into()));
+        }
+        // Cross product of unit vectors below ~1e-6 means up is (numerically)
+        // parallel to the view direction: the image would have no "up".
+        if up.length() == 0.0 || view.normalize().cross(up.normalize()).length() < 1e-6 {
+            return Err(self.err(c, "camera.up".into(), format!("{:?} is parallel to the view direction (or zero)", d.up)));
+        }
+        if !(d.vfov > 0.0 && d.vfov < 180.0) {
+            return Err(self.err(c, "camera.vfov".into(), format!("must be strictly between 0 and 180 degrees, got {}", d.vfov)));
+        }
+        Ok(Camera {
+            position,
+            look_at,
+            up,
+            vfov: d.vfov,
+        })
+    }
+
+    fn film(&self, f: &Spanned<FilmDef>) -> Result<Film> {
+        let d = f.get_ref();
+        let width = d.width.unwrap_or(512);
+        let height = d.height.unwrap_or(512);
+        let exposure = d.exposure.unwrap_or(1.0);
+        let gamma = d.gamma.unwrap_or(2.2);
+        check_dimension(width).map_err(|m| self.err(f, "film.width".into(), m))?;
+        check_dimension(height).map_err(|m| self.err(f, "film.height".into(), m))?;
+        if !(exposure.is_finite() && exposure > 0.0) {
+            return Err(self.err(f, "film.exposure".into(), format!("must be a finite number > 0, got {exposure}")));
+        }
+        if !(gamma.is_finite() && gamma > 0.0) {
+            return Err(self.err(f, "film.gamma".into(), format!("must be a finite number > 0, got {gamma}")));
+        }
+        Ok(Film {
+            width,
+            height,
+            exposure,
+            gamma,
+        })
+    }
+
+    fn render(&self, r: &Spanned<RenderDef>) -> Result<RenderSettings> {
+        let d = r.get_ref();
+        let spp = d.spp.unwrap_or(64);
+        check_spp(spp).map_err(|m| self.err(r, "render.spp".into(), m))?;
+        let background = self.non_negative3(r, "render.background", d.background.unwrap_or([0.0; 3]))?;
+        let filter = match d.filter.unwrap_or(FilterName::Box) {
+            FilterName::Point => Filter::Point,
+            FilterName::Box => Filter::Box,
+            FilterName::Gaussian => {
+                let sigma = d.filter_sigma.unwrap_or(0.5);
+                if !(sigma.is_finite() && sigma > 0.0) {
+                    return Err(self.err(r, "render.filter_sigma".into(), format!("must be a finite number > 0, got {sigma}")));
+                }
+                Filter::Gaussian { sigma }
+            }
+        };
+        if d.filter_sigma.is_some() && !matches!(filter, Filter::Gaussian { .. }) {
+            return Err(self.err(r, "render.filter_sigma".into(), "only applies to filter = \"gaussian\"".into()));
+        }
+        Ok(RenderSettings {
+            spp,
+            max_bounces: d.max_bounces,
+            seed: d.seed.unwrap_or(0),
+            background,
+            filter,
+            indirect: d.indirect.unwrap_or(true),
+            shadows: d.shadows.unwrap_or(true),
+        })
+    }
+
+    fn material(&self, i: usize, m: &Spanned<MaterialDef>) -> Result<Material> {
+        let d = m.get_ref();
+        let key = |k: &str| format!("material[{i}].{k}");
+        if d.name.is_empty() {
+            return Err(self.err(m, key("name"), "must not be empty".into()));
+        }
+        let default_albedo = if d.kind == MaterialName::Diffuse { [0.8; 3] } else { [1.0; 3] };
+        let albedo = self.non_negative3(m, &key("albedo"), d.albedo.unwrap_or(default_albedo))?;
+        if albedo.max_element() > 1.0 {
+            return Err(self.err(m, key("albedo"), format!("components must be in [0, 1] (energy conservation), got {:?}", albedo.to_array())));
+        }
+        if d.kind != MaterialName::Glass {
+            if d.ior.is_some() {
+                return Err(self.err(m, key("ior"), "only applies to type = \"glass\"".into()));
+            }
+            if d.fresnel.is_some() {
+                return Err(self.err(m, key("fresnel"), "only applies to type = \"glass\"".into()));
+            }
+        }
+        let kind = match d.kind {
+            MaterialName::Diffuse => MaterialKind::Diffuse,
+            MaterialName::Mirror => MaterialKind::Mirror,
+            MaterialName::Glass => {
+                let ior = d.ior.unwrap_or(1.5);
+                if !(ior.is_finite() && ior > 0.0) {
+                    return Err(self.err(m, key("ior"), format!("must be a finite number > 0, got {ior}")));
+                }
+                let fresnel = match d.fresnel.unwrap_or(FresnelName::Exact) {
+                    FresnelName::Exact => Fresnel::Exact,
+                    FresnelName::Schlick => Fresnel::Schlick,
+                    FresnelName::None => Fresnel::None,
+                };
+                MaterialKind::Glass { ior, fresnel }
+            }
+        };
+        Ok(Material {
+            name: d.name.clone(),
+            kind,
+            albedo,
+        })
+    }
+
+    fn sphere(&self, i: usize, s: &Spanned<SphereDef>, materials: &[Material]) -> Result<Sphere> {
+        let d = s.get_ref();
+        let center = self.finite3(s, &format!("sphere[{i}].center"), d.center)?;
+        if !(d.radius.is_finite() && d.radius > 0.0) {
+            return Err(self.err(s, format!("sphere[{i}].radius"), format!("must be a finite number > 0, got {}", d.radius)));
+        }
+        let material = materials
+            .iter()
+            .position(|m| m.name == d.material)
+            .ok_or_else(|| self.err(s, format!("sphere[{i}].material"), format!("no [[material]] named {:?}", d.material)))?;
+        Ok(Sphere {
+            center,
+            radius: d.radius,
+            material: material as u32,
+        })
+    }
+
+    fn light(&self, i: usize, l: &Spanned<LightDef>) -> Result<PointLight> {
+        let d = l.get_ref();
+        let LightName::Point = d.kind;
+        let position = self.finite3(l, &format!("light[{i}].position"), d.position)?;
+        let power = match d.power {
+            Power::Gray(p) => [p; 3],
+            Power::Rgb(rgb) => rgb,
+        };
+        let power = self.non_negative3(l, &format!("light[{i}].power"), power)?;
+        Ok(PointLight { position, power })
+    }
+}
+
+/// Width or height: at least one pixel, at most [`Scene::MAX_DIMENSION`].
+pub fn check_dimension(n: u32) -> std::result::Result<(), String> {
+    if (1..=Scene::MAX_DIMENSION).contains(&n) {
+        Ok(())
+    } else {
+        Err(format!("must be between 1 and {}, got {n}", Scene::MAX_DIMENSION))
+    }
+}
+
+/// Samples per pixel: at least one.
+pub fn check_spp(n: u32) -> std::result::Result<(), String> {
+    if n >= 1 {
+        Ok(())
+    } else {
+        Err("must be at least 1".into())
+    }
+}

@@ -1,0 +1,58 @@
+//! Surface materials: the seed's three (diffuse, mirror, glass), made exact.
+
+use glam::Vec3;
+
+/// A named material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    pub name: String,
+    pub kind: MaterialKind,
+    /// Diffuse reflectance, or the tint of a mirror's reflection and of
+    /// glass' reflection and transmission (1 = clear). Each channel in [0, 1].
+    pub albedo: Vec3,
+}
+
+/// How light scatters off a surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MaterialKind {
+    /// Lambertian reflector, BRDF albedo/π, the same on both sides.
+    Diffuse,
+    /// Perfect specular reflector.
+    Mirror,
+    /// Smooth dielectric interface of index of refraction `ior` (inside over
+    /// outside); reflects with probability equal to the Fresnel reflectance.
+    Glass { ior: f32, fresnel: Fresnel },
+}
+
+/// Which reflectance a glass interface uses to pick reflection or refraction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fresnel {
+    /// The unpolarised dielectric Fresnel equations (default).
+    Exact,
+    /// Schlick's approximation, evaluated on the side of the lower index.
+    Schlick,
+    /// No reflection except total internal reflection (the seed's figure 5).
+    None,
+}
+
+impl MaterialKind {
+    /// Stable tag shared with WGSL (`MATERIAL_*` constants in types.wgsl).
+    pub fn tag(self) -> u32 {
+        match self {
+            MaterialKind::Diffuse => 0,
+            MaterialKind::Mirror => 1,
+            MaterialKind::Glass { .. } => 2,
+        }
+    }
+}
+
+impl Fresnel {
+    /// Stable tag shared with WGSL (`FRESNEL_*` constants in types.wgsl).
+    pub fn tag(self) -> u32 {
+        match self {
+            Fresnel::Exact => 0,
+            Fresnel::Schlick => 1,
+            Fresnel::None => 2,
+        }
+    }
+}

@@ -1,0 +1,101 @@
+//! The scene model: what is rendered, in plain glam types, independent of the
+//! file format it came from and of the GPU layout it is flattened into.
+//!
+//! Units and conventions (chosen to match Mitsuba 3 so images can be compared):
+//! right-handed world space, the camera looks from `position` towards `look_at`,
+//! image row 0 is the top; radiance in W·sr⁻¹·m⁻² per RGB channel; point lights
+//! are given by their power P in watts, radiant intensity P/(4π).
+
+pub mod camera;
+pub mod file;
+pub mod material;
+
+use glam::Vec3;
+
+pub use camera::{Camera, CameraBasis};
+pub use file::{load, parse, DEFAULT_SCENE};
+pub use material::{Fresnel, Material, MaterialKind};
+
+/// Everything needed to render one image.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    pub camera: Camera,
+    pub film: Film,
+    pub render: RenderSettings,
+    pub materials: Vec<Material>,
+    pub spheres: Vec<Sphere>,
+    pub lights: Vec<PointLight>,
+}
+
+/// Output image size and display transform.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Film {
+    pub width: u32,
+    pub height: u32,
+    /// Linear multiplier applied to radiance before gamma (display only).
+    pub exposure: f32,
+    /// Display gamma: `display = clamp(exposure * L, 0, 1)^(1/gamma)`.
+    pub gamma: f32,
+}
+
+/// How the image is sampled.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// Samples per pixel to accumulate.
+    pub spp: u32,
+    /// Maximum number of surface interactions on a path; `None` is unbounded
+    /// (Russian roulette ends paths). Mitsuba's `max_depth` is this plus one.
+    pub max_bounces: Option<u32>,
+    /// Seed of the per-pixel random streams; same seed, same image.
+    pub seed: u32,
+    /// Uniform radiance of everything a ray escapes to.
+    pub background: Vec3,
+    /// Pixel reconstruction filter, importance sampled per sample.
+    pub filter: Filter,
+    /// `false`: diffuse surfaces end the path after direct lighting (the
+    /// seed's Whitted-style figures 1-6); `true`: full path tracing.
+    pub indirect: bool,
+    /// `false` disables shadow rays (the seed's figure 1).
+    pub shadows: bool,
+}
+
+/// Pixel filter. Each sample picks its sub-pixel position from the filter's
+/// distribution, so the estimate is the filter-weighted pixel integral.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Filter {
+    /// One ray through each pixel centre: no antialiasing.
+    Point,
+    /// Uniform jitter over the pixel square (Mitsuba's `box`).
+    Box,
+    /// Gaussian of standard deviation `sigma` pixels around the pixel centre,
+    /// sampled with the Box-Muller transform (the seed's antialiasing).
+    Gaussian { sigma: f32 },
+}
+
+/// A sphere with a material (index into [`Scene::materials`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sphere {
+    pub center: Vec3,
+    pub radius: f32,
+    pub material: u32,
+}
+
+/// An isotropic point light of power `power` watts per channel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointLight {
+    pub position: Vec3,
+    pub power: Vec3,
+}
+
+impl PointLight {
+    /// Radiant intensity in W/sr: an isotropic source spreads P over 4π sr.
+    pub fn intensity(&self) -> Vec3 {
+        self.power / (4.0 * std::f32::consts::PI)
+    }
+}
+
+impl Scene {
+    /// The largest number of pixels one render may have: width and height are
+    /// each capped so that a typo (`width = 1e9`) fails early and clearly.
+    pub const MAX_DIMENSION: u32 = 16384;
+}

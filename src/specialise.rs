@@ -1,0 +1,187 @@
+//! Specialise: the WGSL program for one scene. Modules under `shaders/` are
+//! joined by a tiny import step (`#import name` pulls in
+//! `shaders/lib/name.wgsl` once), `#ifdef FEATURE` / `#else` / `#endif`
+//! blocks keep only the code the scene uses, and pipeline-overridable
+//! constants carry the render settings. naga parses and validates the result
+//! on the host, so a WGSL error is reported without a GPU.
+
+use crate::scene::{Filter, MaterialKind, Scene};
+
+/// The shader sources, embedded so the binary runs from any directory.
+const MODULES: &[(&str, &str)] = &[
+    ("trace", include_str!("../shaders/trace.wgsl")),
+    ("types", include_str!("../shaders/lib/types.wgsl")),
+    ("rng", include_str!("../shaders/lib/rng.wgsl")),
+    ("sampling", include_str!("../shaders/lib/sampling.wgsl")),
+    ("camera", include_str!("../shaders/lib/camera.wgsl")),
+    ("offset", include_str!("../shaders/lib/offset.wgsl")),
+    ("intersect", include_str!("../shaders/lib/intersect.wgsl")),
+    ("light", include_str!("../shaders/lib/light.wgsl")),
+    ("material", include_str!("../shaders/lib/material.wgsl")),
+];
+
+/// The entry point of the trace shader.
+pub const ENTRY_POINT: &str = "trace";
+/// Its workgroup size (`@workgroup_size(8, 8, 1)` in trace.wgsl).
+pub const WORKGROUP_SIZE: (u32, u32) = (8, 8);
+
+/// What a scene uses; each flag keeps one `#ifdef` block of WGSL (and, for
+/// geometry and lights, one storage binding).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Features {
+    pub spheres: bool,
+    pub lights: bool,
+    pub diffuse: bool,
+    pub mirror: bool,
+    pub glass: bool,
+}
+
+impl Features {
+    /// The features a scene needs: its object kinds and the material kinds
+    /// some object actually refers to.
+    pub fn of(scene: &Scene) -> Self {
+        let used = |want: fn(&MaterialKind) -> bool| {
+            scene
+                .spheres
+                .iter()
+                .any(|s| want(&scene.materials[s.material as usize].kind))
+        };
+        Features {
+            spheres: !scene.spheres.is_empty(),
+            lights: !scene.lights.is_empty(),
+            diffuse: used(|k| matches!(k, MaterialKind::Diffuse)),
+            mirror: used(|k| matches!(k, MaterialKind::Mirror)),
+            glass: used(|k| matches!(k, MaterialKind::Glass { .. })),
+        }
+    }
+
+    /// Every feature on.
+    pub fn all() -> Self {
+        Features {
+            spheres: true,
+            lights: true,
+            diffuse: true,
+            mirror: true,
+            glass: true,
+        }
+    }
+
+    /// All 2^5 combinations, for validating every variant in tests.
+    pub fn every_combination() -> impl Iterator<Item = Features> {
+        (0u32..32).map(|bits| Features {
+            spheres: bits & 1 != 0,
+            lights: bits & 2 != 0,
+            diffuse: bits & 4 != 0,
+            mirror: bits & 8 != 0,
+            glass: bits & 16 != 0,
+        })
+    }
+
+    fn is_set(&self, name: &str) -> Option<bool> {
+        Some(match name {
+            "SPHERES" => self.spheres,
+            "LIGHTS" => self.lights,
+            "DIFFUSE" => self.diffuse,
+            "MIRROR" => self.mirror,
+            "GLASS" => self.glass,
+            _ => return None,
+        })
+    }
+}
+
+/// Joins the modules for `features` into one WGSL source.
+pub fn compose(features: &Features) -> Result<String, String> {
+    let mut out = String::new();
+    let mut imported = vec!["trace"];
+    expand("trace", features, &mut imported, &mut out)?;
+    Ok(out)
+}
+
+fn expand(name: &str, features: &Features, imported: &mut Vec<&'static str>, out: &mut String) -> Result<(), String> {
+    let source = MODULES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, s)| *s)
+        .ok_or_else(|| format!("#import {name}: no module shaders/lib/{name}.wgsl"))?;
+    // One entry per open #ifdef: (this branch active, an enclosing one active).
+    let mut stack: Vec<(bool, bool)> = Vec::new();
+    let active = |stack: &[(bool, bool)]| stack.last().is_none_or(|&(on, outer)| on && outer);
+    for (i, line) in source.lines().enumerate() {
+        let at = || format!("{name}.wgsl:{}", i + 1);
+        let trimmed = line.trim();
+        if let Some(rest) = trimmed.strip_prefix('#') {
+            let mut words = rest.split_whitespace();
+            let directive = words.next().unwrap_or("");
+            let arg = words.next();
+            match (directive, arg) {
+                ("ifdef" | "ifndef", Some(feature)) => {
+                    let set = features
+                        .is_set(feature)
+                        .ok_or_else(|| format!("{}: unknown feature {feature}", at()))?;
+                    let outer = active(&stack);
+                    stack.push((set == (directive == "ifdef"), outer));
+                }
+                ("else", None) => {
+                    let top = stack.last_mut().ok_or_else(|| format!("{}: #else without #ifdef", at()))?;
+                    top.0 = !top.0;
+                }
+                ("endif", None) => {
+                    stack.pop().ok_or_else(|| format!("{}: #endif without #ifdef", at()))?;
+                }
+                ("import", Some(module)) => {
+                    if active(&stack) {
+                        let module = MODULES
+                            .iter()
+                            .map(|(n, _)| *n)
+                            .find(|n| *n == module)
+                            .ok_or_else(|| format!("{}: no module shaders/lib/{module}.wgsl", at()))?;
+                        if !imported.contains(&module) {
+                            imported.push(module);
+                            out.push_str(&format!("// ---- {module}.wgsl ----\n"));
+                            expand(module, features, imported, out)?;
+                        }
+                    }
+                }
+                _ => return Err(format!("{}: unknown directive `{trimmed}`", at())),
+            }
+            // Keep line structure readable in dumps.
+            out.push('\n');
+        } else if active(&stack) {
+            out.push_str(line);
+            out.push('\n');
+        } else {
+            out.push('\n');
+        }
+    }
+    if !stack.is_empty() {
+        return Err(format!("{name}.wgsl: #ifdef without #endif"));
+    }
+    Ok(())
+}
+
+/// Parses and validates WGSL with naga, as wgpu will; the error text is
+/// naga's, with the offending source line.
+pub fn validate(source: &str) -> Result<naga::Module, String> {
+    let module = naga::front::wgsl::parse_str(source).map_err(|e| e.emit_to_string(source))?;
+    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+        .validate(&module)
+        .map_err(|e| e.emit_to_string(source))?;
+    Ok(module)
+}
+
+/// Values of the override constants for a scene's render settings.
+pub fn overrides(scene: &Scene) -> Vec<(&'static str, f64)> {
+    let r = &scene.render;
+    let (filter, sigma) = match r.filter {
+        Filter::Point => (0.0, 0.5),
+        Filter::Box => (1.0, 0.5),
+        Filter::Gaussian { sigma } => (2.0, f64::from(sigma)),
+    };
+    vec![
+        ("MAX_BOUNCES", f64::from(r.max_bounces.unwrap_or(u32::MAX))),
+        ("SHADOWS", if r.shadows { 1.0 } else { 0.0 }),
+        ("INDIRECT", if r.indirect { 1.0 } else { 0.0 }),
+        ("FILTER", filter),
+        ("FILTER_SIGMA", sigma),
+    ]
+}
