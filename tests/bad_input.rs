@@ -1,0 +1,152 @@
+//! Bad input through the real CLI: a clear message naming the file and
+//! key (or line), exit code 2, no panic, and no output file left behind.
+//! None of these reach the GPU, so they run without an adapter.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const GOOD: &str = r#"
+[camera]
+position = [0, 0, 5]
+look_at = [0, 0, 0]
+
+[film]
+width = 8
+height = 8
+
+[[material]]
+name = "m"
+type = "diffuse"
+
+[[sphere]]
+center = [0, 0, 0]
+radius = 1
+material = "m"
+"#;
+
+struct Case {
+    dir: PathBuf,
+}
+
+impl Case {
+    fn new(name: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("caustica-bad-input-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        Case { dir }
+    }
+
+    /// Runs `caustica render <scene> -o out.png <extra>`; returns (exit code, stderr).
+    fn run(&self, scene_text: Option<&str>, extra: &[&str]) -> (i32, String) {
+        let scene = self.dir.join("scene.toml");
+        if let Some(text) = scene_text {
+            std::fs::write(&scene, text).unwrap();
+        }
+        let out = Command::new(env!("CARGO_BIN_EXE_caustica"))
+            .arg("render")
+            .arg(&scene)
+            .arg("-o")
+            .arg(self.dir.join("out.png"))
+            .args(extra)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(!stderr.contains("panicked"), "panic: {stderr}");
+        (out.status.code().unwrap_or(-1), stderr)
+    }
+
+    fn outputs_left(&self) -> Vec<String> {
+        std::fs::read_dir(&self.dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n != "scene.toml")
+            .collect()
+    }
+}
+
+impl Drop for Case {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// Asserts a clean input error whose message contains every `needle`.
+fn expect_error(name: &str, scene: Option<&str>, extra: &[&str], needles: &[&str]) {
+    let case = Case::new(name);
+    let (code, stderr) = case.run(scene, extra);
+    assert_eq!(code, 2, "{name}: exit code {code}, stderr: {stderr}");
+    for n in needles {
+        assert!(stderr.contains(n), "{name}: stderr lacks {n:?}: {stderr}");
+    }
+    assert!(case.outputs_left().is_empty(), "{name}: left {:?}", case.outputs_left());
+}
+
+#[test]
+fn malformed_toml() {
+    expect_error("malformed", Some("[camera\nposition = [0, 0, 5]"), &[], &["scene.toml", "line 1"]);
+}
+
+#[test]
+fn unknown_key() {
+    let text = GOOD.replace("radius = 1", "radius = 1\nradios = 2");
+    expect_error("unknown-key", Some(&text), &[], &["scene.toml", "radios", "line 17"]);
+}
+
+#[test]
+fn wrong_type() {
+    let text = GOOD.replace("width = 8", "width = \"eight\"");
+    expect_error("wrong-type", Some(&text), &[], &["scene.toml", "width", "line 7"]);
+}
+
+#[test]
+fn nan_radius() {
+    let text = GOOD.replace("radius = 1", "radius = nan");
+    expect_error("nan-radius", Some(&text), &[], &["scene.toml:14", "sphere[0].radius", "NaN"]);
+}
+
+#[test]
+fn negative_radius() {
+    let text = GOOD.replace("radius = 1", "radius = -2");
+    expect_error("negative-radius", Some(&text), &[], &["scene.toml:14", "sphere[0].radius", "-2"]);
+}
+
+#[test]
+fn zero_size_in_file_and_on_command_line() {
+    let text = GOOD.replace("width = 8", "width = 0");
+    expect_error("zero-width", Some(&text), &[], &["scene.toml", "film.width"]);
+    expect_error("zero-height-flag", Some(GOOD), &["--height", "0"], &["command line", "--height"]);
+    expect_error("huge-width-flag", Some(GOOD), &["--width", "1000000"], &["--width", "16384"]);
+}
+
+#[test]
+fn missing_file() {
+    expect_error("missing", None, &[], &["scene.toml", "cannot read"]);
+}
+
+#[test]
+fn unknown_material_and_degenerate_camera() {
+    let text = GOOD.replace("material = \"m\"", "material = \"steel\"");
+    expect_error("unknown-material", Some(&text), &[], &["sphere[0].material", "steel"]);
+    let text = GOOD.replace("[camera]", "[camera]\nup = [0, 0, 1]");
+    expect_error("up-parallel", Some(&text), &[], &["camera.up", "parallel"]);
+    let text = GOOD.replace("[camera]", "[camera]\nvfov = 180");
+    expect_error("fov-180", Some(&text), &[], &["camera.vfov"]);
+    let text = GOOD.replace("type = \"diffuse\"", "type = \"diffuse\"\nalbedo = [0.5, 1.5, 0.5]");
+    expect_error("albedo-over-one", Some(&text), &[], &["material[0].albedo"]);
+}
+
+#[test]
+fn bad_output_extension_and_directory() {
+    expect_error("bad-extension", Some(GOOD), &["-o", "image.jpg"], &["image.jpg", ".png", ".exr"]);
+    // An output in a missing directory fails only after rendering, so this
+    // case needs a device; the scene and the write error are what is checked.
+    if std::env::var("CAUSTICA_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") {
+        return;
+    }
+    let case = Case::new("missing-dir");
+    let target = case.dir.join("no/such/dir/out.exr");
+    let (code, stderr) = case.run(Some(GOOD), &["-o", target.to_str().unwrap()]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("out.exr") && stderr.contains("cannot write"), "{stderr}");
+    assert!(!Path::new(&target).exists());
+}

@@ -1,0 +1,267 @@
+//! Renders with known answers: a closed-form direct-lighting image, furnace
+//! tests (energy conservation), reproducibility. Run on lavapipe in CI.
+
+mod common;
+
+use common::{gpu, render, scene};
+
+/// Direct light only on a diffuse sphere, pixel-centre rays: each pixel has
+/// a closed form, L = P·albedo·max(N·ω, 0)/(4π²d²), computed here in f64
+/// with camera and intersection code independent of the renderer's.
+#[test]
+fn direct_light_matches_closed_form() {
+    let Some((device, queue)) = gpu() else { return };
+    let (w, h) = (64u32, 48u32);
+    let eye = [0.3f64, 0.2, 5.0];
+    let albedo = [0.7f64, 0.5, 0.3];
+    let light = [2.0f64, 3.0, 4.0];
+    let power = [100.0f64, 200.0, 300.0];
+    let vfov = 40.0f64;
+    let text = format!(
+        r#"
+        [camera]
+        position = {eye:?}
+        look_at = [0, 0, 0]
+        up = [0, 1, 0]
+        vfov = {vfov}
+        [film]
+        width = {w}
+        height = {h}
+        [render]
+        spp = 1
+        filter = "point"
+        indirect = false
+        [[material]]
+        name = "m"
+        type = "diffuse"
+        albedo = {albedo:?}
+        [[sphere]]
+        center = [0, 0, 0]
+        radius = 1
+        material = "m"
+        [[light]]
+        type = "point"
+        position = {light:?}
+        power = {power:?}
+        "#
+    );
+    let image = render(&device, &queue, &scene(&text)).image();
+
+    // Camera basis (forward, right = forward × up, true up), as documented.
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let cross = |a: [f64; 3], b: [f64; 3]| [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+    let norm = |a: [f64; 3]| {
+        let l = dot(a, a).sqrt();
+        [a[0] / l, a[1] / l, a[2] / l]
+    };
+    let fwd = norm(sub([0.0; 3], eye));
+    let right = norm(cross(fwd, [0.0, 1.0, 0.0]));
+    let up = cross(right, fwd);
+    let tan_half = (vfov.to_radians() / 2.0).tan();
+    let aspect = f64::from(w) / f64::from(h);
+
+    let mut max_value = 0.0f64;
+    let mut expected = vec![[0.0f64; 3]; (w * h) as usize];
+    let mut borderline = vec![false; (w * h) as usize];
+    for y in 0..h {
+        for x in 0..w {
+            let sx = (2.0 * (f64::from(x) + 0.5) / f64::from(w) - 1.0) * tan_half * aspect;
+            let sy = (1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(h)) * tan_half;
+            let d = norm([
+                fwd[0] + sx * right[0] + sy * up[0],
+                fwd[1] + sx * right[1] + sy * up[1],
+                fwd[2] + sx * right[2] + sy * up[2],
+            ]);
+            // |eye + t d|² = 1.
+            let b = dot(eye, d);
+            let disc = b * b - (dot(eye, eye) - 1.0);
+            let i = (y * w + x) as usize;
+            // Rays within 1e-4 of tangent may flip hit/miss in f32.
+            borderline[i] = disc.abs() < 1e-4;
+            if disc < 0.0 {
+                continue;
+            }
+            let t = -b - disc.sqrt();
+            let p = [eye[0] + t * d[0], eye[1] + t * d[1], eye[2] + t * d[2]];
+            let to_light = sub(light, p);
+            let d2 = dot(to_light, to_light);
+            let cos = dot(p, to_light) / d2.sqrt();
+            if cos <= 0.0 {
+                continue;
+            }
+            for c in 0..3 {
+                let l = power[c] * albedo[c] * cos / (4.0 * std::f64::consts::PI.powi(2) * d2);
+                expected[i][c] = l;
+                max_value = max_value.max(l);
+            }
+        }
+    }
+    assert!(max_value > 0.0);
+
+    let mut compared = 0;
+    for (i, (e, g)) in expected.iter().zip(&image.pixels).enumerate() {
+        if borderline[i] {
+            continue;
+        }
+        for c in 0..3 {
+            let (e, g) = (e[c], f64::from(g[c]));
+            // f32 rounding of the camera ray and hit point moves the shading
+            // point by ~1e-7 of the scene size, changing cos by about as much:
+            // 1e-5 of the image maximum bounds it with margin; 1e-5 relative
+            // covers the f32 evaluation of the formula itself.
+            let tol = 1e-5 * max_value + 1e-5 * e;
+            assert!((g - e).abs() <= tol, "pixel {} channel {c}: got {g}, expected {e} (tol {tol})", i);
+            compared += 1;
+        }
+    }
+    assert!(compared > (w * h * 3 * 9 / 10) as usize, "too many borderline pixels skipped");
+}
+
+/// A furnace scene: one sphere of `material` (TOML) in a uniform background
+/// of radiance 1, no lights.
+fn furnace(material: &str, spp: u32, extra_render: &str) -> String {
+    format!(
+        r#"
+        [camera]
+        position = [0, 0, 4]
+        look_at = [0, 0, 0]
+        vfov = 40
+        [film]
+        width = 48
+        height = 48
+        [render]
+        spp = {spp}
+        background = [1, 1, 1]
+        {extra_render}
+        [[material]]
+        name = "m"
+        {material}
+        [[sphere]]
+        center = [0, 0, 0]
+        radius = 1
+        material = "m"
+        "#
+    )
+}
+
+/// Pixels whose whole footprint lies inside the sphere's image disk (a
+/// conservative margin of 1.5 pixels), for the 48x48 furnace camera.
+fn inside_disk(x: u32, y: u32) -> bool {
+    // The sphere of radius 1 seen from distance 4 subtends asin(1/4).
+    let half = (20f64.to_radians()).tan();
+    let radius_px = (1.0f64 / 4.0).asin().tan() / half * 24.0;
+    let (dx, dy) = (f64::from(x) + 0.5 - 24.0, f64::from(y) + 0.5 - 24.0);
+    (dx * dx + dy * dy).sqrt() < radius_px - 1.5
+}
+
+#[test]
+fn furnace_diffuse_reads_albedo() {
+    let Some((device, queue)) = gpu() else { return };
+    let rho = [0.2f32, 0.5, 0.9];
+    let text = furnace(&format!("type = \"diffuse\"\nalbedo = {rho:?}"), 16, "");
+    let image = render(&device, &queue, &scene(&text)).image();
+    let mut inside = 0;
+    for y in 0..48 {
+        for x in 0..48 {
+            let p = image.get(x, y);
+            for c in 0..3 {
+                // Convex sphere: every bounce escapes to the background, so
+                // each sample is exactly ρ (or 1 for background); 1e-6 is
+                // f32 rounding of 16 equal summands.
+                assert!(p[c] >= rho[c] - 1e-6 && p[c] <= 1.0 + 1e-6, "pixel ({x},{y}) = {p:?}");
+                if inside_disk(x, y) {
+                    assert!((p[c] - rho[c]).abs() <= 1e-6, "pixel ({x},{y}) = {p:?}, expected {rho:?}");
+                }
+            }
+            inside += usize::from(inside_disk(x, y));
+        }
+    }
+    assert!(inside > 100);
+}
+
+#[test]
+fn furnace_mirror_reads_one() {
+    let Some((device, queue)) = gpu() else { return };
+    let image = render(&device, &queue, &scene(&furnace("type = \"mirror\"", 4, ""))).image();
+    for p in &image.pixels {
+        for c in p {
+            // A lossless mirror returns the background exactly.
+            assert!((c - 1.0).abs() <= 1e-6, "{p:?}");
+        }
+    }
+}
+
+fn glass_furnace_mean(material: &str, extra_render: &str) -> (f64, f64) {
+    let Some((device, queue)) = gpu() else { return (1.0, 0.0) };
+    let text = furnace(&format!("type = \"glass\"\n{material}"), 64, extra_render);
+    let image = render(&device, &queue, &scene(&text)).image();
+    let mut sum = 0.0;
+    let mut worst = 0.0f64;
+    let mut n = 0.0;
+    for y in 0..48 {
+        for x in 0..48 {
+            if inside_disk(x, y) {
+                for c in image.get(x, y) {
+                    sum += f64::from(c);
+                    worst = worst.max((f64::from(c) - 1.0).abs());
+                    n += 1.0;
+                }
+            }
+        }
+    }
+    (sum / n, worst)
+}
+
+#[test]
+fn furnace_glass_reads_one() {
+    for ior in [1.5, 2.4] {
+        let (mean, worst) = glass_furnace_mean(&format!("ior = {ior}"), "");
+        // Each path carries weight exactly 1 (Fresnel-chosen branch, η²
+        // factors cancel on exit); only Russian roulette past 5 bounces adds
+        // noise, and paths that long have probability ~F³ (<1e-3 here), so
+        // the mean over ~1300 pixels x 64 spp sits within 1e-3 of 1.
+        assert!((mean - 1.0).abs() < 1e-3, "ior {ior}: mean {mean}");
+        assert!(worst < 0.1, "ior {ior}: a pixel deviates by {worst}");
+    }
+}
+
+#[test]
+fn furnace_glass_with_schlick_and_bounce_limit() {
+    // Schlick's approximation is still an energy split between reflection
+    // and refraction, and with max_bounces = 64 Russian roulette still ends
+    // paths: the furnace still reads 1.
+    let (mean, _) = glass_furnace_mean("ior = 1.5\nfresnel = \"schlick\"", "max_bounces = 64");
+    assert!((mean - 1.0).abs() < 1e-3, "mean {mean}");
+}
+
+#[test]
+fn same_seed_same_image_regardless_of_dispatch_split() {
+    let Some((device, queue)) = gpu() else { return };
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig7.toml")).unwrap();
+    let mut s = scene(&text);
+    s.film.width = 32;
+    s.film.height = 32;
+    let once = {
+        let mut r = caustica::Renderer::new(&device, &queue, &s).unwrap();
+        r.accumulate(8).unwrap();
+        r.read_back().unwrap()
+    };
+    let split = {
+        let mut r = caustica::Renderer::new(&device, &queue, &s).unwrap();
+        for _ in 0..8 {
+            r.accumulate(1).unwrap();
+        }
+        r.read_back().unwrap()
+    };
+    // One dispatch of 8 sums samples 0..8 in the same order as 8 dispatches
+    // of 1, so the sums agree bit for bit.
+    assert_eq!(once.sums, split.sums);
+    s.render.seed = 1;
+    let other = {
+        let mut r = caustica::Renderer::new(&device, &queue, &s).unwrap();
+        r.accumulate(8).unwrap();
+        r.read_back().unwrap()
+    };
+    assert_ne!(once.sums, other.sums, "a different seed must give a different image");
+}
