@@ -169,3 +169,58 @@ pub fn rel_mse(x: &Image, reference: &Image) -> f64 {
         .sum::<f64>()
         / n
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one_pixel(c: f32) -> Image {
+        Image {
+            width: 1,
+            height: 1,
+            pixels: vec![[c, c * 0.5, -1.0]],
+        }
+    }
+
+    #[test]
+    fn display_is_exposure_clamp_gamma() {
+        // 0.25 and 0.125 exposed by 2: 0.5^(1/2.2)·255 = 186.0, 0.25^(1/2.2)·255 = 135.8;
+        // negatives clamp to 0.
+        assert_eq!(one_pixel(0.25).to_display(2.0, 2.2), vec![186, 136, 0]);
+        // Gamma 1 is linear; values past 1 clamp to 255.
+        assert_eq!(one_pixel(3.0).to_display(1.0, 1.0), vec![255, 255, 0]);
+        assert_eq!(display_value(f32::NAN, 1.0, 1.0), 0);
+    }
+
+    #[test]
+    fn exr_round_trips_linear_radiance_exactly() {
+        let dir = std::env::temp_dir().join(format!("caustica-film-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("tiny.exr");
+        // Huge and tiny (subnormal-adjacent) values survive: EXR stores f32.
+        let img = Image {
+            width: 2,
+            height: 1,
+            pixels: vec![[1e-30, 2e10, 0.5], [3.0e38, 1.0, 0.0]],
+        };
+        img.save(&path, 1.0, 2.2).unwrap();
+        assert_eq!(Image::load_exr(&path).unwrap(), img);
+        let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(leftovers.len(), 1, "temporary file left: {leftovers:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn rel_mse_known_values() {
+        let r = Image {
+            width: 2,
+            height: 1,
+            pixels: vec![[1.0; 3], [1.0; 3]],
+        };
+        let mut x = r.clone();
+        assert_eq!(rel_mse(&x, &r), 0.0);
+        // One of six values off by 0.1: 0.01 / (1 + 0.01) / 6.
+        x.pixels[0][0] = 1.1;
+        assert!((rel_mse(&x, &r) - 0.01 / 1.01 / 6.0).abs() < 1e-9);
+    }
+}

@@ -404,3 +404,67 @@ pub fn check_spp(n: u32) -> std::result::Result<(), String> {
         Err("must be at least 1".into())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\n";
+
+    #[test]
+    fn defaults_are_documented_values() {
+        let s = parse(MINIMAL, "t").unwrap();
+        assert_eq!((s.film.width, s.film.height, s.film.exposure, s.film.gamma), (512, 512, 1.0, 2.2));
+        assert_eq!(s.render.spp, 64);
+        assert_eq!(s.render.max_bounces, None);
+        assert_eq!(s.render.filter, Filter::Box);
+        assert!(s.render.indirect && s.render.shadows);
+        assert_eq!(s.camera.vfov, 60.0);
+        assert_eq!(s.camera.up, Vec3::Y);
+    }
+
+    #[test]
+    fn power_is_a_number_or_rgb_and_intensity_divides_by_4pi() {
+        let text = format!("{MINIMAL}[[light]]\ntype = \"point\"\nposition = [1, 2, 3]\npower = 4\n[[light]]\ntype = \"point\"\nposition = [0, 0, 0]\npower = [1, 2, 3]\n");
+        let s = parse(&text, "t").unwrap();
+        assert_eq!(s.lights[0].power, Vec3::splat(4.0));
+        assert_eq!(s.lights[1].power, Vec3::new(1.0, 2.0, 3.0));
+        assert!((s.lights[0].intensity().x - 1.0 / std::f32::consts::PI).abs() < 1e-7);
+    }
+
+    #[test]
+    fn glass_options_and_their_misuse() {
+        let glass = format!("{MINIMAL}[[material]]\nname = \"g\"\ntype = \"glass\"\nior = 1.33\nfresnel = \"schlick\"\n");
+        let s = parse(&glass, "t").unwrap();
+        assert_eq!(s.materials[0].kind, MaterialKind::Glass { ior: 1.33, fresnel: Fresnel::Schlick });
+        assert_eq!(s.materials[0].albedo, Vec3::ONE);
+        let bad = format!("{MINIMAL}[[material]]\nname = \"d\"\ntype = \"diffuse\"\nior = 1.5\n");
+        let e = parse(&bad, "t").unwrap_err().to_string();
+        assert!(e.contains("t:4: material[0].ior"), "{e}");
+        let dup = format!("{MINIMAL}[[material]]\nname = \"a\"\ntype = \"mirror\"\n[[material]]\nname = \"a\"\ntype = \"mirror\"\n");
+        assert!(parse(&dup, "t").unwrap_err().to_string().contains("duplicate"));
+    }
+
+    #[test]
+    fn gaussian_sigma_only_with_gaussian() {
+        let ok = format!("{MINIMAL}[render]\nfilter = \"gaussian\"\nfilter_sigma = 0.7\n");
+        assert_eq!(parse(&ok, "t").unwrap().render.filter, Filter::Gaussian { sigma: 0.7 });
+        let bad = format!("{MINIMAL}[render]\nfilter_sigma = 0.7\n");
+        assert!(parse(&bad, "t").unwrap_err().to_string().contains("render.filter_sigma"));
+    }
+
+    #[test]
+    fn every_shipped_scene_parses() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
+        let mut n = 0;
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                load(&path).unwrap_or_else(|e| panic!("{e}"));
+                n += 1;
+            }
+        }
+        assert!(n >= 7);
+        parse(DEFAULT_SCENE, "default").unwrap();
+    }
+}

@@ -1,0 +1,123 @@
+"""Build a Mitsuba 3 scene from a caustica TOML scene file (the subset
+caustica renders: spheres, diffuse/mirror/glass, point lights, a uniform
+background, a pinhole camera).
+
+Conventions matched (see README "Comparing with Mitsuba 3"):
+- camera: perspective, fov_axis='y', look_at with the same up vector;
+- film: hdrfilm, box reconstruction filter (Mitsuba's default is gaussian);
+- point light: intensity = P / (4π) (caustica takes power in watts);
+- diffuse: Mitsuba's diffuse is one-sided, caustica's two-sided: identical
+  for surfaces seen from outside, as in every scene compared here;
+- mirror: conductor with material 'none' (reflectance 1) times the albedo;
+- glass: dielectric int_ior = ior, ext_ior = 1; caustica's 'schlick' and
+  'none' Fresnel modes have no Mitsuba counterpart and are rejected;
+- path integrator, max_depth = max_bounces + 1 (-1 when unbounded), rr_depth 5.
+"""
+import math
+import sys
+import tomllib
+
+
+def load(path, width=None, height=None, spp=None):
+    with open(path, "rb") as f:
+        s = tomllib.load(f)
+    cam = s["camera"]
+    film = s.get("film", {})
+    render = s.get("render", {})
+    w = width or film.get("width", 512)
+    h = height or film.get("height", 512)
+    max_bounces = render.get("max_bounces")
+    if not render.get("indirect", True) or not render.get("shadows", True):
+        raise SystemExit(f"{path}: indirect/shadows switches have no Mitsuba equivalent")
+    if render.get("filter", "box") != "box":
+        raise SystemExit(f"{path}: only the box filter is compared")
+
+    import mitsuba as mi
+
+    T = mi.ScalarTransform4f
+    scene = {
+        "type": "scene",
+        "integrator": {
+            "type": "path",
+            "max_depth": -1 if max_bounces is None else max_bounces + 1,
+            "rr_depth": 5,
+        },
+        "sensor": {
+            "type": "perspective",
+            "fov_axis": "y",
+            "fov": float(cam.get("vfov", 60)),
+            "to_world": T().look_at(
+                origin=cam["position"], target=cam["look_at"], up=cam.get("up", [0, 1, 0])
+            ),
+            "film": {
+                "type": "hdrfilm",
+                "width": w,
+                "height": h,
+                "rfilter": {"type": "box"},
+                "pixel_format": "rgb",
+            },
+            "sampler": {"type": "independent", "sample_count": spp or render.get("spp", 64)},
+        },
+    }
+    bg = render.get("background", [0, 0, 0])
+    if any(c > 0 for c in bg):
+        scene["background"] = {"type": "constant", "radiance": {"type": "rgb", "value": bg}}
+
+    bsdfs = {}
+    for m in s.get("material", []):
+        albedo = m.get("albedo", [0.8] * 3 if m["type"] == "diffuse" else [1.0] * 3)
+        if m["type"] == "diffuse":
+            bsdfs[m["name"]] = {"type": "diffuse", "reflectance": {"type": "rgb", "value": albedo}}
+        elif m["type"] == "mirror":
+            bsdfs[m["name"]] = {
+                "type": "conductor",
+                "material": "none",
+                "specular_reflectance": {"type": "rgb", "value": albedo},
+            }
+        elif m["type"] == "glass":
+            if m.get("fresnel", "exact") != "exact":
+                raise SystemExit(f"{path}: Fresnel mode {m['fresnel']} has no Mitsuba equivalent")
+            bsdfs[m["name"]] = {
+                "type": "dielectric",
+                "int_ior": float(m.get("ior", 1.5)),
+                "ext_ior": 1.0,
+                "specular_reflectance": {"type": "rgb", "value": albedo},
+                "specular_transmittance": {"type": "rgb", "value": albedo},
+            }
+    for i, sp in enumerate(s.get("sphere", [])):
+        scene[f"sphere{i}"] = {
+            "type": "sphere",
+            "center": sp["center"],
+            "radius": float(sp["radius"]),
+            "bsdf": bsdfs[sp["material"]],
+        }
+    for i, l in enumerate(s.get("light", [])):
+        p = l["power"]
+        p = [p] * 3 if isinstance(p, (int, float)) else p
+        scene[f"light{i}"] = {
+            "type": "point",
+            "position": l["position"],
+            "intensity": {"type": "rgb", "value": [c / (4 * math.pi) for c in p]},
+        }
+    return scene
+
+
+if __name__ == "__main__":
+    import argparse
+
+    ap = argparse.ArgumentParser(description="render a caustica scene with Mitsuba 3 to EXR")
+    ap.add_argument("scene")
+    ap.add_argument("-o", "--output", required=True)
+    ap.add_argument("--width", type=int)
+    ap.add_argument("--height", type=int)
+    ap.add_argument("--spp", type=int)
+    ap.add_argument("--variant", default="scalar_rgb")
+    ap.add_argument("--seed", type=int, default=0)
+    a = ap.parse_args()
+    import mitsuba as mi
+
+    mi.set_variant(a.variant)
+    scene = mi.load_dict(load(a.scene, a.width, a.height, a.spp))
+    img = mi.render(scene, seed=a.seed)
+    mi.Bitmap(img).write(a.output)
+    print(f"wrote {a.output}", file=sys.stderr)

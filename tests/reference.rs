@@ -1,0 +1,50 @@
+//! Reference image: fig7 (the seed's three spheres, every effect) at 64x64
+//! against Mitsuba 3's render of the same scene (scalar_rgb, path tracer,
+//! 16384 spp, box filter; made by benches/mitsuba/caustica_to_mitsuba.py).
+//! A failing run writes `-actual` and `-diff` EXRs to the target tmp dir.
+
+mod common;
+
+use std::path::Path;
+
+use caustica::film::{rel_mse, Image};
+use common::{gpu, render, scene};
+
+#[test]
+fn fig7_matches_mitsuba_reference() {
+    let Some((device, queue)) = gpu() else { return };
+    let root = env!("CARGO_MANIFEST_DIR");
+    let reference = Image::load_exr(&Path::new(root).join("tests/reference/fig7-64-mitsuba.exr")).unwrap();
+    let mut s = scene(&std::fs::read_to_string(Path::new(root).join("scenes/fig7.toml")).unwrap());
+    s.film.width = 64;
+    s.film.height = 64;
+    s.render.spp = 1024;
+    let image = render(&device, &queue, &s).image();
+    let err = rel_mse(&image, &reference);
+    // At 1024 spp the noise alone gives relMSE 1.15e-3 to 1.20e-3 (seeds
+    // 1-3 measured on lavapipe; the reference's own noise adds ~7e-5). The
+    // bound leaves ~35% for seed-to-seed spread, so a bias worth 4e-4 of
+    // relMSE fails the test.
+    let tolerance = 1.6e-3;
+    if err > tolerance {
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+        image.save(&dir.join("fig7-64-actual.exr"), 1.0, 1.0).unwrap();
+        let diff = Image {
+            pixels: image
+                .pixels
+                .iter()
+                .zip(&reference.pixels)
+                .map(|(a, r)| [0, 1, 2].map(|c| (a[c] - r[c]).abs()))
+                .collect(),
+            ..reference.clone()
+        };
+        diff.save(&dir.join("fig7-64-diff.exr"), 1.0, 1.0).unwrap();
+    }
+    assert!(err <= tolerance, "relMSE {err} > {tolerance} (images in {})", env!("CARGO_TARGET_TMPDIR"));
+    // The mean brightness per channel: noise at 1024 spp moves it by < 0.2%.
+    for c in 0..3 {
+        let mean = |img: &Image| img.pixels.iter().map(|p| f64::from(p[c])).sum::<f64>() / img.pixels.len() as f64;
+        let (a, r) = (mean(&image), mean(&reference));
+        assert!((a / r - 1.0).abs() < 5e-3, "channel {c}: mean {a} vs reference {r}");
+    }
+}
