@@ -45,7 +45,12 @@ impl Renderer {
         let (width, height) = (scene.film.width, scene.film.height);
         let accum_size = u64::from(width) * u64::from(height) * ACCUM_TEXEL;
         let flat = flatten::flatten(scene);
-        check_binding("accumulation buffer", accum_size, &limits, &format!("{width}x{height} pixels"))?;
+        check_binding(
+            "accumulation buffer",
+            accum_size,
+            &limits,
+            &format!("{width}x{height} pixels"),
+        )?;
         check_binding(
             "sphere buffer",
             std::mem::size_of_val(flat.spheres.as_slice()) as u64,
@@ -87,13 +92,17 @@ impl Renderer {
         let accum_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("accumulation"),
             size: accum_size,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_SRC
+                | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         let stats_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("stats"),
             contents: bytemuck::bytes_of(&GpuStats::default()),
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_SRC
+                | wgpu::BufferUsages::COPY_DST,
         });
         let storage = |label: &str, bytes: &[u8]| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -193,10 +202,13 @@ impl Renderer {
             .checked_add(k)
             .ok_or_else(|| Error::Gpu("sample count would overflow u32".into()))?;
         let frame = flatten::frame(&self.scene, &self.basis, self.samples, k);
-        self.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        self.queue
+            .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
         let mut encoder = self
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("accumulate") });
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("accumulate"),
+            });
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("trace"),
@@ -205,7 +217,11 @@ impl Renderer {
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &self.bind_group, &[]);
             let (wx, wy) = specialise::WORKGROUP_SIZE;
-            pass.dispatch_workgroups(self.scene.film.width.div_ceil(wx), self.scene.film.height.div_ceil(wy), 1);
+            pass.dispatch_workgroups(
+                self.scene.film.width.div_ceil(wx),
+                self.scene.film.height.div_ceil(wy),
+                1,
+            );
         }
         self.queue.submit([encoder.finish()]);
         self.device
@@ -238,7 +254,9 @@ impl Renderer {
         });
         let mut encoder = self
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("readback"),
+            });
         encoder.copy_buffer_to_buffer(source, 0, &staging, 0, size);
         self.queue.submit([encoder.finish()]);
         let (tx, rx) = mpsc::channel();
@@ -252,7 +270,9 @@ impl Renderer {
             .map_err(|e| Error::Gpu(e.to_string()))?
             .map_err(|e| Error::Gpu(e.to_string()))?;
         let data = {
-            let view = staging.get_mapped_range(..).map_err(|e| Error::Gpu(e.to_string()))?;
+            let view = staging
+                .get_mapped_range(..)
+                .map_err(|e| Error::Gpu(e.to_string()))?;
             bytemuck::cast_slice::<u8, T>(&view).to_vec()
         };
         staging.unmap();
@@ -262,7 +282,9 @@ impl Renderer {
 
 /// Fails clearly when one storage binding would exceed the device's limit.
 fn check_binding(what: &str, size: u64, limits: &wgpu::Limits, detail: &str) -> Result<()> {
-    let max = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+    let max = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
     if size > max {
         return Err(Error::DeviceLimit(format!(
             "the {what} needs {size} bytes ({detail}), over this device's storage binding limit of {max} bytes ({} MiB)",

@@ -35,7 +35,13 @@ impl Accumulation {
         let pixels = self
             .sums
             .iter()
-            .map(|&[r, g, b, n]| if n > 0.0 { [r / n, g / n, b / n] } else { [0.0; 3] })
+            .map(|&[r, g, b, n]| {
+                if n > 0.0 {
+                    [r / n, g / n, b / n]
+                } else {
+                    [0.0; 3]
+                }
+            })
             .collect();
         Image {
             width: self.width,
@@ -58,7 +64,12 @@ impl Format {
     /// The format for a path's extension (case-insensitive), or an error
     /// naming the path.
     pub fn from_path(path: &Path) -> Result<Self> {
-        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
             Some("png") => Ok(Format::Png),
             Some("exr") => Ok(Format::Exr),
             _ => Err(Error::invalid(
@@ -89,15 +100,23 @@ impl Image {
     pub fn save(&self, path: &Path, exposure: f32, gamma: f32) -> Result<()> {
         match Format::from_path(path)? {
             Format::Png => {
-                let rgb = image::RgbImage::from_raw(self.width, self.height, self.to_display(exposure, gamma))
-                    .expect("display buffer matches image size");
-                write_atomically(path, |tmp| rgb.save_with_format(tmp, image::ImageFormat::Png))
+                let rgb = image::RgbImage::from_raw(
+                    self.width,
+                    self.height,
+                    self.to_display(exposure, gamma),
+                )
+                .expect("display buffer matches image size");
+                write_atomically(path, |tmp| {
+                    rgb.save_with_format(tmp, image::ImageFormat::Png)
+                })
             }
             Format::Exr => {
                 let data: Vec<f32> = self.pixels.iter().flatten().copied().collect();
                 let rgb = image::Rgb32FImage::from_raw(self.width, self.height, data)
                     .expect("radiance buffer matches image size");
-                write_atomically(path, |tmp| rgb.save_with_format(tmp, image::ImageFormat::OpenExr))
+                write_atomically(path, |tmp| {
+                    rgb.save_with_format(tmp, image::ImageFormat::OpenExr)
+                })
             }
         }
     }
@@ -128,7 +147,10 @@ fn display_value(c: f32, exposure: f32, inv_gamma: f32) -> u8 {
 
 /// Writes to `path.<pid>.tmp` and renames over `path`: readers never see a
 /// half-written file and a failure leaves nothing behind.
-fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> image::ImageResult<()>) -> Result<()> {
+fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&Path) -> image::ImageResult<()>,
+) -> Result<()> {
     let file_name = path.file_name().ok_or_else(|| Error::Write {
         path: path.to_owned(),
         message: "not a file path".into(),
@@ -154,9 +176,19 @@ fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> image::ImageResult
 /// pixels and channels of (x − ref)² / (ref² + ε), with ε = 1e-2·mean(ref)²
 /// so black reference pixels don't divide by zero.
 pub fn rel_mse(x: &Image, reference: &Image) -> f64 {
-    assert_eq!((x.width, x.height), (reference.width, reference.height), "image sizes differ");
+    assert_eq!(
+        (x.width, x.height),
+        (reference.width, reference.height),
+        "image sizes differ"
+    );
     let n = (reference.pixels.len() * 3) as f64;
-    let mean: f64 = reference.pixels.iter().flatten().map(|&c| f64::from(c)).sum::<f64>() / n;
+    let mean: f64 = reference
+        .pixels
+        .iter()
+        .flatten()
+        .map(|&c| f64::from(c))
+        .sum::<f64>()
+        / n;
     let eps = 1e-2 * mean * mean;
     x.pixels
         .iter()
@@ -205,7 +237,10 @@ mod tests {
         };
         img.save(&path, 1.0, 2.2).unwrap();
         assert_eq!(Image::load_exr(&path).unwrap(), img);
-        let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        let leftovers: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
         assert_eq!(leftovers.len(), 1, "temporary file left: {leftovers:?}");
         std::fs::remove_dir_all(&dir).unwrap();
     }

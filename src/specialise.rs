@@ -97,7 +97,12 @@ pub fn compose(features: &Features) -> Result<String, String> {
     Ok(out)
 }
 
-fn expand(name: &str, features: &Features, imported: &mut Vec<&'static str>, out: &mut String) -> Result<(), String> {
+fn expand(
+    name: &str,
+    features: &Features,
+    imported: &mut Vec<&'static str>,
+    out: &mut String,
+) -> Result<(), String> {
     let source = MODULES
         .iter()
         .find(|(n, _)| *n == name)
@@ -122,11 +127,15 @@ fn expand(name: &str, features: &Features, imported: &mut Vec<&'static str>, out
                     stack.push((set == (directive == "ifdef"), outer));
                 }
                 ("else", None) => {
-                    let top = stack.last_mut().ok_or_else(|| format!("{}: #else without #ifdef", at()))?;
+                    let top = stack
+                        .last_mut()
+                        .ok_or_else(|| format!("{}: #else without #ifdef", at()))?;
                     top.0 = !top.0;
                 }
                 ("endif", None) => {
-                    stack.pop().ok_or_else(|| format!("{}: #endif without #ifdef", at()))?;
+                    stack
+                        .pop()
+                        .ok_or_else(|| format!("{}: #endif without #ifdef", at()))?;
                 }
                 ("import", Some(module)) => {
                     if active(&stack) {
@@ -134,7 +143,9 @@ fn expand(name: &str, features: &Features, imported: &mut Vec<&'static str>, out
                             .iter()
                             .map(|(n, _)| *n)
                             .find(|n| *n == module)
-                            .ok_or_else(|| format!("{}: no module shaders/lib/{module}.wgsl", at()))?;
+                            .ok_or_else(|| {
+                                format!("{}: no module shaders/lib/{module}.wgsl", at())
+                            })?;
                         if !imported.contains(&module) {
                             imported.push(module);
                             out.push_str(&format!("// ---- {module}.wgsl ----\n"));
@@ -163,9 +174,12 @@ fn expand(name: &str, features: &Features, imported: &mut Vec<&'static str>, out
 /// naga's, with the offending source line.
 pub fn validate(source: &str) -> Result<naga::Module, String> {
     let module = naga::front::wgsl::parse_str(source).map_err(|e| e.emit_to_string(source))?;
-    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
-        .validate(&module)
-        .map_err(|e| e.emit_to_string(source))?;
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .map_err(|e| e.emit_to_string(source))?;
     Ok(module)
 }
 

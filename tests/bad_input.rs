@@ -30,7 +30,8 @@ struct Case {
 
 impl Case {
     fn new(name: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("caustica-bad-input-{}-{name}", std::process::id()));
+        let dir =
+            std::env::temp_dir().join(format!("caustica-bad-input-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         Case { dir }
@@ -78,44 +79,88 @@ fn expect_error(name: &str, scene: Option<&str>, extra: &[&str], needles: &[&str
     for n in needles {
         assert!(stderr.contains(n), "{name}: stderr lacks {n:?}: {stderr}");
     }
-    assert!(case.outputs_left().is_empty(), "{name}: left {:?}", case.outputs_left());
+    assert!(
+        case.outputs_left().is_empty(),
+        "{name}: left {:?}",
+        case.outputs_left()
+    );
 }
 
 #[test]
 fn malformed_toml() {
-    expect_error("malformed", Some("[camera\nposition = [0, 0, 5]"), &[], &["scene.toml", "line 1"]);
+    expect_error(
+        "malformed",
+        Some("[camera\nposition = [0, 0, 5]"),
+        &[],
+        &["scene.toml", "line 1"],
+    );
 }
 
 #[test]
 fn unknown_key() {
     let text = GOOD.replace("radius = 1", "radius = 1\nradios = 2");
-    expect_error("unknown-key", Some(&text), &[], &["scene.toml", "radios", "line 17"]);
+    expect_error(
+        "unknown-key",
+        Some(&text),
+        &[],
+        &["scene.toml", "radios", "line 17"],
+    );
 }
 
 #[test]
 fn wrong_type() {
     let text = GOOD.replace("width = 8", "width = \"eight\"");
-    expect_error("wrong-type", Some(&text), &[], &["scene.toml", "width", "line 7"]);
+    expect_error(
+        "wrong-type",
+        Some(&text),
+        &[],
+        &["scene.toml", "width", "line 7"],
+    );
 }
 
 #[test]
 fn nan_radius() {
     let text = GOOD.replace("radius = 1", "radius = nan");
-    expect_error("nan-radius", Some(&text), &[], &["scene.toml:14", "sphere[0].radius", "NaN"]);
+    expect_error(
+        "nan-radius",
+        Some(&text),
+        &[],
+        &["scene.toml:14", "sphere[0].radius", "NaN"],
+    );
 }
 
 #[test]
 fn negative_radius() {
     let text = GOOD.replace("radius = 1", "radius = -2");
-    expect_error("negative-radius", Some(&text), &[], &["scene.toml:14", "sphere[0].radius", "-2"]);
+    expect_error(
+        "negative-radius",
+        Some(&text),
+        &[],
+        &["scene.toml:14", "sphere[0].radius", "-2"],
+    );
 }
 
 #[test]
 fn zero_size_in_file_and_on_command_line() {
     let text = GOOD.replace("width = 8", "width = 0");
-    expect_error("zero-width", Some(&text), &[], &["scene.toml", "film.width"]);
-    expect_error("zero-height-flag", Some(GOOD), &["--height", "0"], &["command line", "--height"]);
-    expect_error("huge-width-flag", Some(GOOD), &["--width", "1000000"], &["--width", "16384"]);
+    expect_error(
+        "zero-width",
+        Some(&text),
+        &[],
+        &["scene.toml", "film.width"],
+    );
+    expect_error(
+        "zero-height-flag",
+        Some(GOOD),
+        &["--height", "0"],
+        &["command line", "--height"],
+    );
+    expect_error(
+        "huge-width-flag",
+        Some(GOOD),
+        &["--width", "1000000"],
+        &["--width", "16384"],
+    );
 }
 
 #[test]
@@ -126,18 +171,31 @@ fn missing_file() {
 #[test]
 fn unknown_material_and_degenerate_camera() {
     let text = GOOD.replace("material = \"m\"", "material = \"steel\"");
-    expect_error("unknown-material", Some(&text), &[], &["sphere[0].material", "steel"]);
+    expect_error(
+        "unknown-material",
+        Some(&text),
+        &[],
+        &["sphere[0].material", "steel"],
+    );
     let text = GOOD.replace("[camera]", "[camera]\nup = [0, 0, 1]");
     expect_error("up-parallel", Some(&text), &[], &["camera.up", "parallel"]);
     let text = GOOD.replace("[camera]", "[camera]\nvfov = 180");
     expect_error("fov-180", Some(&text), &[], &["camera.vfov"]);
-    let text = GOOD.replace("type = \"diffuse\"", "type = \"diffuse\"\nalbedo = [0.5, 1.5, 0.5]");
+    let text = GOOD.replace(
+        "type = \"diffuse\"",
+        "type = \"diffuse\"\nalbedo = [0.5, 1.5, 0.5]",
+    );
     expect_error("albedo-over-one", Some(&text), &[], &["material[0].albedo"]);
 }
 
 #[test]
 fn bad_output_extension_and_directory() {
-    expect_error("bad-extension", Some(GOOD), &["-o", "image.jpg"], &["image.jpg", ".png", ".exr"]);
+    expect_error(
+        "bad-extension",
+        Some(GOOD),
+        &["-o", "image.jpg"],
+        &["image.jpg", ".png", ".exr"],
+    );
     // An output in a missing directory fails only after rendering, so this
     // case needs a device; the scene and the write error are what is checked.
     if std::env::var("CAUSTICA_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") {
@@ -147,6 +205,9 @@ fn bad_output_extension_and_directory() {
     let target = case.dir.join("no/such/dir/out.exr");
     let (code, stderr) = case.run(Some(GOOD), &["-o", target.to_str().unwrap()]);
     assert_eq!(code, 2, "{stderr}");
-    assert!(stderr.contains("out.exr") && stderr.contains("cannot write"), "{stderr}");
+    assert!(
+        stderr.contains("out.exr") && stderr.contains("cannot write"),
+        "{stderr}"
+    );
     assert!(!Path::new(&target).exists());
 }

@@ -50,7 +50,13 @@ fn direct_light_matches_closed_form() {
     // Camera basis (forward, right = forward × up, true up), as documented.
     let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
     let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let cross = |a: [f64; 3], b: [f64; 3]| [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
     let norm = |a: [f64; 3]| {
         let l = dot(a, a).sqrt();
         [a[0] / l, a[1] / l, a[2] / l]
@@ -111,11 +117,18 @@ fn direct_light_matches_closed_form() {
             // 1e-5 of the image maximum bounds it with margin; 1e-5 relative
             // covers the f32 evaluation of the formula itself.
             let tol = 1e-5 * max_value + 1e-5 * e;
-            assert!((g - e).abs() <= tol, "pixel {} channel {c}: got {g}, expected {e} (tol {tol})", i);
+            assert!(
+                (g - e).abs() <= tol,
+                "pixel {} channel {c}: got {g}, expected {e} (tol {tol})",
+                i
+            );
             compared += 1;
         }
     }
-    assert!(compared > (w * h * 3 * 9 / 10) as usize, "too many borderline pixels skipped");
+    assert!(
+        compared > (w * h * 3 * 9 / 10) as usize,
+        "too many borderline pixels skipped"
+    );
 }
 
 /// A furnace scene: one sphere of `material` (TOML) in a uniform background
@@ -169,9 +182,15 @@ fn furnace_diffuse_reads_albedo() {
                 // Convex sphere: every bounce escapes to the background, so
                 // each sample is exactly ρ (or 1 for background); 1e-6 is
                 // f32 rounding of 16 equal summands.
-                assert!(p[c] >= rho[c] - 1e-6 && p[c] <= 1.0 + 1e-6, "pixel ({x},{y}) = {p:?}");
+                assert!(
+                    p[c] >= rho[c] - 1e-6 && p[c] <= 1.0 + 1e-6,
+                    "pixel ({x},{y}) = {p:?}"
+                );
                 if inside_disk(x, y) {
-                    assert!((p[c] - rho[c]).abs() <= 1e-6, "pixel ({x},{y}) = {p:?}, expected {rho:?}");
+                    assert!(
+                        (p[c] - rho[c]).abs() <= 1e-6,
+                        "pixel ({x},{y}) = {p:?}, expected {rho:?}"
+                    );
                 }
             }
             inside += usize::from(inside_disk(x, y));
@@ -183,7 +202,12 @@ fn furnace_diffuse_reads_albedo() {
 #[test]
 fn furnace_mirror_reads_one() {
     let Some((device, queue)) = gpu() else { return };
-    let image = render(&device, &queue, &scene(&furnace("type = \"mirror\"", 4, ""))).image();
+    let image = render(
+        &device,
+        &queue,
+        &scene(&furnace("type = \"mirror\"", 4, "")),
+    )
+    .image();
     for p in &image.pixels {
         for c in p {
             // A lossless mirror returns the background exactly.
@@ -193,7 +217,9 @@ fn furnace_mirror_reads_one() {
 }
 
 fn glass_furnace_mean(material: &str, extra_render: &str) -> (f64, f64) {
-    let Some((device, queue)) = gpu() else { return (1.0, 0.0) };
+    let Some((device, queue)) = gpu() else {
+        return (1.0, 0.0);
+    };
     let text = furnace(&format!("type = \"glass\"\n{material}"), 64, extra_render);
     let image = render(&device, &queue, &scene(&text)).image();
     let mut sum = 0.0;
@@ -238,7 +264,8 @@ fn furnace_glass_with_schlick_and_bounce_limit() {
 #[test]
 fn same_seed_same_image_regardless_of_dispatch_split() {
     let Some((device, queue)) = gpu() else { return };
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig7.toml")).unwrap();
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig7.toml")).unwrap();
     let mut s = scene(&text);
     s.film.width = 32;
     s.film.height = 32;
@@ -263,5 +290,8 @@ fn same_seed_same_image_regardless_of_dispatch_split() {
         r.accumulate(8).unwrap();
         r.read_back().unwrap()
     };
-    assert_ne!(once.sums, other.sums, "a different seed must give a different image");
+    assert_ne!(
+        once.sums, other.sums,
+        "a different seed must give a different image"
+    );
 }

@@ -16,12 +16,30 @@ fn every_feature_combination_validates() {
 #[test]
 fn unused_features_leave_no_code_or_binding() {
     let none = compose(&Features::default()).unwrap();
-    for absent in ["var<storage, read> spheres", "var<storage, read> lights", "fn scatter_glass", "fn scatter_mirror", "fn scatter_diffuse"] {
-        assert!(!none.contains(absent), "`{absent}` left in a shader for an empty scene");
+    for absent in [
+        "var<storage, read> spheres",
+        "var<storage, read> lights",
+        "fn scatter_glass",
+        "fn scatter_mirror",
+        "fn scatter_diffuse",
+    ] {
+        assert!(
+            !none.contains(absent),
+            "`{absent}` left in a shader for an empty scene"
+        );
     }
     let all = compose(&Features::all()).unwrap();
-    for present in ["var<storage, read> spheres", "var<storage, read> lights", "fn scatter_glass", "fn scatter_mirror", "fn scatter_diffuse"] {
-        assert!(all.contains(present), "`{present}` missing with every feature on");
+    for present in [
+        "var<storage, read> spheres",
+        "var<storage, read> lights",
+        "fn scatter_glass",
+        "fn scatter_mirror",
+        "fn scatter_diffuse",
+    ] {
+        assert!(
+            all.contains(present),
+            "`{present}` missing with every feature on"
+        );
     }
 }
 
@@ -40,12 +58,24 @@ fn gpu_mirrors_match_naga_layouts() {
             panic!("{} is not a struct", host.wgsl_name)
         };
         assert_eq!(*span as usize, host.size, "size of {}", host.wgsl_name);
-        assert_eq!(layouter[handle].size as usize, host.size, "layouter size of {}", host.wgsl_name);
+        assert_eq!(
+            layouter[handle].size as usize, host.size,
+            "layouter size of {}",
+            host.wgsl_name
+        );
         let wgsl: Vec<(String, usize)> = members
             .iter()
             .map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize))
             .collect();
-        let rust: Vec<(String, usize)> = host.members.iter().map(|(n, o)| (n.to_string(), *o)).collect();
-        assert_eq!(wgsl, rust, "members (name, offset) of {} vs Gpu{}", host.wgsl_name, host.wgsl_name);
+        let rust: Vec<(String, usize)> = host
+            .members
+            .iter()
+            .map(|(n, o)| (n.to_string(), *o))
+            .collect();
+        assert_eq!(
+            wgsl, rust,
+            "members (name, offset) of {} vs Gpu{}",
+            host.wgsl_name, host.wgsl_name
+        );
     }
 }

@@ -12,7 +12,10 @@ use glam::Vec3;
 use serde::Deserialize;
 use toml::Spanned;
 
-use super::{Camera, Film, Filter, Fresnel, Material, MaterialKind, PointLight, RenderSettings, Scene, Sphere};
+use super::{
+    Camera, Film, Filter, Fresnel, Material, MaterialKind, PointLight, RenderSettings, Scene,
+    Sphere,
+};
 use crate::error::{Error, Result};
 
 /// The embedded default scene: the seed's three spheres (figure 7).
@@ -193,8 +196,15 @@ impl Validator<'_> {
         let mut materials = Vec::with_capacity(def.material.len());
         for (i, m) in def.material.iter().enumerate() {
             let material = self.material(i, m)?;
-            if materials.iter().any(|other: &Material| other.name == material.name) {
-                return Err(self.err(m, format!("material[{i}].name"), format!("duplicate material name {:?}", material.name)));
+            if materials
+                .iter()
+                .any(|other: &Material| other.name == material.name)
+            {
+                return Err(self.err(
+                    m,
+                    format!("material[{i}].name"),
+                    format!("duplicate material name {:?}", material.name),
+                ));
             }
             materials.push(material);
         }
@@ -226,14 +236,22 @@ impl Validator<'_> {
         if v.iter().all(|c| c.is_finite()) {
             Ok(Vec3::from(v))
         } else {
-            Err(self.err(at, key.into(), format!("components must be finite numbers, got {v:?}")))
+            Err(self.err(
+                at,
+                key.into(),
+                format!("components must be finite numbers, got {v:?}"),
+            ))
         }
     }
 
     fn non_negative3<T>(&self, at: &Spanned<T>, key: &str, v: [f32; 3]) -> Result<Vec3> {
         let v3 = self.finite3(at, key, v)?;
         if v3.min_element() < 0.0 {
-            return Err(self.err(at, key.into(), format!("components must be >= 0, got {v:?}")));
+            return Err(self.err(
+                at,
+                key.into(),
+                format!("components must be >= 0, got {v:?}"),
+            ));
         }
         Ok(v3)
     }
@@ -245,15 +263,27 @@ impl Validator<'_> {
         let up = self.finite3(c, "camera.up", d.up)?;
         let view = look_at - position;
         if view.length() <= f32::MIN_POSITIVE || !view.length().is_finite() {
-            return Err(self.err(c, "camera.look_at".into(), "must differ from camera.position".into()));
+            return Err(self.err(
+                c,
+                "camera.look_at".into(),
+                "must differ from camera.position".into(),
+            ));
         }
         // Cross product of unit vectors below ~1e-6 means up is (numerically)
         // parallel to the view direction: the image would have no "up".
         if up.length() == 0.0 || view.normalize().cross(up.normalize()).length() < 1e-6 {
-            return Err(self.err(c, "camera.up".into(), format!("{:?} is parallel to the view direction (or zero)", d.up)));
+            return Err(self.err(
+                c,
+                "camera.up".into(),
+                format!("{:?} is parallel to the view direction (or zero)", d.up),
+            ));
         }
         if !(d.vfov > 0.0 && d.vfov < 180.0) {
-            return Err(self.err(c, "camera.vfov".into(), format!("must be strictly between 0 and 180 degrees, got {}", d.vfov)));
+            return Err(self.err(
+                c,
+                "camera.vfov".into(),
+                format!("must be strictly between 0 and 180 degrees, got {}", d.vfov),
+            ));
         }
         Ok(Camera {
             position,
@@ -272,10 +302,18 @@ impl Validator<'_> {
         check_dimension(width).map_err(|m| self.err(f, "film.width".into(), m))?;
         check_dimension(height).map_err(|m| self.err(f, "film.height".into(), m))?;
         if !(exposure.is_finite() && exposure > 0.0) {
-            return Err(self.err(f, "film.exposure".into(), format!("must be a finite number > 0, got {exposure}")));
+            return Err(self.err(
+                f,
+                "film.exposure".into(),
+                format!("must be a finite number > 0, got {exposure}"),
+            ));
         }
         if !(gamma.is_finite() && gamma > 0.0) {
-            return Err(self.err(f, "film.gamma".into(), format!("must be a finite number > 0, got {gamma}")));
+            return Err(self.err(
+                f,
+                "film.gamma".into(),
+                format!("must be a finite number > 0, got {gamma}"),
+            ));
         }
         Ok(Film {
             width,
@@ -289,20 +327,29 @@ impl Validator<'_> {
         let d = r.get_ref();
         let spp = d.spp.unwrap_or(64);
         check_spp(spp).map_err(|m| self.err(r, "render.spp".into(), m))?;
-        let background = self.non_negative3(r, "render.background", d.background.unwrap_or([0.0; 3]))?;
+        let background =
+            self.non_negative3(r, "render.background", d.background.unwrap_or([0.0; 3]))?;
         let filter = match d.filter.unwrap_or(FilterName::Box) {
             FilterName::Point => Filter::Point,
             FilterName::Box => Filter::Box,
             FilterName::Gaussian => {
                 let sigma = d.filter_sigma.unwrap_or(0.5);
                 if !(sigma.is_finite() && sigma > 0.0) {
-                    return Err(self.err(r, "render.filter_sigma".into(), format!("must be a finite number > 0, got {sigma}")));
+                    return Err(self.err(
+                        r,
+                        "render.filter_sigma".into(),
+                        format!("must be a finite number > 0, got {sigma}"),
+                    ));
                 }
                 Filter::Gaussian { sigma }
             }
         };
         if d.filter_sigma.is_some() && !matches!(filter, Filter::Gaussian { .. }) {
-            return Err(self.err(r, "render.filter_sigma".into(), "only applies to filter = \"gaussian\"".into()));
+            return Err(self.err(
+                r,
+                "render.filter_sigma".into(),
+                "only applies to filter = \"gaussian\"".into(),
+            ));
         }
         Ok(RenderSettings {
             spp,
@@ -321,10 +368,21 @@ impl Validator<'_> {
         if d.name.is_empty() {
             return Err(self.err(m, key("name"), "must not be empty".into()));
         }
-        let default_albedo = if d.kind == MaterialName::Diffuse { [0.8; 3] } else { [1.0; 3] };
+        let default_albedo = if d.kind == MaterialName::Diffuse {
+            [0.8; 3]
+        } else {
+            [1.0; 3]
+        };
         let albedo = self.non_negative3(m, &key("albedo"), d.albedo.unwrap_or(default_albedo))?;
         if albedo.max_element() > 1.0 {
-            return Err(self.err(m, key("albedo"), format!("components must be in [0, 1] (energy conservation), got {:?}", albedo.to_array())));
+            return Err(self.err(
+                m,
+                key("albedo"),
+                format!(
+                    "components must be in [0, 1] (energy conservation), got {:?}",
+                    albedo.to_array()
+                ),
+            ));
         }
         if d.kind != MaterialName::Glass {
             if d.ior.is_some() {
@@ -340,7 +398,11 @@ impl Validator<'_> {
             MaterialName::Glass => {
                 let ior = d.ior.unwrap_or(1.5);
                 if !(ior.is_finite() && ior > 0.0) {
-                    return Err(self.err(m, key("ior"), format!("must be a finite number > 0, got {ior}")));
+                    return Err(self.err(
+                        m,
+                        key("ior"),
+                        format!("must be a finite number > 0, got {ior}"),
+                    ));
                 }
                 let fresnel = match d.fresnel.unwrap_or(FresnelName::Exact) {
                     FresnelName::Exact => Fresnel::Exact,
@@ -361,12 +423,22 @@ impl Validator<'_> {
         let d = s.get_ref();
         let center = self.finite3(s, &format!("sphere[{i}].center"), d.center)?;
         if !(d.radius.is_finite() && d.radius > 0.0) {
-            return Err(self.err(s, format!("sphere[{i}].radius"), format!("must be a finite number > 0, got {}", d.radius)));
+            return Err(self.err(
+                s,
+                format!("sphere[{i}].radius"),
+                format!("must be a finite number > 0, got {}", d.radius),
+            ));
         }
         let material = materials
             .iter()
             .position(|m| m.name == d.material)
-            .ok_or_else(|| self.err(s, format!("sphere[{i}].material"), format!("no [[material]] named {:?}", d.material)))?;
+            .ok_or_else(|| {
+                self.err(
+                    s,
+                    format!("sphere[{i}].material"),
+                    format!("no [[material]] named {:?}", d.material),
+                )
+            })?;
         Ok(Sphere {
             center,
             radius: d.radius,
@@ -392,7 +464,10 @@ pub fn check_dimension(n: u32) -> std::result::Result<(), String> {
     if (1..=Scene::MAX_DIMENSION).contains(&n) {
         Ok(())
     } else {
-        Err(format!("must be between 1 and {}, got {n}", Scene::MAX_DIMENSION))
+        Err(format!(
+            "must be between 1 and {}, got {n}",
+            Scene::MAX_DIMENSION
+        ))
     }
 }
 
@@ -414,7 +489,10 @@ mod tests {
     #[test]
     fn defaults_are_documented_values() {
         let s = parse(MINIMAL, "t").unwrap();
-        assert_eq!((s.film.width, s.film.height, s.film.exposure, s.film.gamma), (512, 512, 1.0, 2.2));
+        assert_eq!(
+            (s.film.width, s.film.height, s.film.exposure, s.film.gamma),
+            (512, 512, 1.0, 2.2)
+        );
         assert_eq!(s.render.spp, 64);
         assert_eq!(s.render.max_bounces, None);
         assert_eq!(s.render.filter, Filter::Box);
@@ -436,21 +514,36 @@ mod tests {
     fn glass_options_and_their_misuse() {
         let glass = format!("{MINIMAL}[[material]]\nname = \"g\"\ntype = \"glass\"\nior = 1.33\nfresnel = \"schlick\"\n");
         let s = parse(&glass, "t").unwrap();
-        assert_eq!(s.materials[0].kind, MaterialKind::Glass { ior: 1.33, fresnel: Fresnel::Schlick });
+        assert_eq!(
+            s.materials[0].kind,
+            MaterialKind::Glass {
+                ior: 1.33,
+                fresnel: Fresnel::Schlick
+            }
+        );
         assert_eq!(s.materials[0].albedo, Vec3::ONE);
         let bad = format!("{MINIMAL}[[material]]\nname = \"d\"\ntype = \"diffuse\"\nior = 1.5\n");
         let e = parse(&bad, "t").unwrap_err().to_string();
         assert!(e.contains("t:4: material[0].ior"), "{e}");
         let dup = format!("{MINIMAL}[[material]]\nname = \"a\"\ntype = \"mirror\"\n[[material]]\nname = \"a\"\ntype = \"mirror\"\n");
-        assert!(parse(&dup, "t").unwrap_err().to_string().contains("duplicate"));
+        assert!(parse(&dup, "t")
+            .unwrap_err()
+            .to_string()
+            .contains("duplicate"));
     }
 
     #[test]
     fn gaussian_sigma_only_with_gaussian() {
         let ok = format!("{MINIMAL}[render]\nfilter = \"gaussian\"\nfilter_sigma = 0.7\n");
-        assert_eq!(parse(&ok, "t").unwrap().render.filter, Filter::Gaussian { sigma: 0.7 });
+        assert_eq!(
+            parse(&ok, "t").unwrap().render.filter,
+            Filter::Gaussian { sigma: 0.7 }
+        );
         let bad = format!("{MINIMAL}[render]\nfilter_sigma = 0.7\n");
-        assert!(parse(&bad, "t").unwrap_err().to_string().contains("render.filter_sigma"));
+        assert!(parse(&bad, "t")
+            .unwrap_err()
+            .to_string()
+            .contains("render.filter_sigma"));
     }
 
     #[test]
