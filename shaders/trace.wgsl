@@ -53,88 +53,115 @@ fn is_finite3(v: vec3<f32>) -> bool {
     return all(exponent != vec3<u32>(0xffu));
 }
 
-// One path sample of the radiance arriving along `primary`.
-fn radiance(primary: Ray, rng: ptr<function, Rng>) -> vec3<f32> {
-    var ray = primary;
-    var throughput = vec3<f32>(1.0);
-    var result = vec3<f32>(0.0);
+// The state of one path in flight.
+struct Path {
+    ray: Ray,
+    throughput: vec3<f32>,
+    // Radiance gathered so far.
+    radiance: vec3<f32>,
     // Product of η² over refractions so far (see Scatter.eta2).
-    var eta2 = 1.0;
-    let background_black = all(frame.background == vec3<f32>(0.0));
-    var bounces = 0u;
-    loop {
-        let hit = closest_hit(ray);
-        if hit.t == T_INFINITY {
-            result += throughput * frame.background;
-            break;
-        }
-        bounces += 1u;
-        if bounces > MAX_BOUNCES || bounces > PATH_BOUNCE_CAP {
-            break;
-        }
-        let p = ray.origin + hit.t * ray.dir;
-        let m = materials[hit.material];
-        // The normal on the side the ray came from: diffuse and mirror
-        // surfaces act alike on both sides.
-        let n = select(-hit.normal, hit.normal, dot(ray.dir, hit.normal) < 0.0);
-        var s = Scatter(ray.dir, vec3<f32>(0.0), n, 1.0);
-#ifdef DIFFUSE
-        if m.kind == MATERIAL_DIFFUSE {
-            result += throughput * m.albedo * INV_PI * direct_irradiance(p, n);
-            if !INDIRECT {
-                break;
-            }
-            s = scatter_diffuse(n, m, rand(rng), rand(rng));
-        }
-#endif
-#ifdef MIRROR
-        if m.kind == MATERIAL_MIRROR {
-            s = scatter_mirror(ray.dir, n, m);
-        }
-#endif
-#ifdef GLASS
-        if m.kind == MATERIAL_GLASS {
-            s = scatter_glass(ray.dir, hit.normal, m, rand(rng));
-        }
-#endif
-        throughput *= s.weight;
-        eta2 *= s.eta2;
-        // Past the last bounce only the background could still arrive.
-        if max3(throughput) <= 0.0 || (bounces == MAX_BOUNCES && background_black) {
-            break;
-        }
-        ray = Ray(offset_ray_origin(p, s.side), s.dir);
-        if bounces >= RR_DEPTH {
-            let q = min(max3(throughput * eta2), RR_MAX_SURVIVAL);
-            if rand(rng) >= q {
-                break;
-            }
-            throughput /= q;
-        }
-    }
-    return result;
+    eta2: f32,
+    // Surface interactions so far.
+    bounces: u32,
 }
 
+// A new camera path for sample `sample` of `pixel`, and its random stream.
+fn path_start(pixel: vec2<u32>, sample: u32, rng: ptr<function, Rng>) -> Path {
+    *rng = rng_new(pixel.y * frame.width + pixel.x, sample, frame.seed);
+    return Path(camera_ray(pixel, rng), vec3<f32>(1.0), vec3<f32>(0.0), 1.0, 0u);
+}
+
+// Extends the path by one segment; false once it has ended.
+fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
+    let ray = (*path).ray;
+    let hit = closest_hit(ray);
+    if hit.t == T_INFINITY {
+        (*path).radiance += (*path).throughput * frame.background;
+        return false;
+    }
+    let bounces = (*path).bounces + 1u;
+    (*path).bounces = bounces;
+    if bounces > MAX_BOUNCES || bounces > PATH_BOUNCE_CAP {
+        return false;
+    }
+    let p = ray.origin + hit.t * ray.dir;
+    let m = materials[hit.material];
+    // The normal on the side the ray came from: diffuse and mirror
+    // surfaces act alike on both sides.
+    let n = select(-hit.normal, hit.normal, dot(ray.dir, hit.normal) < 0.0);
+    var s = Scatter(ray.dir, vec3<f32>(0.0), n, 1.0);
+#ifdef DIFFUSE
+    if m.kind == MATERIAL_DIFFUSE {
+        (*path).radiance += (*path).throughput * m.albedo * INV_PI * direct_irradiance(p, n);
+        if !INDIRECT {
+            return false;
+        }
+        s = scatter_diffuse(n, m, rand(rng), rand(rng));
+    }
+#endif
+#ifdef MIRROR
+    if m.kind == MATERIAL_MIRROR {
+        s = scatter_mirror(ray.dir, n, m);
+    }
+#endif
+#ifdef GLASS
+    if m.kind == MATERIAL_GLASS {
+        s = scatter_glass(ray.dir, hit.normal, m, rand(rng));
+    }
+#endif
+    var throughput = (*path).throughput * s.weight;
+    (*path).eta2 *= s.eta2;
+    // Past the last bounce only the background could still arrive.
+    let background_black = all(frame.background == vec3<f32>(0.0));
+    if max3(throughput) <= 0.0 || (bounces == MAX_BOUNCES && background_black) {
+        return false;
+    }
+    if bounces >= RR_DEPTH {
+        let q = min(max3(throughput * (*path).eta2), RR_MAX_SURVIVAL);
+        if rand(rng) >= q {
+            return false;
+        }
+        throughput /= q;
+    }
+    (*path).throughput = throughput;
+    (*path).ray = Ray(offset_ray_origin(p, s.side), s.dir);
+    return true;
+}
+
+// Path regeneration (Novák, Havran & Dachsbacher, "Path Regeneration for
+// Interactive Path Tracing", Eurographics 2010 short papers): a lane whose
+// path ends starts its next sample at once instead of idling until the
+// longest path of its SIMD group ends, so lanes stay busy. Each sample keeps
+// its own random stream, so the image is the same as one loop per sample.
 @compute @workgroup_size(8, 8, 1)
 fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
     if gid.x >= frame.width || gid.y >= frame.height {
         return;
     }
-    let pixel_index = gid.y * frame.width + gid.x;
+    let n = frame.samples_per_dispatch;
     var sum = vec3<f32>(0.0);
     var accepted = 0u;
-    for (var k = 0u; k < frame.samples_per_dispatch; k++) {
-        var rng = rng_new(pixel_index, frame.sample_offset + k, frame.seed);
-        let l = radiance(camera_ray(gid.xy, &rng), &rng);
+    var done = 0u;
+    var rng: Rng;
+    var path = path_start(gid.xy, frame.sample_offset, &rng);
+    loop {
+        if path_step(&path, &rng) {
+            continue;
+        }
         // A non-finite sample would poison the pixel for good: drop it and
         // count it (reported at the end of the render).
-        if is_finite3(l) {
-            sum += l;
+        if is_finite3(path.radiance) {
+            sum += path.radiance;
             accepted += 1u;
         }
+        done += 1u;
+        if done == n {
+            break;
+        }
+        path = path_start(gid.xy, frame.sample_offset + done, &rng);
     }
-    accum[pixel_index] += vec4<f32>(sum, f32(accepted));
-    let dropped = frame.samples_per_dispatch - accepted;
+    accum[gid.y * frame.width + gid.x] += vec4<f32>(sum, f32(accepted));
+    let dropped = n - accepted;
     if dropped > 0u {
         atomicAdd(&stats.nonfinite, dropped);
     }

@@ -53,11 +53,7 @@ impl Error {
     }
 
     /// Shorthand for an [`Error::Invalid`] without a line number.
-    pub fn invalid(
-        origin: impl Into<String>,
-        key: impl Into<String>,
-        message: impl Into<String>,
-    ) -> Self {
+    pub fn invalid(origin: impl Into<String>, key: impl Into<String>, message: impl Into<String>) -> Self {
         Error::Invalid {
             origin: origin.into(),
             line: None,

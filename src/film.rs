@@ -35,13 +35,7 @@ impl Accumulation {
         let pixels = self
             .sums
             .iter()
-            .map(|&[r, g, b, n]| {
-                if n > 0.0 {
-                    [r / n, g / n, b / n]
-                } else {
-                    [0.0; 3]
-                }
-            })
+            .map(|&[r, g, b, n]| if n > 0.0 { [r / n, g / n, b / n] } else { [0.0; 3] })
             .collect();
         Image {
             width: self.width,
@@ -100,23 +94,15 @@ impl Image {
     pub fn save(&self, path: &Path, exposure: f32, gamma: f32) -> Result<()> {
         match Format::from_path(path)? {
             Format::Png => {
-                let rgb = image::RgbImage::from_raw(
-                    self.width,
-                    self.height,
-                    self.to_display(exposure, gamma),
-                )
-                .expect("display buffer matches image size");
-                write_atomically(path, |tmp| {
-                    rgb.save_with_format(tmp, image::ImageFormat::Png)
-                })
+                let rgb = image::RgbImage::from_raw(self.width, self.height, self.to_display(exposure, gamma))
+                    .expect("display buffer matches image size");
+                write_atomically(path, |tmp| rgb.save_with_format(tmp, image::ImageFormat::Png))
             }
             Format::Exr => {
                 let data: Vec<f32> = self.pixels.iter().flatten().copied().collect();
                 let rgb = image::Rgb32FImage::from_raw(self.width, self.height, data)
                     .expect("radiance buffer matches image size");
-                write_atomically(path, |tmp| {
-                    rgb.save_with_format(tmp, image::ImageFormat::OpenExr)
-                })
+                write_atomically(path, |tmp| rgb.save_with_format(tmp, image::ImageFormat::OpenExr))
             }
         }
     }
@@ -147,10 +133,7 @@ fn display_value(c: f32, exposure: f32, inv_gamma: f32) -> u8 {
 
 /// Writes to `path.<pid>.tmp` and renames over `path`: readers never see a
 /// half-written file and a failure leaves nothing behind.
-fn write_atomically(
-    path: &Path,
-    write: impl FnOnce(&Path) -> image::ImageResult<()>,
-) -> Result<()> {
+fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> image::ImageResult<()>) -> Result<()> {
     let file_name = path.file_name().ok_or_else(|| Error::Write {
         path: path.to_owned(),
         message: "not a file path".into(),
@@ -182,13 +165,7 @@ pub fn rel_mse(x: &Image, reference: &Image) -> f64 {
         "image sizes differ"
     );
     let n = (reference.pixels.len() * 3) as f64;
-    let mean: f64 = reference
-        .pixels
-        .iter()
-        .flatten()
-        .map(|&c| f64::from(c))
-        .sum::<f64>()
-        / n;
+    let mean: f64 = reference.pixels.iter().flatten().map(|&c| f64::from(c)).sum::<f64>() / n;
     let eps = 1e-2 * mean * mean;
     x.pixels
         .iter()

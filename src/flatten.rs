@@ -107,21 +107,9 @@ pub fn host_layouts() -> Vec<HostLayout> {
                 seed
             ]
         ),
-        host_layout!(
-            GpuMaterial,
-            "Material",
-            [albedo, kind, ior, fresnel, _pad0, _pad1]
-        ),
-        host_layout!(
-            GpuSphere,
-            "Sphere",
-            [center, radius, material, _pad0, _pad1, _pad2]
-        ),
-        host_layout!(
-            GpuPointLight,
-            "PointLight",
-            [position, _pad0, intensity, _pad1]
-        ),
+        host_layout!(GpuMaterial, "Material", [albedo, kind, ior, fresnel, _pad0, _pad1]),
+        host_layout!(GpuSphere, "Sphere", [center, radius, material, _pad0, _pad1, _pad2]),
+        host_layout!(GpuPointLight, "PointLight", [position, _pad0, intensity, _pad1]),
         host_layout!(GpuStats, "Stats", [nonfinite]),
     ]
 }
@@ -183,12 +171,7 @@ pub fn flatten(scene: &Scene) -> Flattened {
 
 /// The per-dispatch uniform for samples `sample_offset ..
 /// sample_offset + samples_per_dispatch`.
-pub fn frame(
-    scene: &Scene,
-    basis: &CameraBasis,
-    sample_offset: u32,
-    samples_per_dispatch: u32,
-) -> GpuFrame {
+pub fn frame(scene: &Scene, basis: &CameraBasis, sample_offset: u32, samples_per_dispatch: u32) -> GpuFrame {
     GpuFrame {
         origin: basis.origin.to_array(),
         width: scene.film.width,

@@ -39,11 +39,7 @@ pub const MAX_SAMPLES_PER_DISPATCH: u32 = 256;
 /// Accumulates until `spp` samples per pixel are in, sizing each dispatch
 /// so it takes about [`DISPATCH_TARGET`]; `progress(done, total)` is called
 /// after each dispatch. Returns the read-back accumulation.
-pub fn render(
-    renderer: &mut Renderer,
-    spp: u32,
-    mut progress: impl FnMut(u32, u32),
-) -> Result<Accumulation> {
+pub fn render(renderer: &mut Renderer, spp: u32, mut progress: impl FnMut(u32, u32)) -> Result<Accumulation> {
     let mut k = 1u32;
     while renderer.samples() < spp {
         let step = k.min(spp - renderer.samples());

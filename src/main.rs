@@ -81,11 +81,7 @@ impl OverrideArgs {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        None => render(
-            None,
-            &OverrideArgs::none(),
-            &[PathBuf::from("caustica.png")],
-        ),
+        None => render(None, &OverrideArgs::none(), &[PathBuf::from("caustica.png")]),
         Some(Command::Render {
             scene,
             overrides,
@@ -128,17 +124,11 @@ fn load(path: Option<&Path>, overrides: &OverrideArgs) -> caustica::Result<Scene
     Ok(scene)
 }
 
-fn render(
-    path: Option<&Path>,
-    overrides: &OverrideArgs,
-    outputs: &[PathBuf],
-) -> caustica::Result<()> {
+fn render(path: Option<&Path>, overrides: &OverrideArgs, outputs: &[PathBuf]) -> caustica::Result<()> {
     let scene = load(path, overrides)?;
     let default_output;
     let outputs = if outputs.is_empty() {
-        let stem = path
-            .and_then(Path::file_stem)
-            .unwrap_or("caustica".as_ref());
+        let stem = path.and_then(Path::file_stem).unwrap_or("caustica".as_ref());
         default_output = [PathBuf::from(stem).with_extension("png")];
         &default_output[..]
     } else {
@@ -155,10 +145,7 @@ fn render(
     let show_progress = std::io::stderr().is_terminal();
     let acc = caustica::render(&mut renderer, scene.render.spp, |done, total| {
         if show_progress {
-            eprint!(
-                "\r{done}/{total} spp, {:.1} s",
-                start.elapsed().as_secs_f64()
-            );
+            eprint!("\r{done}/{total} spp, {:.1} s", start.elapsed().as_secs_f64());
             let _ = std::io::stderr().flush();
         }
     })?;
@@ -179,7 +166,11 @@ fn render(
         samples / seconds / 1e6,
         info.name,
         acc.nonfinite,
-        outputs.iter().map(|o| o.display().to_string()).collect::<Vec<_>>().join(", ")
+        outputs
+            .iter()
+            .map(|o| o.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     Ok(())
 }
@@ -187,11 +178,7 @@ fn render(
 fn bench(path: &Path, overrides: &OverrideArgs, repeat: u32) -> caustica::Result<()> {
     let scene = load(Some(path), overrides)?;
     if repeat == 0 {
-        return Err(Error::invalid(
-            "command line",
-            "--repeat",
-            "must be at least 1",
-        ));
+        return Err(Error::invalid("command line", "--repeat", "must be at least 1"));
     }
     let (device, queue, info) = caustica::device::create_device()?;
     // Warm-up: pipeline compilation and first-dispatch costs stay out of the timing.

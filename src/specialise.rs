@@ -97,12 +97,7 @@ pub fn compose(features: &Features) -> Result<String, String> {
     Ok(out)
 }
 
-fn expand(
-    name: &str,
-    features: &Features,
-    imported: &mut Vec<&'static str>,
-    out: &mut String,
-) -> Result<(), String> {
+fn expand(name: &str, features: &Features, imported: &mut Vec<&'static str>, out: &mut String) -> Result<(), String> {
     let source = MODULES
         .iter()
         .find(|(n, _)| *n == name)
@@ -133,9 +128,7 @@ fn expand(
                     top.0 = !top.0;
                 }
                 ("endif", None) => {
-                    stack
-                        .pop()
-                        .ok_or_else(|| format!("{}: #endif without #ifdef", at()))?;
+                    stack.pop().ok_or_else(|| format!("{}: #endif without #ifdef", at()))?;
                 }
                 ("import", Some(module)) => {
                     if active(&stack) {
@@ -143,9 +136,7 @@ fn expand(
                             .iter()
                             .map(|(n, _)| *n)
                             .find(|n| *n == module)
-                            .ok_or_else(|| {
-                                format!("{}: no module shaders/lib/{module}.wgsl", at())
-                            })?;
+                            .ok_or_else(|| format!("{}: no module shaders/lib/{module}.wgsl", at()))?;
                         if !imported.contains(&module) {
                             imported.push(module);
                             out.push_str(&format!("// ---- {module}.wgsl ----\n"));
@@ -172,15 +163,12 @@ fn expand(
 
 /// Parses and validates WGSL with naga, as wgpu will; the error text is
 /// naga's, with the offending source line.
-pub fn validate(source: &str) -> Result<naga::Module, String> {
+pub fn validate(source: &str) -> Result<(naga::Module, naga::valid::ModuleInfo), String> {
     let module = naga::front::wgsl::parse_str(source).map_err(|e| e.emit_to_string(source))?;
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::all(),
-    )
-    .validate(&module)
-    .map_err(|e| e.emit_to_string(source))?;
-    Ok(module)
+    let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+        .validate(&module)
+        .map_err(|e| e.emit_to_string(source))?;
+    Ok((module, info))
 }
 
 /// Values of the override constants for a scene's render settings.

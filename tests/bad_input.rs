@@ -30,8 +30,7 @@ struct Case {
 
 impl Case {
     fn new(name: &str) -> Self {
-        let dir =
-            std::env::temp_dir().join(format!("caustica-bad-input-{}-{name}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!("caustica-bad-input-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         Case { dir }
@@ -79,11 +78,7 @@ fn expect_error(name: &str, scene: Option<&str>, extra: &[&str], needles: &[&str
     for n in needles {
         assert!(stderr.contains(n), "{name}: stderr lacks {n:?}: {stderr}");
     }
-    assert!(
-        case.outputs_left().is_empty(),
-        "{name}: left {:?}",
-        case.outputs_left()
-    );
+    assert!(case.outputs_left().is_empty(), "{name}: left {:?}", case.outputs_left());
 }
 
 #[test]
@@ -99,23 +94,13 @@ fn malformed_toml() {
 #[test]
 fn unknown_key() {
     let text = GOOD.replace("radius = 1", "radius = 1\nradios = 2");
-    expect_error(
-        "unknown-key",
-        Some(&text),
-        &[],
-        &["scene.toml", "radios", "line 17"],
-    );
+    expect_error("unknown-key", Some(&text), &[], &["scene.toml", "radios", "line 17"]);
 }
 
 #[test]
 fn wrong_type() {
     let text = GOOD.replace("width = 8", "width = \"eight\"");
-    expect_error(
-        "wrong-type",
-        Some(&text),
-        &[],
-        &["scene.toml", "width", "line 7"],
-    );
+    expect_error("wrong-type", Some(&text), &[], &["scene.toml", "width", "line 7"]);
 }
 
 #[test]
@@ -143,12 +128,7 @@ fn negative_radius() {
 #[test]
 fn zero_size_in_file_and_on_command_line() {
     let text = GOOD.replace("width = 8", "width = 0");
-    expect_error(
-        "zero-width",
-        Some(&text),
-        &[],
-        &["scene.toml", "film.width"],
-    );
+    expect_error("zero-width", Some(&text), &[], &["scene.toml", "film.width"]);
     expect_error(
         "zero-height-flag",
         Some(GOOD),
@@ -171,20 +151,12 @@ fn missing_file() {
 #[test]
 fn unknown_material_and_degenerate_camera() {
     let text = GOOD.replace("material = \"m\"", "material = \"steel\"");
-    expect_error(
-        "unknown-material",
-        Some(&text),
-        &[],
-        &["sphere[0].material", "steel"],
-    );
+    expect_error("unknown-material", Some(&text), &[], &["sphere[0].material", "steel"]);
     let text = GOOD.replace("[camera]", "[camera]\nup = [0, 0, 1]");
     expect_error("up-parallel", Some(&text), &[], &["camera.up", "parallel"]);
     let text = GOOD.replace("[camera]", "[camera]\nvfov = 180");
     expect_error("fov-180", Some(&text), &[], &["camera.vfov"]);
-    let text = GOOD.replace(
-        "type = \"diffuse\"",
-        "type = \"diffuse\"\nalbedo = [0.5, 1.5, 0.5]",
-    );
+    let text = GOOD.replace("type = \"diffuse\"", "type = \"diffuse\"\nalbedo = [0.5, 1.5, 0.5]");
     expect_error("albedo-over-one", Some(&text), &[], &["material[0].albedo"]);
 }
 

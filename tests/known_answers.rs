@@ -182,10 +182,7 @@ fn furnace_diffuse_reads_albedo() {
                 // Convex sphere: every bounce escapes to the background, so
                 // each sample is exactly ρ (or 1 for background); 1e-6 is
                 // f32 rounding of 16 equal summands.
-                assert!(
-                    p[c] >= rho[c] - 1e-6 && p[c] <= 1.0 + 1e-6,
-                    "pixel ({x},{y}) = {p:?}"
-                );
+                assert!(p[c] >= rho[c] - 1e-6 && p[c] <= 1.0 + 1e-6, "pixel ({x},{y}) = {p:?}");
                 if inside_disk(x, y) {
                     assert!(
                         (p[c] - rho[c]).abs() <= 1e-6,
@@ -202,12 +199,7 @@ fn furnace_diffuse_reads_albedo() {
 #[test]
 fn furnace_mirror_reads_one() {
     let Some((device, queue)) = gpu() else { return };
-    let image = render(
-        &device,
-        &queue,
-        &scene(&furnace("type = \"mirror\"", 4, "")),
-    )
-    .image();
+    let image = render(&device, &queue, &scene(&furnace("type = \"mirror\"", 4, ""))).image();
     for p in &image.pixels {
         for c in p {
             // A lossless mirror returns the background exactly.
@@ -264,8 +256,7 @@ fn furnace_glass_with_schlick_and_bounce_limit() {
 #[test]
 fn same_seed_same_image_regardless_of_dispatch_split() {
     let Some((device, queue)) = gpu() else { return };
-    let text =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig7.toml")).unwrap();
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig7.toml")).unwrap();
     let mut s = scene(&text);
     s.film.width = 32;
     s.film.height = 32;
@@ -290,8 +281,5 @@ fn same_seed_same_image_regardless_of_dispatch_split() {
         r.accumulate(8).unwrap();
         r.read_back().unwrap()
     };
-    assert_ne!(
-        once.sums, other.sums,
-        "a different seed must give a different image"
-    );
+    assert_ne!(once.sums, other.sums, "a different seed must give a different image");
 }

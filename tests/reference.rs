@@ -14,8 +14,7 @@ use common::{gpu, render, scene};
 fn fig7_matches_mitsuba_reference() {
     let Some((device, queue)) = gpu() else { return };
     let root = env!("CARGO_MANIFEST_DIR");
-    let reference =
-        Image::load_exr(&Path::new(root).join("tests/reference/fig7-64-mitsuba.exr")).unwrap();
+    let reference = Image::load_exr(&Path::new(root).join("tests/reference/fig7-64-mitsuba.exr")).unwrap();
     let mut s = scene(&std::fs::read_to_string(Path::new(root).join("scenes/fig7.toml")).unwrap());
     s.film.width = 64;
     s.film.height = 64;
@@ -29,9 +28,7 @@ fn fig7_matches_mitsuba_reference() {
     let tolerance = 1.6e-3;
     if err > tolerance {
         let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
-        image
-            .save(&dir.join("fig7-64-actual.exr"), 1.0, 1.0)
-            .unwrap();
+        image.save(&dir.join("fig7-64-actual.exr"), 1.0, 1.0).unwrap();
         let diff = Image {
             pixels: image
                 .pixels
@@ -50,13 +47,8 @@ fn fig7_matches_mitsuba_reference() {
     );
     // The mean brightness per channel: noise at 1024 spp moves it by < 0.2%.
     for c in 0..3 {
-        let mean = |img: &Image| {
-            img.pixels.iter().map(|p| f64::from(p[c])).sum::<f64>() / img.pixels.len() as f64
-        };
+        let mean = |img: &Image| img.pixels.iter().map(|p| f64::from(p[c])).sum::<f64>() / img.pixels.len() as f64;
         let (a, r) = (mean(&image), mean(&reference));
-        assert!(
-            (a / r - 1.0).abs() < 5e-3,
-            "channel {c}: mean {a} vs reference {r}"
-        );
+        assert!((a / r - 1.0).abs() < 5e-3, "channel {c}: mean {a} vs reference {r}");
     }
 }

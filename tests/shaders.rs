@@ -13,6 +13,47 @@ fn every_feature_combination_validates() {
     }
 }
 
+/// The SPIR-V that wgpu's Vulkan backend would get, for every feature
+/// combination and every kind of override value: naga's SPIR-V writer has
+/// panicked on WGSL that validates, and this finds that without a GPU.
+#[test]
+fn every_specialisation_translates_to_spirv() {
+    let settings: [&[(&str, f64)]; 3] = [
+        &[],
+        &[
+            ("MAX_BOUNCES", 3.0),
+            ("SHADOWS", 0.0),
+            ("INDIRECT", 0.0),
+            ("FILTER", 0.0),
+        ],
+        &[
+            ("MAX_BOUNCES", f64::from(u32::MAX)),
+            ("FILTER", 2.0),
+            ("FILTER_SIGMA", 0.7),
+        ],
+    ];
+    for features in Features::every_combination() {
+        let (module, info) = validate(&compose(&features).unwrap()).unwrap();
+        for constants in settings {
+            let mut map = naga::back::PipelineConstants::default();
+            for (k, v) in constants {
+                map.insert(k.to_string(), *v);
+            }
+            let entry = (naga::ShaderStage::Compute, caustica::specialise::ENTRY_POINT);
+            let (module, info) = naga::back::pipeline_constants::process_overrides(&module, &info, Some(entry), &map)
+                .unwrap_or_else(|e| panic!("{features:?} {constants:?}: {e}"));
+            let options = naga::back::spv::PipelineOptions {
+                shader_stage: naga::ShaderStage::Compute,
+                entry_point: entry.1.into(),
+            };
+            let words =
+                naga::back::spv::write_vec(&module, &info, &naga::back::spv::Options::default(), Some(&options))
+                    .unwrap_or_else(|e| panic!("{features:?} {constants:?}: {e}"));
+            assert_eq!(words[0], 0x0723_0203, "SPIR-V magic number");
+        }
+    }
+}
+
 #[test]
 fn unused_features_leave_no_code_or_binding() {
     let none = compose(&Features::default()).unwrap();
@@ -23,10 +64,7 @@ fn unused_features_leave_no_code_or_binding() {
         "fn scatter_mirror",
         "fn scatter_diffuse",
     ] {
-        assert!(
-            !none.contains(absent),
-            "`{absent}` left in a shader for an empty scene"
-        );
+        assert!(!none.contains(absent), "`{absent}` left in a shader for an empty scene");
     }
     let all = compose(&Features::all()).unwrap();
     for present in [
@@ -36,16 +74,13 @@ fn unused_features_leave_no_code_or_binding() {
         "fn scatter_mirror",
         "fn scatter_diffuse",
     ] {
-        assert!(
-            all.contains(present),
-            "`{present}` missing with every feature on"
-        );
+        assert!(all.contains(present), "`{present}` missing with every feature on");
     }
 }
 
 #[test]
 fn gpu_mirrors_match_naga_layouts() {
-    let module = validate(&compose(&Features::all()).unwrap()).unwrap();
+    let (module, _) = validate(&compose(&Features::all()).unwrap()).unwrap();
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();
     for host in host_layouts() {
@@ -54,10 +89,10 @@ fn gpu_mirrors_match_naga_layouts() {
             .iter()
             .find(|(_, t)| t.name.as_deref() == Some(host.wgsl_name))
             .unwrap_or_else(|| panic!("no WGSL struct {}", host.wgsl_name));
-        let naga::TypeInner::Struct { members, span } = &ty.inner else {
+        let naga::TypeInner::Struct { ref members, span } = ty.inner else {
             panic!("{} is not a struct", host.wgsl_name)
         };
-        assert_eq!(*span as usize, host.size, "size of {}", host.wgsl_name);
+        assert_eq!(span as usize, host.size, "size of {}", host.wgsl_name);
         assert_eq!(
             layouter[handle].size as usize, host.size,
             "layouter size of {}",
@@ -67,11 +102,7 @@ fn gpu_mirrors_match_naga_layouts() {
             .iter()
             .map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize))
             .collect();
-        let rust: Vec<(String, usize)> = host
-            .members
-            .iter()
-            .map(|(n, o)| (n.to_string(), *o))
-            .collect();
+        let rust: Vec<(String, usize)> = host.members.iter().map(|(n, o)| (n.to_string(), *o)).collect();
         assert_eq!(
             wgsl, rust,
             "members (name, offset) of {} vs Gpu{}",

@@ -6,21 +6,24 @@
 // Distance to the nearest intersection of `ray` with sphere `s` in (0, t_max),
 // or T_INFINITY. The precision-improved quadratic of Haines et al.,
 // "Precision Improvements for Ray/Sphere Intersection", Ray Tracing Gems
-// ch. 7, 2019: the discriminant is r² − |l|² with l the closest-approach
-// vector (no cancellation of two large squares), the constant term is
-// factored as (|f| − r)(|f| + r) for huge radii, and the smaller root comes
-// from c/q (no cancellation of b against the root).
+// ch. 7, 2019: the discriminant is r² − |l|², l the closest-approach vector
+// (no cancellation of b² against c), the constant term is factored as
+// (|f| − r)(|f| + r) for huge radii, and the near root comes from c/q (no
+// cancellation of b against the root). Misses cost no square root.
 fn intersect_sphere(ray: Ray, s: Sphere, t_max: f32) -> f32 {
     let f = ray.origin - s.center;
     let b = -dot(f, ray.dir);
     let l = f + b * ray.dir;
-    let len_l = length(l);
-    let disc = (s.radius - len_l) * (s.radius + len_l);
+    let disc = s.radius * s.radius - dot(l, l);
     if disc < 0.0 {
         return T_INFINITY;
     }
     let len_f = length(f);
     let c = (len_f - s.radius) * (len_f + s.radius);
+    // Origin outside (c > 0) and the sphere behind it (b < 0): no hit ahead.
+    if c > 0.0 && b < 0.0 {
+        return T_INFINITY;
+    }
     let q = b + select(-1.0, 1.0, b >= 0.0) * sqrt(disc);
     if q == 0.0 {
         return T_INFINITY;

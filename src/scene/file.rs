@@ -12,10 +12,7 @@ use glam::Vec3;
 use serde::Deserialize;
 use toml::Spanned;
 
-use super::{
-    Camera, Film, Filter, Fresnel, Material, MaterialKind, PointLight, RenderSettings, Scene,
-    Sphere,
-};
+use super::{Camera, Film, Filter, Fresnel, Material, MaterialKind, PointLight, RenderSettings, Scene, Sphere};
 use crate::error::{Error, Result};
 
 /// The embedded default scene: the seed's three spheres (figure 7).
@@ -196,10 +193,7 @@ impl Validator<'_> {
         let mut materials = Vec::with_capacity(def.material.len());
         for (i, m) in def.material.iter().enumerate() {
             let material = self.material(i, m)?;
-            if materials
-                .iter()
-                .any(|other: &Material| other.name == material.name)
-            {
+            if materials.iter().any(|other: &Material| other.name == material.name) {
                 return Err(self.err(
                     m,
                     format!("material[{i}].name"),
@@ -236,22 +230,14 @@ impl Validator<'_> {
         if v.iter().all(|c| c.is_finite()) {
             Ok(Vec3::from(v))
         } else {
-            Err(self.err(
-                at,
-                key.into(),
-                format!("components must be finite numbers, got {v:?}"),
-            ))
+            Err(self.err(at, key.into(), format!("components must be finite numbers, got {v:?}")))
         }
     }
 
     fn non_negative3<T>(&self, at: &Spanned<T>, key: &str, v: [f32; 3]) -> Result<Vec3> {
         let v3 = self.finite3(at, key, v)?;
         if v3.min_element() < 0.0 {
-            return Err(self.err(
-                at,
-                key.into(),
-                format!("components must be >= 0, got {v:?}"),
-            ));
+            return Err(self.err(at, key.into(), format!("components must be >= 0, got {v:?}")));
         }
         Ok(v3)
     }
@@ -263,11 +249,7 @@ impl Validator<'_> {
         let up = self.finite3(c, "camera.up", d.up)?;
         let view = look_at - position;
         if view.length() <= f32::MIN_POSITIVE || !view.length().is_finite() {
-            return Err(self.err(
-                c,
-                "camera.look_at".into(),
-                "must differ from camera.position".into(),
-            ));
+            return Err(self.err(c, "camera.look_at".into(), "must differ from camera.position".into()));
         }
         // Cross product of unit vectors below ~1e-6 means up is (numerically)
         // parallel to the view direction: the image would have no "up".
@@ -327,8 +309,7 @@ impl Validator<'_> {
         let d = r.get_ref();
         let spp = d.spp.unwrap_or(64);
         check_spp(spp).map_err(|m| self.err(r, "render.spp".into(), m))?;
-        let background =
-            self.non_negative3(r, "render.background", d.background.unwrap_or([0.0; 3]))?;
+        let background = self.non_negative3(r, "render.background", d.background.unwrap_or([0.0; 3]))?;
         let filter = match d.filter.unwrap_or(FilterName::Box) {
             FilterName::Point => Filter::Point,
             FilterName::Box => Filter::Box,
@@ -398,11 +379,7 @@ impl Validator<'_> {
             MaterialName::Glass => {
                 let ior = d.ior.unwrap_or(1.5);
                 if !(ior.is_finite() && ior > 0.0) {
-                    return Err(self.err(
-                        m,
-                        key("ior"),
-                        format!("must be a finite number > 0, got {ior}"),
-                    ));
+                    return Err(self.err(m, key("ior"), format!("must be a finite number > 0, got {ior}")));
                 }
                 let fresnel = match d.fresnel.unwrap_or(FresnelName::Exact) {
                     FresnelName::Exact => Fresnel::Exact,
@@ -429,16 +406,13 @@ impl Validator<'_> {
                 format!("must be a finite number > 0, got {}", d.radius),
             ));
         }
-        let material = materials
-            .iter()
-            .position(|m| m.name == d.material)
-            .ok_or_else(|| {
-                self.err(
-                    s,
-                    format!("sphere[{i}].material"),
-                    format!("no [[material]] named {:?}", d.material),
-                )
-            })?;
+        let material = materials.iter().position(|m| m.name == d.material).ok_or_else(|| {
+            self.err(
+                s,
+                format!("sphere[{i}].material"),
+                format!("no [[material]] named {:?}", d.material),
+            )
+        })?;
         Ok(Sphere {
             center,
             radius: d.radius,
@@ -464,10 +438,7 @@ pub fn check_dimension(n: u32) -> std::result::Result<(), String> {
     if (1..=Scene::MAX_DIMENSION).contains(&n) {
         Ok(())
     } else {
-        Err(format!(
-            "must be between 1 and {}, got {n}",
-            Scene::MAX_DIMENSION
-        ))
+        Err(format!("must be between 1 and {}, got {n}", Scene::MAX_DIMENSION))
     }
 }
 
@@ -512,7 +483,8 @@ mod tests {
 
     #[test]
     fn glass_options_and_their_misuse() {
-        let glass = format!("{MINIMAL}[[material]]\nname = \"g\"\ntype = \"glass\"\nior = 1.33\nfresnel = \"schlick\"\n");
+        let glass =
+            format!("{MINIMAL}[[material]]\nname = \"g\"\ntype = \"glass\"\nior = 1.33\nfresnel = \"schlick\"\n");
         let s = parse(&glass, "t").unwrap();
         assert_eq!(
             s.materials[0].kind,
@@ -525,20 +497,16 @@ mod tests {
         let bad = format!("{MINIMAL}[[material]]\nname = \"d\"\ntype = \"diffuse\"\nior = 1.5\n");
         let e = parse(&bad, "t").unwrap_err().to_string();
         assert!(e.contains("t:4: material[0].ior"), "{e}");
-        let dup = format!("{MINIMAL}[[material]]\nname = \"a\"\ntype = \"mirror\"\n[[material]]\nname = \"a\"\ntype = \"mirror\"\n");
-        assert!(parse(&dup, "t")
-            .unwrap_err()
-            .to_string()
-            .contains("duplicate"));
+        let dup = format!(
+            "{MINIMAL}[[material]]\nname = \"a\"\ntype = \"mirror\"\n[[material]]\nname = \"a\"\ntype = \"mirror\"\n"
+        );
+        assert!(parse(&dup, "t").unwrap_err().to_string().contains("duplicate"));
     }
 
     #[test]
     fn gaussian_sigma_only_with_gaussian() {
         let ok = format!("{MINIMAL}[render]\nfilter = \"gaussian\"\nfilter_sigma = 0.7\n");
-        assert_eq!(
-            parse(&ok, "t").unwrap().render.filter,
-            Filter::Gaussian { sigma: 0.7 }
-        );
+        assert_eq!(parse(&ok, "t").unwrap().render.filter, Filter::Gaussian { sigma: 0.7 });
         let bad = format!("{MINIMAL}[render]\nfilter_sigma = 0.7\n");
         assert!(parse(&bad, "t")
             .unwrap_err()
