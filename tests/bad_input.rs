@@ -183,3 +183,21 @@ fn bad_output_extension_and_directory() {
     );
     assert!(!Path::new(&target).exists());
 }
+
+/// Without any Vulkan driver the program names the package to install,
+/// exits non-zero and writes nothing (an empty ICD list hides the drivers).
+#[test]
+fn missing_driver_names_the_package() {
+    let case = Case::new("no-driver");
+    let out = Command::new(env!("CARGO_BIN_EXE_caustica"))
+        .current_dir(&case.dir)
+        .env("VK_ICD_FILENAMES", case.dir.join("none.json"))
+        .env("VK_DRIVER_FILES", case.dir.join("none.json"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("mesa-vulkan-drivers"), "{stderr}");
+    assert!(case.outputs_left().is_empty(), "{:?}", case.outputs_left());
+}

@@ -283,3 +283,25 @@ fn same_seed_same_image_regardless_of_dispatch_split() {
     };
     assert_ne!(once.sums, other.sums, "a different seed must give a different image");
 }
+
+/// Box and Gaussian pixel filters both integrate the image plane without
+/// losing or adding area: a black sphere before a white background covers
+/// exactly its projected disk, so the image mean is 1 − πR²/(W·H) with R the
+/// disk radius in pixels (a sphere centred on the view axis projects to a
+/// circle of radius tan(asin(r/d)) on the unit-distance image plane).
+#[test]
+fn pixel_filters_preserve_projected_area() {
+    let Some((device, queue)) = gpu() else { return };
+    let half = 20f64.to_radians().tan();
+    let radius_px = (1.0f64 / 4.0).asin().tan() / half * 24.0;
+    let expected = 1.0 - std::f64::consts::PI * radius_px * radius_px / (48.0 * 48.0);
+    for filter in ["filter = \"box\"", "filter = \"gaussian\"\nfilter_sigma = 0.8"] {
+        let text = furnace("type = \"diffuse\"\nalbedo = [0, 0, 0]", 256, filter);
+        let image = render(&device, &queue, &scene(&text)).image();
+        let mean = image.pixels.iter().map(|p| f64::from(p[0])).sum::<f64>() / image.pixels.len() as f64;
+        // Only the ~90 silhouette pixels are random (binomial coverage, each
+        // with std ≤ 0.5/√256 = 0.031): the mean's std is ≤ √90·0.031/2304
+        // ≈ 1.3e-4; 1e-3 is about 8 standard deviations.
+        assert!((mean - expected).abs() < 1e-3, "{filter}: mean {mean}, expected {expected}");
+    }
+}
