@@ -5,13 +5,19 @@
 // scene uses the feature (spheres, lights, each material kind).
 
 #import types
+#import scene
 #import rng
 #import sampling
 #import camera
 #import offset
+#import triangle
+#import bvh
 #import intersect
 #import light
 #import material
+#ifdef TEXTURES
+#import texture
+#endif
 
 // Maximum surface interactions on a path (0xffffffff: unbounded, Russian
 // roulette ends paths). Mitsuba's max_depth is this plus one.
@@ -34,13 +40,6 @@ const PATH_BOUNCE_CAP: u32 = 1024u;
 // Per pixel: rgb = sum of accepted samples, a = number of accepted samples.
 @group(0) @binding(1) var<storage, read_write> accum: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read_write> stats: Stats;
-@group(0) @binding(3) var<storage, read> materials: array<Material>;
-#ifdef SPHERES
-@group(0) @binding(4) var<storage, read> spheres: array<Sphere>;
-#endif
-#ifdef LIGHTS
-@group(0) @binding(5) var<storage, read> lights: array<PointLight>;
-#endif
 
 fn max3(v: vec3<f32>) -> f32 {
     return max(v.x, max(v.y, v.z));
@@ -84,31 +83,49 @@ fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
     if bounces > MAX_BOUNCES || bounces > PATH_BOUNCE_CAP {
         return false;
     }
-    let p = ray.origin + hit.t * ray.dir;
-    let m = materials[hit.material];
-    // The normal on the side the ray came from: diffuse and mirror
-    // surfaces act alike on both sides.
-    let n = select(-hit.normal, hit.normal, dot(ray.dir, hit.normal) < 0.0);
+    let surf = surface(ray, hit);
+    let p = surf.p;
+    let m = materials[surf.material];
+    // Normals on the side the ray came from: diffuse and mirror surfaces
+    // act alike on both sides.
+    let front = dot(ray.dir, surf.ng) < 0.0;
+    let n = select(-surf.ng, surf.ng, front);
+    let ns = select(-surf.ns, surf.ns, front);
     var s = Scatter(ray.dir, vec3<f32>(0.0), n, 1.0);
 #ifdef DIFFUSE
     if m.kind == MATERIAL_DIFFUSE {
-        (*path).radiance += (*path).throughput * m.albedo * INV_PI * direct_irradiance(p, n);
+        var albedo = m.albedo;
+#ifdef TEXTURES
+        if m.texture != NONE {
+            albedo = texture_sample(m.texture, surf.uv);
+        }
+#endif
+        (*path).radiance += (*path).throughput * albedo * INV_PI * direct_irradiance(p, n, ns);
         if !INDIRECT {
             return false;
         }
-        s = scatter_diffuse(n, m, rand(rng), rand(rng));
+        s = scatter_diffuse(ns, albedo, rand(rng), rand(rng));
+        s.side = n;
     }
 #endif
 #ifdef MIRROR
     if m.kind == MATERIAL_MIRROR {
-        s = scatter_mirror(ray.dir, n, m);
+        s = scatter_mirror(ray.dir, ns, m);
+        s.side = n;
     }
 #endif
 #ifdef GLASS
     if m.kind == MATERIAL_GLASS {
-        s = scatter_glass(ray.dir, hit.normal, m, rand(rng));
+        // Inside and outside come from the geometric normal; the shading
+        // normal bends the interface.
+        s = scatter_glass(ray.dir, select(-surf.ns, surf.ns, dot(surf.ns, surf.ng) >= 0.0), surf.ng, m, rand(rng));
     }
 #endif
+    // A shading normal can send a reflection below the geometric surface:
+    // end such paths rather than leak light through it.
+    if dot(s.dir, s.side) <= 0.0 {
+        return false;
+    }
     var throughput = (*path).throughput * s.weight;
     (*path).eta2 *= s.eta2;
     // Past the last bounce only the background could still arrive.

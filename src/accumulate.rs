@@ -9,7 +9,7 @@ use wgpu::util::DeviceExt;
 
 use crate::error::{Error, Result};
 use crate::film::Accumulation;
-use crate::flatten::{self, GpuStats};
+use crate::flatten::{self, Flattened, GpuStats};
 use crate::scene::{CameraBasis, Scene};
 use crate::specialise::{self, Features};
 
@@ -41,35 +41,22 @@ impl Renderer {
         // device error, and it never reaches the driver.
         specialise::validate(&source).map_err(Error::Gpu)?;
 
-        let limits = device.limits();
         let (width, height) = (scene.film.width, scene.film.height);
         let accum_size = u64::from(width) * u64::from(height) * ACCUM_TEXEL;
-        let flat = flatten::flatten(scene);
         check_binding(
             "accumulation buffer",
             accum_size,
-            &limits,
+            &device.limits(),
             &format!("{width}x{height} pixels"),
         )?;
-        check_binding(
-            "sphere buffer",
-            std::mem::size_of_val(flat.spheres.as_slice()) as u64,
-            &limits,
-            &format!("{} spheres", flat.spheres.len()),
-        )?;
-        check_binding(
-            "light buffer",
-            std::mem::size_of_val(flat.lights.as_slice()) as u64,
-            &limits,
-            &format!("{} lights", flat.lights.len()),
-        )?;
-
+        let flat = flatten::flatten(scene);
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let buffers = SceneBuffers::new(device, &flat)?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("trace.wgsl"),
             source: wgpu::ShaderSource::Wgsl(source.into()),
         });
-        let constants = specialise::overrides(scene);
+        let constants = specialise::overrides(scene, &flat);
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("trace"),
             layout: None,
@@ -100,29 +87,6 @@ impl Renderer {
             contents: bytemuck::bytes_of(&GpuStats::default()),
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
         });
-        let storage = |label: &str, bytes: &[u8]| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents: bytes,
-                usage: wgpu::BufferUsages::STORAGE,
-            })
-        };
-        // The shader always declares the material array; a scene without
-        // objects still binds one (unused) record since bindings can't be empty.
-        let materials = if flat.materials.is_empty() {
-            vec![flatten::GpuMaterial::default()]
-        } else {
-            flat.materials.clone()
-        };
-        let material_buffer = storage("materials", bytemuck::cast_slice(&materials));
-        let sphere_buffer = features
-            .spheres
-            .then(|| storage("spheres", bytemuck::cast_slice(&flat.spheres)));
-        let light_buffer = features
-            .lights
-            .then(|| storage("lights", bytemuck::cast_slice(&flat.lights)));
-
-        // Bind only what the specialised shader declares.
         let mut entries = vec![
             wgpu::BindGroupEntry {
                 binding: 0,
@@ -136,23 +100,9 @@ impl Renderer {
                 binding: 2,
                 resource: stats_buffer.as_entire_binding(),
             },
-            wgpu::BindGroupEntry {
-                binding: 3,
-                resource: material_buffer.as_entire_binding(),
-            },
         ];
-        if let Some(b) = &sphere_buffer {
-            entries.push(wgpu::BindGroupEntry {
-                binding: 4,
-                resource: b.as_entire_binding(),
-            });
-        }
-        if let Some(b) = &light_buffer {
-            entries.push(wgpu::BindGroupEntry {
-                binding: 5,
-                resource: b.as_entire_binding(),
-            });
-        }
+        // The trace shader declares every scene buffer the scene has.
+        entries.extend(buffers.entries(&[3, 4, 5, 6, 7, 8, 9, 10]));
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("trace"),
             layout: &pipeline.get_bind_group_layout(0),
@@ -227,8 +177,8 @@ impl Renderer {
 
     /// Copies the accumulation and counters back to the host.
     pub fn read_back(&self) -> Result<Accumulation> {
-        let sums: Vec<[f32; 4]> = self.read_buffer(&self.accum_buffer)?;
-        let stats: Vec<GpuStats> = self.read_buffer(&self.stats_buffer)?;
+        let sums: Vec<[f32; 4]> = read_buffer(&self.device, &self.queue, &self.accum_buffer)?;
+        let stats: Vec<GpuStats> = read_buffer(&self.device, &self.queue, &self.stats_buffer)?;
         Ok(Accumulation {
             width: self.scene.film.width,
             height: self.scene.film.height,
@@ -237,36 +187,114 @@ impl Renderer {
             nonfinite: u64::from(stats[0].nonfinite),
         })
     }
+}
 
-    fn read_buffer<T: bytemuck::Pod>(&self, source: &wgpu::Buffer) -> Result<Vec<T>> {
-        let size = source.size();
-        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("readback"),
-        });
-        encoder.copy_buffer_to_buffer(source, 0, &staging, 0, size);
-        self.queue.submit([encoder.finish()]);
-        let (tx, rx) = mpsc::channel();
-        staging.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
-        });
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| Error::Gpu(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| Error::Gpu(e.to_string()))?
-            .map_err(|e| Error::Gpu(e.to_string()))?;
-        let data = {
-            let view = staging.get_mapped_range(..).map_err(|e| Error::Gpu(e.to_string()))?;
-            bytemuck::cast_slice::<u8, T>(&view).to_vec()
+/// Copies a whole buffer (with COPY_SRC usage) back to the host.
+pub(crate) fn read_buffer<T: bytemuck::Pod>(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    source: &wgpu::Buffer,
+) -> Result<Vec<T>> {
+    let size = source.size();
+    let staging = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+        label: Some("readback"),
+    });
+    encoder.copy_buffer_to_buffer(source, 0, &staging, 0, size);
+    queue.submit([encoder.finish()]);
+    let (tx, rx) = mpsc::channel();
+    staging.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = tx.send(r);
+    });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| Error::Gpu(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| Error::Gpu(e.to_string()))?
+        .map_err(|e| Error::Gpu(e.to_string()))?;
+    let data = {
+        let view = staging.get_mapped_range(..).map_err(|e| Error::Gpu(e.to_string()))?;
+        bytemuck::cast_slice::<u8, T>(&view).to_vec()
+    };
+    staging.unmap();
+    Ok(data)
+}
+
+/// The flattened scene's storage buffers, one per binding of
+/// shaders/lib/scene.wgsl (3 and up); absent when the scene has none of it.
+pub struct SceneBuffers {
+    buffers: Vec<(u32, wgpu::Buffer)>,
+}
+
+impl SceneBuffers {
+    /// Uploads the buffers, first checking each against the device's storage
+    /// binding limit (a clear error instead of a wgpu panic).
+    pub fn new(device: &wgpu::Device, flat: &Flattened) -> Result<Self> {
+        // The shader always declares the material array; a scene without
+        // objects still binds one (unused) record since bindings can't be empty.
+        let fallback = [flatten::GpuMaterial::default()];
+        let materials = if flat.materials.is_empty() {
+            &fallback[..]
+        } else {
+            &flat.materials[..]
         };
-        staging.unmap();
-        Ok(data)
+        let parts: [(u32, &str, &[u8], usize); 8] = [
+            (3, "material", bytemuck::cast_slice(materials), materials.len()),
+            (4, "sphere", bytemuck::cast_slice(&flat.spheres), flat.spheres.len()),
+            (5, "light", bytemuck::cast_slice(&flat.lights), flat.lights.len()),
+            (
+                6,
+                "triangle",
+                bytemuck::cast_slice(&flat.triangles),
+                flat.triangles.len(),
+            ),
+            (7, "BVH node", bytemuck::cast_slice(&flat.nodes), flat.nodes.len()),
+            (
+                8,
+                "triangle shading",
+                bytemuck::cast_slice(&flat.shading),
+                flat.shading.len(),
+            ),
+            (9, "texture", bytemuck::cast_slice(&flat.textures), flat.textures.len()),
+            (10, "texel", bytemuck::cast_slice(&flat.texels), flat.texels.len()),
+        ];
+        let limits = device.limits();
+        let mut buffers = Vec::new();
+        for (binding, what, bytes, count) in parts {
+            if bytes.is_empty() {
+                continue;
+            }
+            check_binding(
+                &format!("{what} buffer"),
+                bytes.len() as u64,
+                &limits,
+                &format!("{count} {what}s"),
+            )?;
+            let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(what),
+                contents: bytes,
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+            buffers.push((binding, buffer));
+        }
+        Ok(SceneBuffers { buffers })
+    }
+
+    /// Bind group entries for those of `bindings` the scene has.
+    pub fn entries(&self, bindings: &[u32]) -> Vec<wgpu::BindGroupEntry<'_>> {
+        self.buffers
+            .iter()
+            .filter(|(b, _)| bindings.contains(b))
+            .map(|(binding, buffer)| wgpu::BindGroupEntry {
+                binding: *binding,
+                resource: buffer.as_entire_binding(),
+            })
+            .collect()
     }
 }
 

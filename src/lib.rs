@@ -15,11 +15,13 @@
 //! # Ok::<(), caustica::Error>(())
 //! ```
 
+pub mod accel;
 pub mod accumulate;
 pub mod device;
 pub mod error;
 pub mod film;
 pub mod flatten;
+pub mod probe;
 pub mod scene;
 pub mod specialise;
 

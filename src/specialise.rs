@@ -5,12 +5,18 @@
 //! constants carry the render settings. naga parses and validates the result
 //! on the host, so a WGSL error is reported without a GPU.
 
+use crate::flatten::Flattened;
 use crate::scene::{Filter, MaterialKind, Scene};
 
 /// The shader sources, embedded so the binary runs from any directory.
 const MODULES: &[(&str, &str)] = &[
     ("trace", include_str!("../shaders/trace.wgsl")),
     ("types", include_str!("../shaders/lib/types.wgsl")),
+    ("scene", include_str!("../shaders/lib/scene.wgsl")),
+    ("triangle", include_str!("../shaders/lib/triangle.wgsl")),
+    ("bvh", include_str!("../shaders/lib/bvh.wgsl")),
+    ("texture", include_str!("../shaders/lib/texture.wgsl")),
+    ("probe", include_str!("../shaders/probe.wgsl")),
     ("rng", include_str!("../shaders/lib/rng.wgsl")),
     ("sampling", include_str!("../shaders/lib/sampling.wgsl")),
     ("camera", include_str!("../shaders/lib/camera.wgsl")),
@@ -30,6 +36,10 @@ pub const WORKGROUP_SIZE: (u32, u32) = (8, 8);
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Features {
     pub spheres: bool,
+    pub triangles: bool,
+    /// Some triangle has vertex normals or texture coordinates.
+    pub shading: bool,
+    pub textures: bool,
     pub lights: bool,
     pub diffuse: bool,
     pub mirror: bool,
@@ -40,14 +50,21 @@ impl Features {
     /// The features a scene needs: its object kinds and the material kinds
     /// some object actually refers to.
     pub fn of(scene: &Scene) -> Self {
-        let used = |want: fn(&MaterialKind) -> bool| {
-            scene
-                .spheres
-                .iter()
-                .any(|s| want(&scene.materials[s.material as usize].kind))
-        };
+        let mut used_materials: Vec<u32> = scene.spheres.iter().map(|s| s.material).collect();
+        for m in &scene.meshes {
+            used_materials.extend_from_slice(&m.materials);
+        }
+        used_materials.sort_unstable();
+        used_materials.dedup();
+        let used =
+            |want: fn(&MaterialKind) -> bool| used_materials.iter().any(|&m| want(&scene.materials[m as usize].kind));
         Features {
             spheres: !scene.spheres.is_empty(),
+            triangles: !scene.meshes.is_empty(),
+            shading: scene.meshes.iter().any(|m| !m.normals.is_empty() || !m.uvs.is_empty()),
+            textures: used_materials
+                .iter()
+                .any(|&m| scene.materials[m as usize].texture.is_some()),
             lights: !scene.lights.is_empty(),
             diffuse: used(|k| matches!(k, MaterialKind::Diffuse)),
             mirror: used(|k| matches!(k, MaterialKind::Mirror)),
@@ -59,6 +76,9 @@ impl Features {
     pub fn all() -> Self {
         Features {
             spheres: true,
+            triangles: true,
+            shading: true,
+            textures: true,
             lights: true,
             diffuse: true,
             mirror: true,
@@ -66,20 +86,30 @@ impl Features {
         }
     }
 
-    /// All 2^5 combinations, for validating every variant in tests.
+    /// Every consistent combination (shading and textures need triangles),
+    /// for validating every variant in tests.
     pub fn every_combination() -> impl Iterator<Item = Features> {
-        (0u32..32).map(|bits| Features {
-            spheres: bits & 1 != 0,
-            lights: bits & 2 != 0,
-            diffuse: bits & 4 != 0,
-            mirror: bits & 8 != 0,
-            glass: bits & 16 != 0,
-        })
+        (0u32..256)
+            .map(|bits| Features {
+                spheres: bits & 1 != 0,
+                triangles: bits & 2 != 0,
+                shading: bits & 4 != 0,
+                textures: bits & 8 != 0,
+                lights: bits & 16 != 0,
+                diffuse: bits & 32 != 0,
+                mirror: bits & 64 != 0,
+                glass: bits & 128 != 0,
+            })
+            .filter(|f| f.triangles || !(f.shading || f.textures))
     }
 
     fn is_set(&self, name: &str) -> Option<bool> {
         Some(match name {
             "SPHERES" => self.spheres,
+            "TRIANGLES" => self.triangles,
+            "BVH" => self.spheres || self.triangles,
+            "SHADING" => self.shading,
+            "TEXTURES" => self.textures,
             "LIGHTS" => self.lights,
             "DIFFUSE" => self.diffuse,
             "MIRROR" => self.mirror,
@@ -89,11 +119,17 @@ impl Features {
     }
 }
 
-/// Joins the modules for `features` into one WGSL source.
+/// Joins the modules for `features` into the trace shader's WGSL source.
 pub fn compose(features: &Features) -> Result<String, String> {
+    compose_entry("trace", features)
+}
+
+/// Joins the modules starting from entry module `entry` (`trace`, or
+/// `probe`, the closest-hit query of src/probe.rs).
+pub fn compose_entry(entry: &'static str, features: &Features) -> Result<String, String> {
     let mut out = String::new();
-    let mut imported = vec!["trace"];
-    expand("trace", features, &mut imported, &mut out)?;
+    let mut imported = vec![entry];
+    expand(entry, features, &mut imported, &mut out)?;
     Ok(out)
 }
 
@@ -171,8 +207,9 @@ pub fn validate(source: &str) -> Result<(naga::Module, naga::valid::ModuleInfo),
     Ok((module, info))
 }
 
-/// Values of the override constants for a scene's render settings.
-pub fn overrides(scene: &Scene) -> Vec<(&'static str, f64)> {
+/// Values of the override constants for a scene's render settings and the
+/// sphere BVH's root (from the flattened scene).
+pub fn overrides(scene: &Scene, flat: &Flattened) -> Vec<(&'static str, f64)> {
     let r = &scene.render;
     let (filter, sigma) = match r.filter {
         Filter::Point => (0.0, 0.5),
@@ -185,5 +222,22 @@ pub fn overrides(scene: &Scene) -> Vec<(&'static str, f64)> {
         ("INDIRECT", if r.indirect { 1.0 } else { 0.0 }),
         ("FILTER", filter),
         ("FILTER_SIGMA", sigma),
+    ]
+    .into_iter()
+    .chain(geometry_overrides(flat))
+    .collect()
+}
+
+/// The override constants that describe the flattened geometry (shared by
+/// the trace and probe shaders).
+pub fn geometry_overrides(flat: &Flattened) -> Vec<(&'static str, f64)> {
+    let root = flat.nodes.get(flat.sphere_root as usize);
+    let leaf_count = match root {
+        Some(n) if !flat.spheres.is_empty() && n.count > 0 => n.count,
+        _ => 0,
+    };
+    vec![
+        ("SPHERE_ROOT", f64::from(flat.sphere_root)),
+        ("SPHERE_LEAF_COUNT", f64::from(leaf_count)),
     ]
 }

@@ -302,6 +302,9 @@ fn pixel_filters_preserve_projected_area() {
         // Only the ~90 silhouette pixels are random (binomial coverage, each
         // with std ≤ 0.5/√256 = 0.031): the mean's std is ≤ √90·0.031/2304
         // ≈ 1.3e-4; 1e-3 is about 8 standard deviations.
-        assert!((mean - expected).abs() < 1e-3, "{filter}: mean {mean}, expected {expected}");
+        assert!(
+            (mean - expected).abs() < 1e-3,
+            "{filter}: mean {mean}, expected {expected}"
+        );
     }
 }

@@ -1,6 +1,6 @@
-// Ray/scene queries: closest hit for path segments, any hit for shadow rays.
-// Each geometry type adds its loop behind its feature flag, so a scene
-// without spheres carries neither the sphere code nor the sphere buffer.
+// Ray/scene queries: closest hit for path segments, any hit for shadow rays,
+// and the surface at a hit. Each primitive kind sits behind its feature flag,
+// so a scene without spheres carries neither the sphere code nor its buffer.
 
 #ifdef SPHERES
 // Distance to the nearest intersection of `ray` with sphere `s` in (0, t_max),
@@ -40,48 +40,85 @@ fn intersect_sphere(ray: Ray, s: Sphere, t_max: f32) -> f32 {
     return T_INFINITY;
 }
 
-fn closest_sphere(ray: Ray, hit: ptr<function, Hit>) {
-    let n = arrayLength(&spheres);
-    var best = n;
-    for (var i = 0u; i < n; i++) {
-        let t = intersect_sphere(ray, spheres[i], (*hit).t);
-        if t < (*hit).t {
-            (*hit).t = t;
-            best = i;
-        }
-    }
-    if best < n {
-        let s = spheres[best];
-        let p = ray.origin + (*hit).t * ray.dir;
-        (*hit).normal = normalize(p - s.center);
-        (*hit).material = s.material;
-    }
-}
+#endif
 
-fn occluded_sphere(ray: Ray, t_max: f32) -> bool {
-    for (var i = 0u; i < arrayLength(&spheres); i++) {
-        if intersect_sphere(ray, spheres[i], t_max) < t_max {
-            return true;
-        }
+#ifdef SPHERES
+// Spheres: a sphere BVH that is one leaf is just the list, so it is walked
+// without reading nodes or a box test (SPHERE_LEAF_COUNT > 0).
+fn sphere_hits(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool {
+    if SPHERE_LEAF_COUNT > 0u {
+        return test_leaf(ray, RayFrame(), 0u, SPHERE_LEAF_COUNT, PRIM_SPHERE, hit, any_hit);
     }
-    return false;
+    return traverse(ray, SPHERE_ROOT, PRIM_SPHERE, hit, any_hit);
 }
 #endif
 
+// The nearest hit along the ray, over every primitive kind the scene has.
 fn closest_hit(ray: Ray) -> Hit {
-    var hit = Hit(T_INFINITY, vec3<f32>(0.0, 0.0, 1.0), 0u);
+    var hit = Hit(T_INFINITY, 0u, PRIM_NONE, vec2<f32>(0.0));
+#ifdef TRIANGLES
+    traverse(ray, 0u, PRIM_TRIANGLE, &hit, false);
+#endif
 #ifdef SPHERES
-    closest_sphere(ray, &hit);
+    sphere_hits(ray, &hit, false);
 #endif
     return hit;
 }
 
 // True when anything lies on the ray strictly before t_max.
 fn occluded(ray: Ray, t_max: f32) -> bool {
+    var hit = Hit(t_max, 0u, PRIM_NONE, vec2<f32>(0.0));
+#ifdef TRIANGLES
+    if traverse(ray, 0u, PRIM_TRIANGLE, &hit, true) {
+        return true;
+    }
+#endif
 #ifdef SPHERES
-    if occluded_sphere(ray, t_max) {
+    if sphere_hits(ray, &hit, true) {
         return true;
     }
 #endif
     return false;
+}
+
+// The surface at a hit. Triangle points are rebuilt from barycentrics (exact
+// to the triangle's own rounding, not the ray's), as Wächter & Binder's
+// offset assumes.
+fn surface(ray: Ray, hit: Hit) -> Surface {
+    var s = Surface(ray.origin + hit.t * ray.dir, vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0, 0.0, 1.0), vec2<f32>(0.0), 0u);
+#ifdef SPHERES
+    if hit.kind == PRIM_SPHERE {
+        let sphere = spheres[hit.prim];
+        s.ng = normalize(s.p - sphere.center);
+        s.ns = s.ng;
+        s.material = sphere.material;
+    }
+#endif
+#ifdef TRIANGLES
+    if hit.kind == PRIM_TRIANGLE {
+        let tri = triangles[hit.prim];
+        let b = vec3<f32>(1.0 - hit.bary.x - hit.bary.y, hit.bary.x, hit.bary.y);
+        s.p = b.x * tri.v0 + b.y * tri.v1 + b.z * tri.v2;
+        s.ng = normalize(cross(tri.v1 - tri.v0, tri.v2 - tri.v0));
+        s.ns = s.ng;
+        s.material = tri.material;
+#ifdef SHADING
+        if tri.shading != NONE {
+            let sh = shading[tri.shading];
+            if (sh.flags & SHADING_SMOOTH) != 0u {
+                let n = b.x * sh.n0 + b.y * sh.n1 + b.z * sh.n2;
+                // Files with mixed winding: keep ns on ng's side.
+                if dot(n, n) > 0.0 {
+                    let ns = normalize(n);
+                    s.ns = select(-ns, ns, dot(ns, s.ng) >= 0.0);
+                }
+            }
+            if (sh.flags & SHADING_UV) != 0u {
+                s.uv = b.x * sh.uv0 + b.y * sh.uv1 + b.z * sh.uv2;
+            }
+        }
+#endif
+    }
+#endif
+    return s;
 }

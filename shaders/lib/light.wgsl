@@ -1,10 +1,11 @@
 // Next-event estimation for point lights.
 
 // Sum over the lights of the irradiance each delivers at p on a surface of
-// unit normal n: I·max(n·ω, 0)/d², with a shadow ray per light unless
+// shading normal ns: I·max(ns·ω, 0)/d², with a shadow ray per light unless
 // SHADOWS is off. A diffuse BRDF albedo/π times this is the seed's
-// P·albedo·max(N·ω, 0)/(4π²d²).
-fn direct_irradiance(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+// P·albedo·max(N·ω, 0)/(4π²d²). n is the geometric normal on the lit side:
+// shadow rays leave from there, and lights behind it are not seen.
+fn direct_irradiance(p: vec3<f32>, n: vec3<f32>, ns: vec3<f32>) -> vec3<f32> {
     var e = vec3<f32>(0.0);
 #ifdef LIGHTS
     let origin = offset_ray_origin(p, n);
@@ -12,8 +13,8 @@ fn direct_irradiance(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
         let light = lights[i];
         let to_light = light.position - p;
         let d2 = dot(to_light, to_light);
-        let cos_theta = dot(n, to_light) * inverseSqrt(d2);
-        if cos_theta <= 0.0 {
+        let cos_theta = dot(ns, to_light) * inverseSqrt(d2);
+        if cos_theta <= 0.0 || dot(n, to_light) <= 0.0 {
             continue;
         }
         if SHADOWS {

@@ -14,8 +14,8 @@ struct Scatter {
 
 #ifdef DIFFUSE
 // Lambertian: cosine-weighted sampling makes the weight exactly the albedo.
-fn scatter_diffuse(n: vec3<f32>, m: Material, u1: f32, u2: f32) -> Scatter {
-    return Scatter(sample_cosine_hemisphere(n, u1, u2), m.albedo, n, 1.0);
+fn scatter_diffuse(n: vec3<f32>, albedo: vec3<f32>, u1: f32, u2: f32) -> Scatter {
+    return Scatter(sample_cosine_hemisphere(n, u1, u2), albedo, n, 1.0);
 }
 #endif
 
@@ -47,18 +47,15 @@ fn fresnel_schlick(cos_i: f32, cos_t: f32, eta: f32) -> f32 {
 // Smooth glass: reflect with probability F, refract otherwise, so the weight
 // is the tint alone (F/F); total internal reflection when sin²θ_t >= 1.
 // Radiance crossing the interface is scaled by 1/η² (solid angle compression;
-// Veach's thesis §5.2), which cancels on leaving.
-fn scatter_glass(dir: vec3<f32>, n_out: vec3<f32>, m: Material, u: f32) -> Scatter {
-    var cos_i = -dot(dir, n_out);
-    var n = n_out;
-    var eta = m.ior;
-    if cos_i < 0.0 {
-        // Leaving the glass.
-        cos_i = -cos_i;
-        n = -n_out;
-        eta = 1.0 / m.ior;
-    }
-    cos_i = min(cos_i, 1.0);
+// Veach's thesis §5.2), which cancels on leaving. The geometric normal ng_out
+// (outward) says whether the ray enters or leaves; the shading normal ns_out
+// (outward too) orients the interface.
+fn scatter_glass(dir: vec3<f32>, ns_out: vec3<f32>, ng_out: vec3<f32>, m: Material, u: f32) -> Scatter {
+    let entering = dot(dir, ng_out) < 0.0;
+    let n = select(-ns_out, ns_out, entering);
+    let side = select(-ng_out, ng_out, entering);
+    let eta = select(1.0 / m.ior, m.ior, entering);
+    let cos_i = clamp(-dot(dir, n), 0.0, 1.0);
     let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
     var f = 1.0;
     var cos_t = 0.0;
@@ -73,9 +70,9 @@ fn scatter_glass(dir: vec3<f32>, n_out: vec3<f32>, m: Material, u: f32) -> Scatt
         }
     }
     if u < f {
-        return Scatter(normalize(dir + 2.0 * cos_i * n), m.albedo, n, 1.0);
+        return Scatter(normalize(dir + 2.0 * cos_i * n), m.albedo, side, 1.0);
     }
     let t = normalize(dir / eta + (cos_i / eta - cos_t) * n);
-    return Scatter(t, m.albedo / (eta * eta), -n, eta * eta);
+    return Scatter(t, m.albedo / (eta * eta), -side, eta * eta);
 }
 #endif

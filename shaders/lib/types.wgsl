@@ -33,13 +33,17 @@ struct Frame {
     seed: u32,
 }
 
+// "No index" in u32 fields (flatten::NONE).
+const NONE: u32 = 0xffffffffu;
+
 struct Material {
     albedo: vec3<f32>,
     kind: u32,
     ior: f32,
     fresnel: u32,
+    // Index into `textures` replacing albedo, or NONE.
+    texture: u32,
     _pad0: u32,
-    _pad1: u32,
 }
 
 struct Sphere {
@@ -49,6 +53,53 @@ struct Sphere {
     _pad0: u32,
     _pad1: u32,
     _pad2: u32,
+}
+
+// World-space corners, counter-clockwise seen from the front (outside).
+struct Triangle {
+    v0: vec3<f32>,
+    material: u32,
+    v1: vec3<f32>,
+    // Index into `shading`, or NONE for a flat, untextured triangle.
+    shading: u32,
+    v2: vec3<f32>,
+    _pad0: u32,
+}
+
+// Per-corner normals and texture coordinates of one triangle.
+struct TriangleShading {
+    n0: vec3<f32>,
+    _pad0: u32,
+    n1: vec3<f32>,
+    _pad1: u32,
+    n2: vec3<f32>,
+    // SHADING_SMOOTH | SHADING_UV.
+    flags: u32,
+    uv0: vec2<f32>,
+    uv1: vec2<f32>,
+    uv2: vec2<f32>,
+    _pad2: u32,
+    _pad3: u32,
+}
+
+const SHADING_SMOOTH: u32 = 1u;
+const SHADING_UV: u32 = 2u;
+
+// Interior (count == 0): left child is the next node, right child at
+// left_or_first. Leaf: primitives left_or_first .. left_or_first + count.
+struct BvhNode {
+    min: vec3<f32>,
+    left_or_first: u32,
+    max: vec3<f32>,
+    count: u32,
+}
+
+// An RGBA8 sRGB image inside `texels`, rows from the top.
+struct Texture {
+    offset: u32,
+    width: u32,
+    height: u32,
+    _pad0: u32,
 }
 
 struct PointLight {
@@ -71,10 +122,28 @@ struct Ray {
     dir: vec3<f32>,
 }
 
+const PRIM_NONE: u32 = 0u;
+const PRIM_SPHERE: u32 = 1u;
+const PRIM_TRIANGLE: u32 = 2u;
+
+// What a ray hit, before shading: enough to rebuild the surface point.
 struct Hit {
     // Distance along the ray; T_INFINITY when nothing was hit.
     t: f32,
-    // Outward geometric normal, unit length.
-    normal: vec3<f32>,
+    // Index into `spheres` or `triangles` (by `kind`).
+    prim: u32,
+    kind: u32,
+    // Barycentrics of v1 and v2 for triangles.
+    bary: vec2<f32>,
+}
+
+// The local geometry at a hit.
+struct Surface {
+    p: vec3<f32>,
+    // Geometric normal: outward for spheres, by winding for triangles.
+    ng: vec3<f32>,
+    // Shading normal (interpolated for smooth meshes), on ng's side.
+    ns: vec3<f32>,
+    uv: vec2<f32>,
     material: u32,
 }

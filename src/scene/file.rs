@@ -6,13 +6,16 @@
 //! builds the [`Scene`]. Errors name the file, the line of the table and the
 //! dotted key.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 use serde::Deserialize;
 use toml::Spanned;
 
-use super::{Camera, Film, Filter, Fresnel, Material, MaterialKind, PointLight, RenderSettings, Scene, Sphere};
+use super::mesh::{self, Placement};
+use super::{
+    Camera, Film, Filter, Fresnel, Material, MaterialKind, PointLight, RenderSettings, Scene, Sphere, Texture,
+};
 use crate::error::{Error, Result};
 
 /// The embedded default scene: the seed's three spheres (figure 7).
@@ -24,16 +27,26 @@ pub fn load(path: &Path) -> Result<Scene> {
         path: path.to_owned(),
         source,
     })?;
-    parse(&text, &path.display().to_string())
+    parse_in(
+        &text,
+        &path.display().to_string(),
+        path.parent().unwrap_or(Path::new(".")),
+    )
 }
 
-/// Parses scene text; `origin` names the source in error messages.
+/// Parses scene text; `origin` names the source in error messages; mesh
+/// paths are relative to the current directory.
 pub fn parse(text: &str, origin: &str) -> Result<Scene> {
+    parse_in(text, origin, Path::new("."))
+}
+
+/// Parses scene text whose relative mesh paths start at `base`.
+pub fn parse_in(text: &str, origin: &str, base: &Path) -> Result<Scene> {
     let def: SceneDef = toml::from_str(text).map_err(|e| Error::Parse {
         path: origin.into(),
         message: e.to_string().trim_end().replace('\n', "\n  "),
     })?;
-    Validator { text, origin }.scene(def)
+    Validator { text, origin, base }.scene(def)
 }
 
 #[derive(Deserialize)]
@@ -48,6 +61,8 @@ struct SceneDef {
     material: Vec<Spanned<MaterialDef>>,
     #[serde(default)]
     sphere: Vec<Spanned<SphereDef>>,
+    #[serde(default)]
+    mesh: Vec<Spanned<MeshDef>>,
     #[serde(default)]
     light: Vec<Spanned<LightDef>>,
 }
@@ -130,6 +145,25 @@ struct SphereDef {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
+struct MeshDef {
+    file: String,
+    material: Option<String>,
+    translate: Option<[f32; 3]>,
+    scale: Option<Scale>,
+    rotate: Option<[f32; 3]>,
+    smooth: Option<bool>,
+}
+
+/// Mesh scale: one factor or one per axis.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum Scale {
+    Uniform(f32),
+    Axes([f32; 3]),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct LightDef {
     #[serde(rename = "type")]
     kind: LightName,
@@ -162,6 +196,7 @@ fn default_vfov() -> f32 {
 struct Validator<'a> {
     text: &'a str,
     origin: &'a str,
+    base: &'a Path,
 }
 
 impl Validator<'_> {
@@ -216,13 +251,23 @@ impl Validator<'_> {
             .map(|(i, l)| self.light(i, l))
             .collect::<Result<Vec<_>>>()?;
 
+        let mut meshes = Vec::new();
+        let mut textures = Vec::new();
+        let mut warnings = Vec::new();
+        for (i, m) in def.mesh.iter().enumerate() {
+            meshes.push(self.mesh(i, m, &mut materials, &mut textures, &mut warnings)?);
+        }
+
         Ok(Scene {
             camera,
             film,
             render,
             materials,
             spheres,
+            meshes,
+            textures,
             lights,
+            warnings,
         })
     }
 
@@ -393,7 +438,115 @@ impl Validator<'_> {
             name: d.name.clone(),
             kind,
             albedo,
+            texture: None,
         })
+    }
+
+    /// Loads, checks and places one `[[mesh]]`. Materials from its MTL file
+    /// (when no `material` is given) are appended to `materials` as diffuse
+    /// materials named `<file name>/<mtl name>`, their textures to `textures`.
+    fn mesh(
+        &self,
+        i: usize,
+        m: &Spanned<MeshDef>,
+        materials: &mut Vec<Material>,
+        textures: &mut Vec<Texture>,
+        warnings: &mut Vec<String>,
+    ) -> Result<super::Mesh> {
+        let d = m.get_ref();
+        let key = |k: &str| format!("mesh[{i}].{k}");
+        let path: PathBuf = self.base.join(&d.file);
+        let translate = self.finite3(m, &key("translate"), d.translate.unwrap_or([0.0; 3]))?;
+        let rotate = self.finite3(m, &key("rotate"), d.rotate.unwrap_or([0.0; 3]))?;
+        let scale = match d.scale {
+            None => [1.0; 3],
+            Some(Scale::Uniform(s)) => [s; 3],
+            Some(Scale::Axes(a)) => a,
+        };
+        let scale = self.finite3(m, &key("scale"), scale)?;
+        if scale.min_element().abs() == 0.0 || scale.x * scale.y * scale.z == 0.0 {
+            return Err(self.err(m, key("scale"), format!("must be non-zero, got {:?}", scale.to_array())));
+        }
+        let fixed = match &d.material {
+            Some(name) => Some(
+                materials
+                    .iter()
+                    .position(|x| &x.name == name)
+                    .ok_or_else(|| self.err(m, key("material"), format!("no [[material]] named {name:?}")))?
+                    as u32,
+            ),
+            None => None,
+        };
+        let raw = mesh::read(&path)?;
+        // Scene materials for the MTL slots this mesh uses.
+        let file_name = path
+            .file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let mut slot_material = vec![None; raw.library.len()];
+        let mut textured = false;
+        if fixed.is_none() {
+            let used: std::collections::BTreeSet<usize> = raw.slots.iter().flatten().copied().collect();
+            for slot in used {
+                let mtl = &raw.library[slot];
+                if !mtl.diffuse.is_finite() || mtl.diffuse.min_element() < 0.0 {
+                    return Err(Error::Parse {
+                        path: path.clone(),
+                        message: format!(
+                            "material {:?}: Kd must be finite and >= 0, got {:?}",
+                            mtl.name,
+                            mtl.diffuse.to_array()
+                        ),
+                    });
+                }
+                if mtl.diffuse.max_element() > 1.0 {
+                    warnings.push(format!(
+                        "{}: material {:?}: Kd {:?} clamped to 1",
+                        path.display(),
+                        mtl.name,
+                        mtl.diffuse.to_array()
+                    ));
+                }
+                let texture = match &mtl.texture {
+                    Some(t) => Some(match textures.iter().position(|x: &Texture| &x.source == t) {
+                        Some(k) => k as u32,
+                        None => {
+                            textures.push(Texture::load(t)?);
+                            (textures.len() - 1) as u32
+                        }
+                    }),
+                    None => None,
+                };
+                textured |= texture.is_some();
+                materials.push(Material {
+                    name: format!("{file_name}/{}", mtl.name),
+                    kind: MaterialKind::Diffuse,
+                    albedo: mtl.diffuse.min(Vec3::ONE),
+                    texture,
+                });
+                slot_material[slot] = Some((materials.len() - 1) as u32);
+            }
+            if raw.slots.iter().any(Option::is_none) {
+                return Err(self.err(
+                    m,
+                    key("material"),
+                    format!("{} has faces without a material: set one here", path.display()),
+                ));
+            }
+        }
+        let placement = Placement {
+            translate,
+            scale,
+            rotate,
+            smooth: d.smooth.unwrap_or(false),
+        };
+        let material_of =
+            |slot: Option<usize>| fixed.unwrap_or_else(|| slot.and_then(|s| slot_material[s]).unwrap_or(0));
+        let (placed, dropped) = mesh::place(&path, &raw, &placement, material_of, textured)?;
+        if dropped > 0 {
+            warnings.push(format!("{}: dropped {dropped} zero-area triangles", path.display()));
+        }
+        Ok(placed)
     }
 
     fn sphere(&self, i: usize, s: &Spanned<SphereDef>, materials: &[Material]) -> Result<Sphere> {

@@ -10,6 +10,8 @@ pub struct Material {
     /// Diffuse reflectance, or the tint of a mirror's reflection and of
     /// glass' reflection and transmission (1 = clear). Each channel in [0, 1].
     pub albedo: Vec3,
+    /// A diffuse texture (index into `Scene::textures`) replacing `albedo`.
+    pub texture: Option<u32>,
 }
 
 /// How light scatters off a surface.

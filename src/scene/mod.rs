@@ -9,12 +9,16 @@
 pub mod camera;
 pub mod file;
 pub mod material;
+pub mod mesh;
+pub mod texture;
 
 use glam::Vec3;
 
 pub use camera::{Camera, CameraBasis};
-pub use file::{load, parse, DEFAULT_SCENE};
+pub use file::{load, parse, parse_in, DEFAULT_SCENE};
 pub use material::{Fresnel, Material, MaterialKind};
+pub use mesh::Mesh;
+pub use texture::Texture;
 
 /// Everything needed to render one image.
 #[derive(Clone, Debug, PartialEq)]
@@ -24,7 +28,14 @@ pub struct Scene {
     pub render: RenderSettings,
     pub materials: Vec<Material>,
     pub spheres: Vec<Sphere>,
+    /// Triangle meshes, already in world space.
+    pub meshes: Vec<Mesh>,
+    /// Textures that materials refer to by index.
+    pub textures: Vec<Texture>,
     pub lights: Vec<PointLight>,
+    /// Things the loader fixed or dropped (e.g. degenerate triangles), for
+    /// the user to read; the scene is still valid.
+    pub warnings: Vec<String>,
 }
 
 /// Output image size and display transform.
@@ -95,6 +106,11 @@ impl PointLight {
 }
 
 impl Scene {
+    /// Total triangle count over all meshes.
+    pub fn triangle_count(&self) -> usize {
+        self.meshes.iter().map(|m| m.triangles.len()).sum()
+    }
+
     /// The largest number of pixels one render may have: width and height are
     /// each capped so that a typo (`width = 1e9`) fails early and clearly.
     pub const MAX_DIMENSION: u32 = 16384;

@@ -1,0 +1,145 @@
+// BVH traversal (the CPU twin is closest_hit in src/accel/bvh.rs):
+// iterative with a fixed private stack, near child first, and an any-hit
+// early exit for shadow rays. One routine serves both BVHs; `kind` says
+// which primitive array the leaves index.
+
+#ifdef BVH
+// The build caps depth at 64 and a depth-first walk holds at most one
+// deferred node per level.
+const BVH_STACK: u32 = 64u;
+// t_far padding 1 + 2γ₃ (Ize, "Robust BVH Ray Traversal", JCGT 2(2), 2013):
+// rounding in the slab test never culls a box the triangle test would hit.
+const BOX_PAD: f32 = 1.0000004;
+
+// The traversal stack, per invocation. A private-space variable is
+// zero-filled once per invocation; a function-local array would be
+// zero-filled (as WGSL requires) on every ray, which costs more than the
+// traversal of a small tree.
+var<private> bvh_stack: array<u32, BVH_STACK>;
+
+// 1/d with zero components replaced by a tiny signed value: WGSL need not
+// produce infinities, so 1/0 is avoided.
+fn safe_inverse(d: vec3<f32>) -> vec3<f32> {
+    let tiny = select(vec3<f32>(1e-30), vec3<f32>(-1e-30), d < vec3<f32>(0.0));
+    return 1.0 / select(d, tiny, abs(d) < vec3<f32>(1e-30));
+}
+
+// Entry distance of the ray into the node's box within [0, t_max), or
+// T_INFINITY when it misses.
+fn slab(node: BvhNode, origin: vec3<f32>, inv_dir: vec3<f32>, t_max: f32) -> f32 {
+    let t0 = (node.min - origin) * inv_dir;
+    let t1 = (node.max - origin) * inv_dir;
+    let lo = min(t0, t1);
+    let hi = max(t0, t1);
+    let near = max(max(lo.x, max(lo.y, lo.z)), 0.0);
+    let far = min(hi.x, min(hi.y, hi.z)) * BOX_PAD;
+    return select(T_INFINITY, near, near <= far && near < t_max);
+}
+
+// Tests primitives first .. first + count of `kind` against the ray,
+// shrinking hit.t; with `any_hit`, returns true at the first hit.
+fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: ptr<function, Hit>, any_hit: bool) -> bool {
+    var found = false;
+    for (var i = first; i < first + count; i++) {
+        var t = T_INFINITY;
+        var bary = vec2<f32>(0.0);
+#ifdef SPHERES
+        if kind == PRIM_SPHERE {
+            t = intersect_sphere(ray, spheres[i], (*hit).t);
+        }
+#endif
+#ifdef TRIANGLES
+        if kind == PRIM_TRIANGLE {
+            let r = intersect_triangle(frame, triangles[i], (*hit).t);
+            t = r.x;
+            bary = r.yz;
+        }
+#endif
+        if t < (*hit).t {
+            *hit = Hit(t, i, kind, bary);
+            found = true;
+            if any_hit {
+                return true;
+            }
+        }
+    }
+    return found;
+}
+
+// Tests the primitives of the BVH rooted at `root` (leaves index spheres or
+// triangles by `kind`), shrinking hit.t. With `any_hit`, returns true at the
+// first hit below hit.t; otherwise returns whether anything was hit.
+fn traverse(ray: Ray, root: u32, kind: u32, hit: ptr<function, Hit>, any_hit: bool) -> bool {
+#ifdef TRIANGLES
+    let frame = ray_frame(ray);
+#else
+    let frame = RayFrame();
+#endif
+    let root_node = nodes[root];
+    // A root leaf (a handful of spheres): test them, no box, no stack.
+    if root_node.count > 0u {
+        return test_leaf(ray, frame, root_node.left_or_first, root_node.count, kind, hit, any_hit);
+    }
+    let inv_dir = safe_inverse(ray.dir);
+    if slab(root_node, ray.origin, inv_dir, (*hit).t) == T_INFINITY {
+        return false;
+    }
+    return traverse_tree(ray, inv_dir, frame, root, kind, hit, any_hit);
+}
+
+fn traverse_tree(
+    ray: Ray,
+    inv_dir: vec3<f32>,
+    frame: RayFrame,
+    root: u32,
+    kind: u32,
+    hit: ptr<function, Hit>,
+    any_hit: bool,
+) -> bool {
+    var sp = 0u;
+    var index = root;
+    var found = false;
+    loop {
+        let node = nodes[index];
+        if node.count > 0u {
+            if test_leaf(ray, frame, node.left_or_first, node.count, kind, hit, any_hit) {
+                found = true;
+                if any_hit {
+                    return true;
+                }
+            }
+        } else {
+            let left = index + 1u;
+            let right = node.left_or_first;
+            let t_left = slab(nodes[left], ray.origin, inv_dir, (*hit).t);
+            let t_right = slab(nodes[right], ray.origin, inv_dir, (*hit).t);
+            if t_left != T_INFINITY && t_right != T_INFINITY {
+                // Both: visit the nearer first, defer the other.
+                if t_left <= t_right {
+                    index = left;
+                    bvh_stack[sp] = right;
+                } else {
+                    index = right;
+                    bvh_stack[sp] = left;
+                }
+                sp = min(sp + 1u, BVH_STACK - 1u);
+                continue;
+            }
+            if t_left != T_INFINITY {
+                index = left;
+                continue;
+            }
+            if t_right != T_INFINITY {
+                index = right;
+                continue;
+            }
+        }
+        if sp == 0u {
+            break;
+        }
+        sp -= 1u;
+        index = bvh_stack[sp];
+    }
+    return found;
+}
+#endif

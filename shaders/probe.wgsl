@@ -1,0 +1,41 @@
+// Closest-hit and any-hit queries for a list of rays: the geometry path of
+// the trace shader (same modules, same specialisation), exposed so tests can
+// compare it with the CPU twin (src/probe.rs).
+
+#import types
+#import scene
+#import triangle
+#import bvh
+#import intersect
+
+struct ProbeRay {
+    origin: vec3<f32>,
+    // Extent of the any-hit query.
+    t_max: f32,
+    dir: vec3<f32>,
+    _pad0: u32,
+}
+
+struct ProbeHit {
+    // T_INFINITY for a miss.
+    t: f32,
+    prim: u32,
+    kind: u32,
+    // 1 when something lies before t_max.
+    occluded: u32,
+}
+
+@group(0) @binding(0) var<storage, read> probe_rays: array<ProbeRay>;
+@group(0) @binding(1) var<storage, read_write> probe_hits: array<ProbeHit>;
+
+@compute @workgroup_size(64, 1, 1)
+fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if i >= arrayLength(&probe_rays) {
+        return;
+    }
+    let r = probe_rays[i];
+    let ray = Ray(r.origin, r.dir);
+    let hit = closest_hit(ray);
+    probe_hits[i] = ProbeHit(hit.t, hit.prim, hit.kind, u32(occluded(ray, r.t_max)));
+}

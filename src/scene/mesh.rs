@@ -1,0 +1,431 @@
+//! Triangle meshes: OBJ (with MTL colours and diffuse textures, via tobj) and
+//! PLY (ASCII or binary, via ply-rs-bw), placed in the world by a scale,
+//! rotate, translate transform. Loading checks what a renderer must not
+//! trust: non-finite vertices and out-of-range indices are errors naming the
+//! file; zero-area triangles are dropped and counted.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use glam::{Mat3, Mat4, Vec2, Vec3};
+
+use crate::error::{Error, Result};
+
+/// A mesh in world space, ready to flatten.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mesh {
+    /// The file it came from (for messages).
+    pub source: PathBuf,
+    pub positions: Vec<Vec3>,
+    /// Unit vertex normals (world space) when the mesh is smooth, else empty.
+    pub normals: Vec<Vec3>,
+    /// Texture coordinates per vertex when any triangle is textured, else empty.
+    pub uvs: Vec<Vec2>,
+    pub triangles: Vec<[u32; 3]>,
+    /// Scene material index of each triangle.
+    pub materials: Vec<u32>,
+}
+
+/// How a `[[mesh]]` table places and shades its file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Placement {
+    pub translate: Vec3,
+    pub scale: Vec3,
+    /// Degrees about x, then y, then z.
+    pub rotate: Vec3,
+    pub smooth: bool,
+}
+
+impl Placement {
+    /// Object-to-world: scale, then rotate about x, y, z, then translate.
+    pub fn matrix(&self) -> Mat4 {
+        let r = self.rotate * (std::f32::consts::PI / 180.0);
+        Mat4::from_translation(self.translate)
+            * Mat4::from_rotation_z(r.z)
+            * Mat4::from_rotation_y(r.y)
+            * Mat4::from_rotation_x(r.x)
+            * Mat4::from_scale(self.scale)
+    }
+}
+
+/// A material found in an OBJ's MTL library: a diffuse colour and maybe a
+/// texture file (path resolved against the OBJ's folder).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MtlMaterial {
+    pub name: String,
+    pub diffuse: Vec3,
+    pub texture: Option<PathBuf>,
+}
+
+/// A mesh file as read, in object space, before placement.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RawMesh {
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    pub uvs: Vec<Vec2>,
+    pub triangles: Vec<[u32; 3]>,
+    /// Per triangle: index into `library`, or `None`.
+    pub slots: Vec<Option<usize>>,
+    pub library: Vec<MtlMaterial>,
+}
+
+fn parse_error(path: &Path, message: impl Into<String>) -> Error {
+    Error::Parse {
+        path: path.to_owned(),
+        message: message.into(),
+    }
+}
+
+/// Reads an OBJ or PLY file (chosen by extension).
+pub fn read(path: &Path) -> Result<RawMesh> {
+    if !path.is_file() {
+        // Open it to get the OS's own reason (missing, permission, ...).
+        return Err(match std::fs::File::open(path) {
+            Err(source) => Error::Read {
+                path: path.to_owned(),
+                source,
+            },
+            Ok(_) => parse_error(path, "not a regular file"),
+        });
+    }
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let raw = match ext.as_deref() {
+        Some("obj") => read_obj(path)?,
+        Some("ply") => read_ply(path)?,
+        _ => return Err(parse_error(path, "mesh files must be .obj or .ply")),
+    };
+    check(path, &raw)?;
+    Ok(raw)
+}
+
+fn read_obj(path: &Path) -> Result<RawMesh> {
+    let options = tobj::LoadOptions {
+        single_index: true,
+        triangulate: true,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    let (models, materials) =
+        tobj::load_obj(path, &options).map_err(|e| parse_error(path, format!("invalid OBJ: {e}")))?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    // A missing MTL library is an error only if faces use its materials.
+    let uses_materials = models.iter().any(|m| m.mesh.material_id.is_some());
+    let library = match materials {
+        Ok(ms) => ms
+            .into_iter()
+            .map(|m| MtlMaterial {
+                diffuse: Vec3::from(m.diffuse.unwrap_or([0.8; 3])),
+                texture: m.diffuse_texture.filter(|t| !t.is_empty()).map(|t| dir.join(t)),
+                name: m.name,
+            })
+            .collect(),
+        Err(e) if uses_materials => return Err(parse_error(path, format!("its MTL material library: {e}"))),
+        Err(_) => Vec::new(),
+    };
+    let mut raw = RawMesh {
+        library,
+        ..Default::default()
+    };
+    let any_normals = models.iter().any(|m| !m.mesh.normals.is_empty());
+    let any_uvs = models.iter().any(|m| !m.mesh.texcoords.is_empty());
+    for model in &models {
+        let m = &model.mesh;
+        let base = raw.positions.len() as u32;
+        let count = m.positions.len() / 3;
+        raw.positions
+            .extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
+        // Keep normals and uvs per vertex only if every vertex has them.
+        if any_normals {
+            if m.normals.len() == m.positions.len() {
+                raw.normals
+                    .extend(m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2])));
+            } else {
+                raw.normals.extend(std::iter::repeat_n(Vec3::ZERO, count));
+            }
+        }
+        if any_uvs {
+            if m.texcoords.len() / 2 == count {
+                raw.uvs
+                    .extend(m.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], t[1])));
+            } else {
+                raw.uvs.extend(std::iter::repeat_n(Vec2::ZERO, count));
+            }
+        }
+        for t in m.indices.chunks_exact(3) {
+            raw.triangles.push([base + t[0], base + t[1], base + t[2]]);
+            raw.slots.push(m.material_id);
+        }
+    }
+    Ok(raw)
+}
+
+/// A PLY vertex: position, and normal/uv when the file has them.
+#[derive(Default)]
+struct PlyVertex {
+    p: [f64; 3],
+    n: Option<[f64; 3]>,
+    uv: Option<[f64; 2]>,
+}
+
+impl PlyVertex {
+    fn set(&mut self, name: &str, v: f64) -> ply_rs_bw::ply::PropertyAccessResult {
+        use ply_rs_bw::ply::PropertyAccessResult::{Ignored, Set};
+        match name {
+            "x" => self.p[0] = v,
+            "y" => self.p[1] = v,
+            "z" => self.p[2] = v,
+            "nx" => self.n.get_or_insert([0.0; 3])[0] = v,
+            "ny" => self.n.get_or_insert([0.0; 3])[1] = v,
+            "nz" => self.n.get_or_insert([0.0; 3])[2] = v,
+            "u" | "s" | "texture_u" => self.uv.get_or_insert([0.0; 2])[0] = v,
+            "v" | "t" | "texture_v" => self.uv.get_or_insert([0.0; 2])[1] = v,
+            _ => return Ignored,
+        }
+        Set
+    }
+}
+
+impl ply_rs_bw::ply::PropertyAccess for PlyVertex {
+    fn new() -> Self {
+        Self::default()
+    }
+    fn set_float(&mut self, name: &str, v: f32) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set(name, f64::from(v))
+    }
+    fn set_double(&mut self, name: &str, v: f64) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set(name, v)
+    }
+}
+
+/// A PLY face: a polygon's vertex indices (negative ones are kept to fail).
+#[derive(Default)]
+struct PlyFace {
+    indices: Vec<i64>,
+}
+
+impl PlyFace {
+    fn set(&mut self, name: &str, v: Vec<i64>) -> ply_rs_bw::ply::PropertyAccessResult {
+        if name == "vertex_indices" || name == "vertex_index" {
+            self.indices = v;
+            ply_rs_bw::ply::PropertyAccessResult::Set
+        } else {
+            ply_rs_bw::ply::PropertyAccessResult::Ignored
+        }
+    }
+}
+
+impl ply_rs_bw::ply::PropertyAccess for PlyFace {
+    fn new() -> Self {
+        Self::default()
+    }
+    fn set_list_int(&mut self, name: &str, v: Vec<i32>) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set(name, v.into_iter().map(i64::from).collect())
+    }
+    fn set_list_uint(&mut self, name: &str, v: Vec<u32>) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set(name, v.into_iter().map(i64::from).collect())
+    }
+    fn set_list_short(&mut self, name: &str, v: Vec<i16>) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set(name, v.into_iter().map(i64::from).collect())
+    }
+    fn set_list_ushort(&mut self, name: &str, v: Vec<u16>) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set(name, v.into_iter().map(i64::from).collect())
+    }
+    fn set_list_uchar(&mut self, name: &str, v: Vec<u8>) -> ply_rs_bw::ply::PropertyAccessResult {
+        self.set(name, v.into_iter().map(i64::from).collect())
+    }
+}
+
+fn read_ply(path: &Path) -> Result<RawMesh> {
+    let file = std::fs::File::open(path).map_err(|source| Error::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    let mut reader = ply_rs_bw::parser::Reader::new(std::io::BufReader::new(file));
+    let vertex_parser = ply_rs_bw::parser::Parser::<PlyVertex>::new();
+    let header = vertex_parser
+        .read_header(&mut reader)
+        .map_err(|e| parse_error(path, format!("invalid PLY: {e}")))?;
+    let mut vertices = Vec::new();
+    let mut faces = Vec::new();
+    // Elements come in header order; read each with its own parser.
+    for (name, element) in &header.elements {
+        match name.as_str() {
+            "vertex" => {
+                vertices = vertex_parser
+                    .read_payload_for_element(&mut reader, element, &header)
+                    .map_err(|e| parse_error(path, format!("invalid PLY: {e}")))?
+            }
+            "face" => {
+                faces = ply_rs_bw::parser::Parser::<PlyFace>::new()
+                    .read_payload_for_element(&mut reader, element, &header)
+                    .map_err(|e| parse_error(path, format!("invalid PLY: {e}")))?
+            }
+            _ => {
+                ply_rs_bw::parser::Parser::<ply_rs_bw::ply::DefaultElement>::new()
+                    .read_payload_for_element(&mut reader, element, &header)
+                    .map_err(|e| parse_error(path, format!("invalid PLY: {e}")))?;
+            }
+        }
+    }
+    let mut raw = RawMesh {
+        positions: vertices.iter().map(|v| Vec3::from(v.p.map(|c| c as f32))).collect(),
+        ..Default::default()
+    };
+    if vertices.iter().all(|v| v.n.is_some()) && !vertices.is_empty() {
+        raw.normals = vertices
+            .iter()
+            .map(|v| Vec3::from(v.n.unwrap().map(|c| c as f32)))
+            .collect();
+    }
+    if vertices.iter().all(|v| v.uv.is_some()) && !vertices.is_empty() {
+        raw.uvs = vertices
+            .iter()
+            .map(|v| Vec2::from(v.uv.unwrap().map(|c| c as f32)))
+            .collect();
+    }
+    let n = vertices.len() as i64;
+    for (f, face) in faces.iter().enumerate() {
+        if let Some(&i) = face.indices.iter().find(|&&i| i < 0 || i >= n) {
+            return Err(parse_error(
+                path,
+                format!("face {f}: vertex index {i} out of range (0..{n})"),
+            ));
+        }
+        // Polygons become triangle fans.
+        for k in 1..face.indices.len().saturating_sub(1) {
+            let [a, b, c] = [face.indices[0], face.indices[k], face.indices[k + 1]].map(|i| i as u32);
+            raw.triangles.push([a, b, c]);
+            raw.slots.push(None);
+        }
+    }
+    Ok(raw)
+}
+
+/// Rejects what a renderer must not trust: non-finite data, bad indices.
+fn check(path: &Path, raw: &RawMesh) -> Result<()> {
+    if let Some(i) = raw.positions.iter().position(|p| !p.is_finite()) {
+        return Err(parse_error(
+            path,
+            format!(
+                "vertex {} has a non-finite position {:?}",
+                i + 1,
+                raw.positions[i].to_array()
+            ),
+        ));
+    }
+    if let Some(i) = raw.normals.iter().position(|n| !n.is_finite()) {
+        return Err(parse_error(path, format!("vertex {} has a non-finite normal", i + 1)));
+    }
+    if let Some(i) = raw.uvs.iter().position(|t| !t.is_finite()) {
+        return Err(parse_error(
+            path,
+            format!("vertex {} has non-finite texture coordinates", i + 1),
+        ));
+    }
+    let n = raw.positions.len() as u32;
+    if let Some(t) = raw.triangles.iter().position(|t| t.iter().any(|&i| i >= n)) {
+        return Err(parse_error(
+            path,
+            format!("triangle {} refers to a vertex beyond the {n} given", t + 1),
+        ));
+    }
+    if raw.triangles.is_empty() {
+        return Err(parse_error(path, "the mesh has no triangles"));
+    }
+    Ok(())
+}
+
+/// Places a raw mesh in the world. `material_of_slot` maps each triangle's
+/// MTL slot (or `None`) to a scene material. Zero-area triangles (in world
+/// space) are dropped; their count is returned for a warning.
+pub fn place(
+    source: &Path,
+    raw: &RawMesh,
+    placement: &Placement,
+    material_of_slot: impl Fn(Option<usize>) -> u32,
+    keep_uvs: bool,
+) -> Result<(Mesh, usize)> {
+    let m = placement.matrix();
+    let positions: Vec<Vec3> = raw.positions.iter().map(|&p| m.transform_point3(p)).collect();
+    if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
+        return Err(parse_error(
+            source,
+            format!("vertex {} overflows f32 once placed in the scene", i + 1),
+        ));
+    }
+    let mut triangles = Vec::with_capacity(raw.triangles.len());
+    let mut materials = Vec::with_capacity(raw.triangles.len());
+    let mut dropped = 0;
+    for (t, slot) in raw.triangles.iter().zip(&raw.slots) {
+        let [a, b, c] = t.map(|i| positions[i as usize].as_dvec3());
+        if (b - a).cross(c - a).length_squared() == 0.0 {
+            dropped += 1;
+            continue;
+        }
+        triangles.push(*t);
+        materials.push(material_of_slot(*slot));
+    }
+    if triangles.is_empty() {
+        return Err(parse_error(
+            source,
+            format!("all {} triangles have zero area", raw.triangles.len()),
+        ));
+    }
+    let normals = if placement.smooth {
+        smooth_normals(&raw.normals, &positions, &triangles, Mat3::from_mat4(m))
+    } else {
+        Vec::new()
+    };
+    let uvs = if keep_uvs && !raw.uvs.is_empty() {
+        raw.uvs.clone()
+    } else if keep_uvs {
+        vec![Vec2::ZERO; positions.len()]
+    } else {
+        Vec::new()
+    };
+    Ok((
+        Mesh {
+            source: source.to_owned(),
+            positions,
+            normals,
+            uvs,
+            triangles,
+            materials,
+        },
+        dropped,
+    ))
+}
+
+/// Vertex normals for Phong-style smoothing: the file's own (transformed by
+/// the inverse transpose), or else area-weighted face normals summed over
+/// every vertex at the same position (so seams of split vertices vanish).
+fn smooth_normals(file_normals: &[Vec3], positions: &[Vec3], triangles: &[[u32; 3]], linear: Mat3) -> Vec<Vec3> {
+    if !file_normals.is_empty() {
+        let inv_t = linear.inverse().transpose();
+        let mut out: Vec<Vec3> = file_normals.iter().map(|&n| (inv_t * n).normalize_or_zero()).collect();
+        // Vertices the file gave no normal: fall back to computed ones.
+        if out.contains(&Vec3::ZERO) {
+            let computed = smooth_normals(&[], positions, triangles, linear);
+            for (n, c) in out.iter_mut().zip(computed) {
+                if *n == Vec3::ZERO {
+                    *n = c;
+                }
+            }
+        }
+        return out;
+    }
+    let key = |p: Vec3| p.to_array().map(f32::to_bits);
+    let mut sums: HashMap<[u32; 3], Vec3> = HashMap::new();
+    for t in triangles {
+        let [a, b, c] = t.map(|i| positions[i as usize]);
+        // The cross product's length is twice the area: area weighting.
+        let n = (b - a).cross(c - a);
+        for p in [a, b, c] {
+            *sums.entry(key(p)).or_insert(Vec3::ZERO) += n;
+        }
+    }
+    positions
+        .iter()
+        .map(|&p| sums.get(&key(p)).copied().unwrap_or(Vec3::ZERO).normalize_or_zero())
+        .collect()
+}

@@ -1,0 +1,38 @@
+//! Diffuse textures (an OBJ's `map_Kd`), kept as 8-bit sRGB texels; the
+//! shader decodes to linear and filters bilinearly with repeat wrapping.
+
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+
+/// An RGBA8 image, rows from the top, each texel packed as r | g<<8 | b<<16 | a<<24.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Texture {
+    pub source: PathBuf,
+    pub width: u32,
+    pub height: u32,
+    pub texels: Vec<u32>,
+}
+
+impl Texture {
+    /// Loads any image the image crate reads (PNG, JPEG).
+    pub fn load(path: &Path) -> Result<Texture> {
+        let img = image::open(path).map_err(|e| match e {
+            image::ImageError::IoError(source) => Error::Read {
+                path: path.to_owned(),
+                source,
+            },
+            other => Error::Parse {
+                path: path.to_owned(),
+                message: format!("not a readable texture image: {other}"),
+            },
+        })?;
+        let rgba = img.to_rgba8();
+        Ok(Texture {
+            source: path.to_owned(),
+            width: rgba.width(),
+            height: rgba.height(),
+            texels: rgba.pixels().map(|p| u32::from_le_bytes(p.0)).collect(),
+        })
+    }
+}
