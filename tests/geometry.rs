@@ -1,0 +1,256 @@
+//! Geometry: the BVH's CPU twin against brute force (no GPU), and the GPU's
+//! closest and any hits against the CPU on a grid of rays.
+
+mod common;
+
+use caustica::accel::bvh::{self, Aabb, Bvh, CpuRay};
+use caustica::accel::triangle::{intersect, RayFrame};
+use caustica::scene::mesh::{self, Placement};
+use glam::Vec3;
+
+/// A small deterministic generator (xorshift64*), so failures reproduce.
+struct Rand(u64);
+impl Rand {
+    fn f(&mut self) -> f32 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        ((self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 40) as f32) / (1u64 << 24) as f32
+    }
+    fn v(&mut self, lo: f32, hi: f32) -> Vec3 {
+        Vec3::new(self.f(), self.f(), self.f()) * (hi - lo) + Vec3::splat(lo)
+    }
+    fn dir(&mut self) -> Vec3 {
+        loop {
+            let d = self.v(-1.0, 1.0);
+            if d.length_squared() > 1e-4 && d.length_squared() <= 1.0 {
+                return d.normalize();
+            }
+        }
+    }
+}
+
+type Tri = [Vec3; 3];
+
+fn bunny() -> Vec<Tri> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/meshes/bunny.obj");
+    let raw = mesh::read(&path).unwrap();
+    let placement = Placement {
+        translate: Vec3::ZERO,
+        scale: Vec3::ONE,
+        rotate: Vec3::ZERO,
+        smooth: false,
+    };
+    let (m, _) = mesh::place(&path, &raw, &placement, |_| 0, false).unwrap();
+    m.triangles.iter().map(|t| t.map(|i| m.positions[i as usize])).collect()
+}
+
+fn soup(n: usize, rng: &mut Rand) -> Vec<Tri> {
+    (0..n)
+        .map(|_| {
+            let c = rng.v(-10.0, 10.0);
+            [c + rng.v(-1.0, 1.0), c + rng.v(-1.0, 1.0), c + rng.v(-1.0, 1.0)]
+        })
+        .collect()
+}
+
+fn brute_force(tris: &[Tri], ray: &CpuRay) -> Option<(u32, f32)> {
+    let frame = RayFrame::new(ray.origin, ray.dir);
+    let mut best: Option<(u32, f32)> = None;
+    for (i, t) in tris.iter().enumerate() {
+        let t_max = best.map_or(f32::MAX, |b| b.1);
+        if let Some((t, _, _)) = intersect(&frame, t[0], t[1], t[2], t_max) {
+            best = Some((i as u32, t));
+        }
+    }
+    best
+}
+
+/// Random rays, half of them aimed at a random point of a random triangle
+/// so most hit: the BVH's closest hit is brute force's, the same triangle
+/// at the same t (bit for bit: the same test on the same triangle), or, at
+/// a tie on a shared edge, another triangle at the same t.
+fn check_against_brute_force(tris: &[Tri], rng: &mut Rand, rays: usize) {
+    let bounds: Vec<Aabb> = tris.iter().map(|t| Aabb::of_points(t)).collect();
+    let tree = Bvh::build(&bounds, bvh::MAX_LEAF);
+    assert!(tree.depth() < bvh::MAX_DEPTH);
+    let scene_box = bounds.iter().fold(Aabb::EMPTY, |a, &b| a.union(b));
+    let (lo, hi) = (scene_box.min.min_element() - 1.0, scene_box.max.max_element() + 1.0);
+    let mut hits = 0;
+    for k in 0..rays {
+        let origin = rng.v(lo, hi);
+        let dir = if k % 2 == 0 {
+            let t = tris[(rng.f() * tris.len() as f32) as usize % tris.len()];
+            let (a, b) = (rng.f(), rng.f());
+            let (a, b) = if a + b > 1.0 { (1.0 - a, 1.0 - b) } else { (a, b) };
+            (t[0] + a * (t[1] - t[0]) + b * (t[2] - t[0]) - origin).normalize()
+        } else {
+            rng.dir()
+        };
+        let ray = CpuRay { origin, dir };
+        let frame = RayFrame::new(origin, dir);
+        let got = bvh::closest_hit(&tree, &ray, |p, t_max| {
+            let t = tris[p as usize];
+            intersect(&frame, t[0], t[1], t[2], t_max).map(|h| h.0)
+        });
+        let want = brute_force(tris, &ray);
+        match (got, want) {
+            (Some((gi, gt)), Some((wi, wt))) => {
+                assert_eq!(gt, wt, "ray {k}: t differs (triangles {gi} vs {wi})");
+                hits += 1;
+            }
+            (None, None) => {}
+            _ => panic!("ray {k}: BVH {got:?} vs brute force {want:?}"),
+        }
+    }
+    assert!(
+        hits > rays / 3,
+        "only {hits} of {rays} rays hit: the test is not exercising hits"
+    );
+}
+
+#[test]
+fn bvh_matches_brute_force_on_bunny() {
+    check_against_brute_force(&bunny(), &mut Rand(0x9e37_79b9_7f4a_7c15), 3000);
+}
+
+#[test]
+fn bvh_matches_brute_force_on_random_soup() {
+    let mut rng = Rand(12345);
+    let tris = soup(2000, &mut rng);
+    check_against_brute_force(&tris, &mut rng, 3000);
+}
+
+#[test]
+fn bvh_of_coincident_triangles_stays_shallow() {
+    // 10k copies of one triangle: no plane separates their centroids, so
+    // the build splits by count and depth stays logarithmic.
+    let t = [Vec3::ZERO, Vec3::X, Vec3::Y];
+    let bounds = vec![Aabb::of_points(&t); 10_000];
+    let tree = Bvh::build(&bounds, bvh::MAX_LEAF);
+    assert!(tree.depth() <= 12, "depth {}", tree.depth());
+    let mut seen = tree.order.clone();
+    seen.sort_unstable();
+    assert_eq!(
+        seen,
+        (0..10_000).collect::<Vec<u32>>(),
+        "every primitive in exactly one leaf"
+    );
+}
+
+/// The GPU's closest and any hits (through the trace shader's own modules)
+/// against the CPU on a 64x64 grid of camera rays through the bunny and
+/// two spheres: same primitive, t within 1e-5 relative (the GPU may fuse
+/// multiply-adds the CPU rounds separately), same occlusion answer.
+#[test]
+fn gpu_hits_match_cpu() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let root = env!("CARGO_MANIFEST_DIR");
+    let text = format!(
+        r#"
+        [camera]
+        position = [0, 4, 20]
+        look_at = [0, 4, 0]
+        [[material]]
+        name = "m"
+        type = "diffuse"
+        [[mesh]]
+        file = "{root}/scenes/meshes/bunny.obj"
+        material = "m"
+        [[sphere]]
+        center = [6, 3, 0]
+        radius = 2
+        material = "m"
+        [[sphere]]
+        center = [-6, 3, -2]
+        radius = 3
+        material = "m"
+        "#
+    );
+    let scene = common::scene(&text);
+    let flat = caustica::flatten::flatten(&scene);
+    let tris: Vec<Tri> = scene.meshes[0]
+        .triangles
+        .iter()
+        .map(|t| t.map(|i| scene.meshes[0].positions[i as usize]))
+        .collect();
+    let mut rays = Vec::new();
+    for y in 0..64 {
+        for x in 0..64 {
+            let target = Vec3::new(-12.0 + 24.0 * x as f32 / 63.0, 12.0 - 12.0 * y as f32 / 63.0, 0.0);
+            let origin = Vec3::new(0.0, 4.0, 20.0);
+            rays.push(caustica::probe::GpuProbeRay {
+                origin: origin.to_array(),
+                t_max: 20.0,
+                dir: (target - origin).normalize().to_array(),
+                _pad0: 0,
+            });
+        }
+    }
+    let hits = caustica::probe::probe(&device, &queue, &scene, &flat, &rays).unwrap();
+    let mut triangle_hits = 0;
+    let mut sphere_hits = 0;
+    for (k, (r, h)) in rays.iter().zip(&hits).enumerate() {
+        let ray = CpuRay {
+            origin: Vec3::from(r.origin),
+            dir: Vec3::from(r.dir),
+        };
+        // CPU: nearest of the triangles' and the spheres' (f64) hits.
+        let tri = brute_force(&tris, &ray).map(|(i, t)| (2u32, i, f64::from(t)));
+        let sph = scene
+            .spheres
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| {
+                let o = ray.origin.as_dvec3() - s.center.as_dvec3();
+                let d = ray.dir.as_dvec3();
+                let b = o.dot(d);
+                let disc = b * b - (o.length_squared() - f64::from(s.radius).powi(2));
+                (disc >= 0.0)
+                    .then(|| -b - disc.sqrt())
+                    .filter(|&t| t > 0.0)
+                    .map(|t| (1u32, i as u32, t))
+            })
+            .min_by(|a, b| a.2.total_cmp(&b.2));
+        let want = [tri, sph].into_iter().flatten().min_by(|a, b| a.2.total_cmp(&b.2));
+        match want {
+            None => assert_eq!(h.kind, 0, "ray {k}: GPU hit {h:?}, CPU nothing"),
+            Some((kind, prim, t)) => {
+                assert_eq!(h.kind, kind, "ray {k}: GPU {h:?}, CPU kind {kind} prim {prim} t {t}");
+                let gpu_prim = if kind == 2 {
+                    flat.triangle_order[h.prim as usize]
+                } else {
+                    flat.sphere_order[h.prim as usize]
+                };
+                let close = (f64::from(h.t) - t).abs() <= 1e-5 * t;
+                assert!(close, "ray {k}: t {} vs {t}", h.t);
+                if kind == 2 && gpu_prim != prim {
+                    // A tie on a shared edge: the other triangle must be hit at the same t.
+                    let frame = RayFrame::new(ray.origin, ray.dir);
+                    let other = tris[gpu_prim as usize];
+                    let alt = intersect(&frame, other[0], other[1], other[2], f32::MAX).map(|x| f64::from(x.0));
+                    assert!(
+                        alt.is_some_and(|a| (a - t).abs() <= 1e-5 * t),
+                        "ray {k}: GPU triangle {gpu_prim}, CPU {prim}"
+                    );
+                } else {
+                    assert_eq!(gpu_prim, prim, "ray {k}");
+                }
+                if kind == 2 {
+                    triangle_hits += 1
+                } else {
+                    sphere_hits += 1
+                }
+                assert_eq!(
+                    h.occluded,
+                    u32::from(t < 20.0),
+                    "ray {k}: any-hit below t_max 20 (t = {t})"
+                );
+            }
+        }
+    }
+    assert!(
+        triangle_hits > 300 && sphere_hits > 100,
+        "{triangle_hits} triangle hits, {sphere_hits} sphere hits"
+    );
+}
