@@ -35,8 +35,13 @@ pub use scene::Scene;
 /// Target wall time of one dispatch: long enough to amortise submission,
 /// short enough for progress reports and cancellation to stay responsive.
 pub const DISPATCH_TARGET: Duration = Duration::from_millis(250);
-/// Most samples per pixel one dispatch may add.
-pub const MAX_SAMPLES_PER_DISPATCH: u32 = 256;
+/// Most samples per pixel one dispatch may add. Measured on lavapipe (Mesa
+/// 22.3.6): a glass icosphere in a furnace loses samples (pixels end short of
+/// their count, the stats report them as non-finite) once one invocation
+/// runs 96 or more samples in a dispatch, while 1 to 64 give bit-identical
+/// images; 32 keeps a 2x margin (tests/meshes.rs checks it). At 512x512, 32
+/// samples per pixel already take seconds on a CPU, so the cap rarely binds.
+pub const MAX_SAMPLES_PER_DISPATCH: u32 = 32;
 
 /// Accumulates until `spp` samples per pixel are in, sizing each dispatch
 /// so it takes about [`DISPATCH_TARGET`]; `progress(done, total)` is called

@@ -485,6 +485,12 @@ impl Validator<'_> {
             .unwrap_or_default();
         let mut slot_material = vec![None; raw.library.len()];
         let mut textured = false;
+        if let (None, Some(e)) = (fixed, &raw.library_error) {
+            return Err(Error::Parse {
+                path: path.clone(),
+                message: format!("{e} (or set mesh[{i}].material in the scene)"),
+            });
+        }
         if fixed.is_none() {
             let used: std::collections::BTreeSet<usize> = raw.slots.iter().flatten().copied().collect();
             for slot in used {

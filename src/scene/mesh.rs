@@ -67,6 +67,9 @@ pub struct RawMesh {
     /// Per triangle: index into `library`, or `None`.
     pub slots: Vec<Option<usize>>,
     pub library: Vec<MtlMaterial>,
+    /// Why the OBJ's MTL library could not be read, if it could not: an
+    /// error only when the scene does not give the mesh a material.
+    pub library_error: Option<String>,
 }
 
 fn parse_error(path: &Path, message: impl Into<String>) -> Error {
@@ -108,8 +111,7 @@ fn read_obj(path: &Path) -> Result<RawMesh> {
     let (models, materials) =
         tobj::load_obj(path, &options).map_err(|e| parse_error(path, format!("invalid OBJ: {e}")))?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    // A missing MTL library is an error only if faces use its materials.
-    let uses_materials = models.iter().any(|m| m.mesh.material_id.is_some());
+    let mut library_error = None;
     let library = match materials {
         Ok(ms) => ms
             .into_iter()
@@ -119,11 +121,14 @@ fn read_obj(path: &Path) -> Result<RawMesh> {
                 name: m.name,
             })
             .collect(),
-        Err(e) if uses_materials => return Err(parse_error(path, format!("its MTL material library: {e}"))),
-        Err(_) => Vec::new(),
+        Err(e) => {
+            library_error = Some(format!("its MTL material library (mtllib) could not be loaded: {e}"));
+            Vec::new()
+        }
     };
     let mut raw = RawMesh {
         library,
+        library_error,
         ..Default::default()
     };
     let any_normals = models.iter().any(|m| !m.mesh.normals.is_empty());

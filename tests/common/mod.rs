@@ -25,8 +25,13 @@ pub fn scene(text: &str) -> Scene {
     caustica::scene::parse(text, "<test scene>").unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// Renders `scene` to its `spp` on the given device.
+/// Renders `scene` to its `spp` on the given device; every test scene must
+/// give finite samples only, and every pixel all its samples.
 pub fn render(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) -> Accumulation {
     let mut renderer = Renderer::new(device, queue, scene).unwrap_or_else(|e| panic!("{e}"));
-    caustica::render(&mut renderer, scene.render.spp, |_, _| {}).unwrap_or_else(|e| panic!("{e}"))
+    let acc = caustica::render(&mut renderer, scene.render.spp, |_, _| {}).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(acc.nonfinite, 0, "non-finite samples");
+    let spp = scene.render.spp as f32;
+    assert!(acc.sums.iter().all(|s| s[3] == spp), "a pixel lacks samples");
+    acc
 }

@@ -1,0 +1,391 @@
+//! Mesh loading: bad files give clear errors (no panic, exit code 2 from
+//! the CLI), degenerate triangles are dropped with a count, PLY and OBJ of
+//! the same shape load the same, and closed meshes pass furnace tests.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use caustica::scene::{parse_in, Scene};
+
+struct Dir(PathBuf);
+
+impl Dir {
+    fn new(name: &str) -> Dir {
+        let d = std::env::temp_dir().join(format!("caustica-meshes-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        Dir(d)
+    }
+    fn write(&self, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
+        let p = self.0.join(name);
+        std::fs::write(&p, bytes).unwrap();
+        p
+    }
+}
+
+impl Drop for Dir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A scene holding one `[[mesh]]` with the given extra keys.
+fn mesh_scene(mesh_keys: &str) -> String {
+    format!(
+        "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\n[film]\nwidth = 8\nheight = 8\n\
+         [[material]]\nname = \"m\"\ntype = \"diffuse\"\n[[mesh]]\n{mesh_keys}\n"
+    )
+}
+
+fn load(dir: &Dir, text: &str) -> caustica::Result<Scene> {
+    parse_in(text, "scene.toml", &dir.0)
+}
+
+const QUAD: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
+
+#[test]
+fn missing_obj_mtl_and_texture_are_named() {
+    let d = Dir::new("missing");
+    let e = load(&d, &mesh_scene("file = \"nope.obj\"\nmaterial = \"m\""))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("nope.obj") && e.contains("cannot read"), "{e}");
+
+    d.write("uses-mtl.obj", format!("mtllib gone.mtl\nusemtl red\n{QUAD}"));
+    let e = load(&d, &mesh_scene("file = \"uses-mtl.obj\""))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("uses-mtl.obj") && e.contains("MTL"), "{e}");
+
+    d.write("tex.mtl", "newmtl t\nKd 1 1 1\nmap_Kd missing.png\n");
+    d.write("tex.obj", format!("mtllib tex.mtl\nvt 0 0\nusemtl t\n{QUAD}"));
+    let e = load(&d, &mesh_scene("file = \"tex.obj\"")).unwrap_err().to_string();
+    assert!(e.contains("missing.png"), "{e}");
+}
+
+#[test]
+fn bad_indices_nan_vertices_and_empty_meshes_are_errors() {
+    let d = Dir::new("bad");
+    d.write("range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
+    let e = load(&d, &mesh_scene("file = \"range.obj\"\nmaterial = \"m\""))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("range.obj"), "{e}");
+
+    d.write("nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n");
+    let e = load(&d, &mesh_scene("file = \"nan.obj\"\nmaterial = \"m\""))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("nan.obj") && e.contains("vertex 2"), "{e}");
+
+    d.write("empty.obj", "# nothing\nv 0 0 0\n");
+    let e = load(&d, &mesh_scene("file = \"empty.obj\"\nmaterial = \"m\""))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("empty.obj") && e.contains("no triangles"), "{e}");
+
+    d.write("flat.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n");
+    let e = load(&d, &mesh_scene("file = \"flat.obj\"\nmaterial = \"m\""))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("zero area"), "{e}");
+
+    d.write("bad.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n");
+    let e = load(&d, &mesh_scene("file = \"bad.ply\"\nmaterial = \"m\""))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("bad.ply") && e.contains("out of range"), "{e}");
+
+    let e = load(&d, &mesh_scene("file = \"flat.obj\"\nmaterial = \"m\"\nscale = 0"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("mesh[0].scale"), "{e}");
+    let e = load(&d, &mesh_scene("file = \"flat.obj\"")).unwrap_err().to_string();
+    assert!(e.contains("mesh[0].material"), "{e}");
+}
+
+#[test]
+fn degenerate_triangles_are_dropped_with_a_count() {
+    let d = Dir::new("degenerate");
+    // Two good triangles and three zero-area ones (repeated and collinear vertices).
+    d.write(
+        "d.obj",
+        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nf 1 2 3\nf 1 3 4\nf 1 1 2\nf 1 2 5\nf 3 3 3\n",
+    );
+    let s = load(&d, &mesh_scene("file = \"d.obj\"\nmaterial = \"m\"")).unwrap();
+    assert_eq!(s.meshes[0].triangles.len(), 2);
+    assert_eq!(s.warnings.len(), 1);
+    assert!(
+        s.warnings[0].contains("dropped 3 zero-area triangles"),
+        "{:?}",
+        s.warnings
+    );
+}
+
+#[test]
+fn ply_ascii_and_binary_load_like_obj() {
+    let d = Dir::new("ply");
+    let header = |format: &str| {
+        format!("ply\nformat {format} 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n")
+    };
+    d.write(
+        "q.ply",
+        format!("{}0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n", header("ascii")),
+    );
+    let mut bin = header("binary_little_endian").into_bytes();
+    for v in [[0f32, 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.]] {
+        for c in v {
+            bin.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    bin.push(4);
+    for i in [0i32, 1, 2, 3] {
+        bin.extend_from_slice(&i.to_le_bytes());
+    }
+    d.write("qb.ply", bin);
+    d.write("q.obj", QUAD);
+    let get = |f: &str| {
+        let m = load(
+            &d,
+            &mesh_scene(&format!("file = \"{f}\"\nmaterial = \"m\"\nsmooth = true")),
+        )
+        .unwrap()
+        .meshes
+        .remove(0);
+        (m.positions, m.triangles, m.normals)
+    };
+    let obj = get("q.obj");
+    assert_eq!(get("q.ply"), obj);
+    assert_eq!(get("qb.ply"), obj);
+    // The quad's computed smooth normals are its face normal, +z.
+    assert!(
+        obj.2.iter().all(|n| (*n - glam::Vec3::Z).length() < 1e-6),
+        "{:?}",
+        obj.2
+    );
+}
+
+#[test]
+fn mtl_colours_become_materials_and_transforms_apply() {
+    let d = Dir::new("mtl");
+    d.write("c.mtl", "newmtl red\nKd 0.9 0.1 0.1\nnewmtl hot\nKd 2 0.5 0.5\n");
+    d.write(
+        "c.obj",
+        "mtllib c.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nusemtl red\nf 1 2 3\nusemtl hot\nf 1 3 4\n",
+    );
+    let s = load(
+        &d,
+        &mesh_scene("file = \"c.obj\"\nscale = [2, 3, 4]\nrotate = [0, 0, 90]\ntranslate = [10, 0, 0]"),
+    )
+    .unwrap();
+    let names: Vec<&str> = s.materials.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(names, ["m", "c.obj/red", "c.obj/hot"]);
+    assert_eq!(s.materials[1].albedo, glam::Vec3::new(0.9, 0.1, 0.1));
+    // Kd above 1 is clamped (energy conservation) with a warning.
+    assert_eq!(s.materials[2].albedo, glam::Vec3::new(1.0, 0.5, 0.5));
+    assert!(s.warnings.iter().any(|w| w.contains("clamped")), "{:?}", s.warnings);
+    assert_eq!(s.meshes[0].materials, [1, 2]);
+    // (1, 0, 0) scaled to (2, 0, 0), rotated 90° about z to (0, 2, 0), moved by +10 x.
+    assert!((s.meshes[0].positions[1] - glam::Vec3::new(10.0, 2.0, 0.0)).length() < 1e-5);
+}
+
+#[test]
+fn cli_reports_mesh_errors_with_exit_code_2() {
+    let d = Dir::new("cli");
+    let scene = d.write("scene.toml", mesh_scene("file = \"absent.obj\"\nmaterial = \"m\""));
+    let out = Command::new(env!("CARGO_BIN_EXE_caustica"))
+        .args(["render", scene.to_str().unwrap(), "-o"])
+        .arg(d.0.join("out.png"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("absent.obj") && !stderr.contains("panicked"),
+        "{stderr}"
+    );
+    assert!(!d.0.join("out.png").exists());
+}
+
+/// An icosphere (subdivided icosahedron, outward winding) as OBJ text.
+fn icosphere(subdivisions: u32) -> String {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut v: Vec<[f64; 3]> = [
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
+    ]
+    .to_vec();
+    let mut f: Vec<[usize; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    let norm = |p: [f64; 3]| {
+        let l = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        [p[0] / l, p[1] / l, p[2] / l]
+    };
+    for p in v.iter_mut() {
+        *p = norm(*p);
+    }
+    for _ in 0..subdivisions {
+        let mut cache = std::collections::HashMap::new();
+        let mut mid = |a: usize, b: usize, v: &mut Vec<[f64; 3]>| {
+            *cache.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                let (p, q) = (v[a], v[b]);
+                v.push(norm([(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0, (p[2] + q[2]) / 2.0]));
+                v.len() - 1
+            })
+        };
+        let mut next = Vec::new();
+        for [a, b, c] in f {
+            let (ab, bc, ca) = (mid(a, b, &mut v), mid(b, c, &mut v), mid(c, a, &mut v));
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        f = next;
+    }
+    let mut s = String::new();
+    for p in &v {
+        s += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+    }
+    for t in &f {
+        s += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    s
+}
+
+/// Furnace tests on a closed mesh: a diffuse icosphere of albedo ρ reads ρ
+/// wherever the camera sees it (one bounce always escapes a convex mesh, so
+/// any self-intersection of spawned rays would show as ρ²), and a glass one
+/// reads 1 on average (Fresnel-weighted choices conserve energy; inside and
+/// outside come from the winding).
+#[test]
+fn icosphere_furnaces() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let d = Dir::new("furnace");
+    d.write("ico.obj", icosphere(3));
+    let spp = 32;
+    let text = |material: &str, smooth: bool| {
+        format!(
+            "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nvfov = 40\n[film]\nwidth = 32\nheight = 32\n\
+             [render]\nspp = {spp}\nbackground = [1, 1, 1]\n[[material]]\nname = \"m\"\n{material}\n\
+             [[mesh]]\nfile = \"ico.obj\"\nmaterial = \"m\"\nsmooth = {smooth}\n"
+        )
+    };
+    let rho = 0.4f32;
+    let s = load(
+        &d,
+        &text(&format!("type = \"diffuse\"\nalbedo = [{rho}, {rho}, {rho}]"), false),
+    )
+    .unwrap();
+    let acc = common::render(&device, &queue, &s);
+    assert_eq!(acc.nonfinite, 0);
+    let img = acc.image();
+    let centre = img.get(16, 16)[0];
+    // Every sample of a pixel inside the disk is exactly ρ: f32 sums of 32 equal values.
+    assert!((centre - rho).abs() < 1e-6, "centre {centre}");
+    for p in &img.pixels {
+        assert!(p[0] >= rho - 1e-6 && p[0] <= 1.0 + 1e-6, "{p:?}");
+    }
+    for smooth in [false, true] {
+        let s = load(&d, &text("type = \"glass\"\nior = 1.5", smooth)).unwrap();
+        let acc = common::render(&device, &queue, &s);
+        assert_eq!(acc.nonfinite, 0, "smooth {smooth}");
+        let img = acc.image();
+        let mean = img.pixels.iter().map(|p| f64::from(p[1])).sum::<f64>() / img.pixels.len() as f64;
+        // As for the analytic sphere: only Russian roulette past 5 bounces
+        // adds noise; the mean over 1024 pixels x 32 spp is within 2e-3.
+        // Unlike the analytic sphere (within 1e-3), the faceted one loses
+        // ~1.7e-3 (measured, independent of spp): a refracted ray spawned
+        // within the Wächter-Binder offset (256 ulps) of an edge can start
+        // outside the neighbouring facet's plane and leave the convex mesh.
+        // 3e-3 bounds that loss plus the Russian-roulette noise.
+        assert!((mean - 1.0).abs() < 3e-3, "smooth {smooth}: mean {mean}");
+    }
+}
+
+/// Regression: on lavapipe, a glass mesh lost samples when one dispatch ran
+/// 96+ samples per pixel (see MAX_SAMPLES_PER_DISPATCH). Dispatches of the
+/// largest allowed size must leave every pixel with all its samples.
+#[test]
+fn largest_dispatches_keep_every_sample() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let d = Dir::new("dispatch");
+    d.write("ico.obj", icosphere(3));
+    let text = "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nvfov = 40\n[film]\nwidth = 32\nheight = 32\n\
+                [render]\nbackground = [1, 1, 1]\n[[material]]\nname = \"m\"\ntype = \"glass\"\nfresnel = \"none\"\n\
+                [[mesh]]\nfile = \"ico.obj\"\nmaterial = \"m\"\n";
+    let s = load(&d, text).unwrap();
+    let mut r = caustica::Renderer::new(&device, &queue, &s).unwrap();
+    let k = caustica::MAX_SAMPLES_PER_DISPATCH;
+    for _ in 0..16 {
+        r.accumulate(k).unwrap();
+    }
+    let acc = r.read_back().unwrap();
+    assert_eq!(acc.nonfinite, 0);
+    let want = (16 * k) as f32;
+    assert!(acc.sums.iter().all(|s| s[3] == want), "a pixel lost samples");
+}
+
+#[test]
+fn texture_colour_is_decoded_from_srgb() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let d = Dir::new("texture");
+    // A 2x2 texture of one colour: bilinear filtering returns it exactly.
+    let texel = [200u8, 100, 30, 255];
+    let png = image::RgbaImage::from_pixel(2, 2, image::Rgba(texel));
+    png.save(d.0.join("t.png")).unwrap();
+    d.write("t.mtl", "newmtl t\nKd 1 1 1\nmap_Kd t.png\n");
+    d.write(
+        "quad.obj",
+        "mtllib t.mtl\nv -4 -4 0\nv 4 -4 0\nv 4 4 0\nv -4 4 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl t\nf 1/1 2/2 3/3 4/4\n",
+    );
+    let text = "[camera]\nposition = [0, 0, 3]\nlook_at = [0, 0, 0]\n[film]\nwidth = 8\nheight = 8\n\
+                [render]\nspp = 4\nbackground = [1, 1, 1]\n[[mesh]]\nfile = \"quad.obj\"\n";
+    let s = load(&d, text).unwrap();
+    let img = common::render(&device, &queue, &s).image();
+    let srgb = |c: u8| {
+        let c = f32::from(c) / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let want = [srgb(texel[0]), srgb(texel[1]), srgb(texel[2])];
+    for p in &img.pixels {
+        for c in 0..3 {
+            // Furnace: a diffuse quad under background 1 reflects exactly its
+            // albedo back; 1e-5 covers the shader's pow() and unorm decode.
+            assert!((p[c] - want[c]).abs() < 1e-5, "{p:?} vs {want:?}");
+        }
+    }
+}
