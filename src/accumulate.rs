@@ -35,6 +35,11 @@ impl Renderer {
     /// accumulation. Fails with [`Error::DeviceLimit`] when a buffer exceeds
     /// the device's storage binding size.
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) -> Result<Self> {
+        Self::with_flattened(device, queue, scene, &flatten::flatten(scene))
+    }
+
+    /// As [`Renderer::new`], for a scene already flattened (BVHs built).
+    pub fn with_flattened(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, flat: &Flattened) -> Result<Self> {
         let features = Features::of(scene);
         let source = specialise::compose(&features).map_err(Error::Gpu)?;
         // Validate on the host first: naga's message is far clearer than a
@@ -49,14 +54,13 @@ impl Renderer {
             &device.limits(),
             &format!("{width}x{height} pixels"),
         )?;
-        let flat = flatten::flatten(scene);
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let buffers = SceneBuffers::new(device, &flat)?;
+        let buffers = SceneBuffers::new(device, flat)?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("trace.wgsl"),
             source: wgpu::ShaderSource::Wgsl(source.into()),
         });
-        let constants = specialise::overrides(scene, &flat);
+        let constants = specialise::overrides(scene, flat);
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("trace"),
             layout: None,
@@ -125,6 +129,21 @@ impl Renderer {
             scene: scene.clone(),
             samples: 0,
         })
+    }
+
+    /// Discards the accumulated samples: the next sample is sample 0 again.
+    pub fn reset(&mut self) -> Result<()> {
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("reset") });
+        encoder.clear_buffer(&self.accum_buffer, 0, None);
+        encoder.clear_buffer(&self.stats_buffer, 0, None);
+        self.queue.submit([encoder.finish()]);
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::Gpu(e.to_string()))?;
+        self.samples = 0;
+        Ok(())
     }
 
     /// Samples per pixel accumulated so far.
@@ -308,4 +327,27 @@ fn check_binding(what: &str, size: u64, limits: &wgpu::Limits, detail: &str) -> 
         )));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn oversized_bindings_fail_with_size_and_limit() {
+        let limits = wgpu::Limits {
+            max_storage_buffer_binding_size: 128 << 20,
+            ..Default::default()
+        };
+        // 3M triangles of 48 bytes: 144 MB, over lavapipe's 128 MiB.
+        let size = 3_000_000 * std::mem::size_of::<flatten::GpuTriangle>() as u64;
+        let e = check_binding("triangle buffer", size, &limits, "3000000 triangles").unwrap_err();
+        let msg = e.to_string();
+        assert!(matches!(e, Error::DeviceLimit(_)));
+        assert!(
+            msg.contains("144000000 bytes") && msg.contains("134217728 bytes") && msg.contains("128 MiB"),
+            "{msg}"
+        );
+        assert!(check_binding("triangle buffer", 128 << 20, &limits, "").is_ok());
+    }
 }

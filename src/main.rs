@@ -121,6 +121,9 @@ fn load(path: Option<&Path>, overrides: &OverrideArgs) -> caustica::Result<Scene
         None => caustica::scene::parse(caustica::scene::DEFAULT_SCENE, "<default scene>")?,
     };
     overrides.to_overrides().apply(&mut scene)?;
+    for w in &scene.warnings {
+        eprintln!("caustica: warning: {w}");
+    }
     Ok(scene)
 }
 
@@ -176,16 +179,22 @@ fn render(path: Option<&Path>, overrides: &OverrideArgs, outputs: &[PathBuf]) ->
 }
 
 fn bench(path: &Path, overrides: &OverrideArgs, repeat: u32) -> caustica::Result<()> {
-    let scene = load(Some(path), overrides)?;
     if repeat == 0 {
         return Err(Error::invalid("command line", "--repeat", "must be at least 1"));
     }
+    let start = Instant::now();
+    let scene = load(Some(path), overrides)?;
+    let load_s = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    let flat = caustica::flatten::flatten(&scene);
+    let flatten_s = start.elapsed().as_secs_f64();
     let (device, queue, info) = caustica::device::create_device()?;
+    let mut renderer = Renderer::with_flattened(&device, &queue, &scene, &flat)?;
     // Warm-up: pipeline compilation and first-dispatch costs stay out of the timing.
-    Renderer::new(&device, &queue, &scene)?.accumulate(1)?;
+    renderer.accumulate(1)?;
     let mut rates = Vec::new();
     for _ in 0..repeat {
-        let mut renderer = Renderer::new(&device, &queue, &scene)?;
+        renderer.reset()?;
         let start = Instant::now();
         let acc = caustica::render(&mut renderer, scene.render.spp, |_, _| {})?;
         let seconds = start.elapsed().as_secs_f64();
@@ -193,6 +202,13 @@ fn bench(path: &Path, overrides: &OverrideArgs, repeat: u32) -> caustica::Result
         rates.push(samples / seconds);
     }
     rates.sort_by(f64::total_cmp);
+    println!(
+        "{}: {} triangles, {} spheres; load {load_s:.3} s, flatten (BVH build) {flatten_s:.3} s, {} BVH nodes",
+        path.display(),
+        scene.triangle_count(),
+        scene.spheres.len(),
+        flat.nodes.len(),
+    );
     println!(
         "{}: {}x{} {} spp on {} ({:?}): median {:.3} Msamples/s, best {:.3} Msamples/s over {repeat} runs",
         path.display(),

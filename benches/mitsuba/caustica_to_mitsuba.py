@@ -11,9 +11,12 @@ Conventions matched (see README "Comparing with Mitsuba 3"):
 - mirror: conductor with material 'none' (reflectance 1) times the albedo;
 - glass: dielectric int_ior = ior, ext_ior = 1; caustica's 'schlick' and
   'none' Fresnel modes have no Mitsuba counterpart and are rejected;
-- path integrator, max_depth = max_bounces + 1 (-1 when unbounded), rr_depth 5.
+- path integrator, max_depth = max_bounces + 1 (-1 when unbounded), rr_depth 5;
+- meshes: Mitsuba's obj/ply shapes with the same scale, rotate (x, then y,
+  then z) and translate, face normals unless smooth, diffuse made two-sided.
 """
 import math
+import os
 import sys
 import tomllib
 
@@ -90,6 +93,31 @@ def load(path, width=None, height=None, spp=None):
             "center": sp["center"],
             "radius": float(sp["radius"]),
             "bsdf": bsdfs[sp["material"]],
+        }
+    base = os.path.dirname(os.path.abspath(path))
+    for i, m in enumerate(s.get("mesh", [])):
+        if "material" not in m:
+            raise SystemExit(f"{path}: mesh[{i}] takes its materials from an MTL file, which Mitsuba's OBJ loader ignores")
+        scale = m.get("scale", 1.0)
+        scale = [scale] * 3 if isinstance(scale, (int, float)) else scale
+        rx, ry, rz = m.get("rotate", [0, 0, 0])
+        to_world = (
+            T().translate(m.get("translate", [0, 0, 0]))
+            @ T().rotate([0, 0, 1], rz)
+            @ T().rotate([0, 1, 0], ry)
+            @ T().rotate([1, 0, 0], rx)
+            @ T().scale(scale)
+        )
+        filename = os.path.join(base, m["file"])
+        scene[f"mesh{i}"] = {
+            "type": "ply" if filename.lower().endswith(".ply") else "obj",
+            "filename": filename,
+            "to_world": to_world,
+            "face_normals": not m.get("smooth", False),
+            # caustica's diffuse shades both sides alike (OBJ winding is mixed).
+            "bsdf": {"type": "twosided", "bsdf": bsdfs[m["material"]]}
+            if bsdfs[m["material"]]["type"] == "diffuse"
+            else bsdfs[m["material"]],
         }
     for i, l in enumerate(s.get("light", [])):
         p = l["power"]

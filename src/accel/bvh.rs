@@ -57,8 +57,11 @@ pub const MAX_DEPTH: usize = 64;
 pub const MAX_LEAF: usize = 8;
 /// SAH bins per axis (Wald 2007 finds 16 within a few percent of a full sweep).
 const BINS: usize = 16;
-/// SAH cost of one node visit relative to one primitive test.
-const TRAVERSAL_COST: f32 = 1.0;
+/// SAH cost of one node visit relative to one primitive test. On lavapipe a
+/// visit (two child boxes, stack traffic, divergence) costs about two
+/// watertight triangle tests: 2.0 renders the bunny and the 871k dragon 2%
+/// faster than 1.0 with 40% fewer nodes, 0.5 is 5-8% slower (measured).
+const TRAVERSAL_COST: f32 = 2.0;
 
 /// A built hierarchy over primitives `0..n`.
 #[derive(Clone, Debug, PartialEq)]
