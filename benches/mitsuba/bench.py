@@ -20,12 +20,13 @@ ap.add_argument("--spp", type=int, default=32)
 ap.add_argument("--width", type=int, default=512)
 ap.add_argument("--height", type=int, default=512)
 ap.add_argument("--repeat", type=int, default=3)
+ap.add_argument("--max-bounces", type=int)
 a = ap.parse_args()
 
 import mitsuba as mi  # noqa: E402
 
 mi.set_variant(a.variant)
-scene = mi.load_dict(load(a.scene, a.width, a.height, a.spp))
+scene = mi.load_dict(load(a.scene, a.width, a.height, a.spp, a.max_bounces))
 img = mi.render(scene, seed=0)
 if hasattr(img, "numpy"):
     img.numpy()  # force evaluation of a JIT variant
@@ -37,6 +38,6 @@ for i in range(a.repeat):
         img.numpy()
     rates.append(a.width * a.height * a.spp / (time.perf_counter() - start))
 print(
-    f"{a.scene}: {a.width}x{a.height} {a.spp} spp, Mitsuba {mi.__version__} {a.variant}: "
+    f"{a.scene}: {a.width}x{a.height} {a.spp} spp, max_bounces {a.max_bounces}, Mitsuba {mi.__version__} {a.variant}: "
     f"median {statistics.median(rates) / 1e6:.3f} Msamples/s, best {max(rates) / 1e6:.3f} Msamples/s over {a.repeat} runs"
 )

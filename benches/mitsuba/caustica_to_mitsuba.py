@@ -21,7 +21,7 @@ import sys
 import tomllib
 
 
-def load(path, width=None, height=None, spp=None):
+def load(path, width=None, height=None, spp=None, max_bounces=None):
     with open(path, "rb") as f:
         s = tomllib.load(f)
     cam = s["camera"]
@@ -29,7 +29,7 @@ def load(path, width=None, height=None, spp=None):
     render = s.get("render", {})
     w = width or film.get("width", 512)
     h = height or film.get("height", 512)
-    max_bounces = render.get("max_bounces")
+    max_bounces = render.get("max_bounces") if max_bounces is None else max_bounces
     if not render.get("indirect", True) or not render.get("shadows", True):
         raise SystemExit(f"{path}: indirect/shadows switches have no Mitsuba equivalent")
     if render.get("filter", "box") != "box":
