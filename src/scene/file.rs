@@ -680,7 +680,17 @@ mod tests {
         for entry in std::fs::read_dir(dir).unwrap() {
             let path = entry.unwrap().path();
             if path.extension().is_some_and(|e| e == "toml") {
-                load(&path).unwrap_or_else(|e| panic!("{e}"));
+                match load(&path) {
+                    Ok(_) => {}
+                    // The dragon meshes are fetched by the user, never
+                    // committed (README): without them those scenes must
+                    // fail cleanly, naming the missing file.
+                    Err(Error::Read { path: missing, .. })
+                        if missing
+                            .file_name()
+                            .is_some_and(|f| f.to_string_lossy().starts_with("dragon-")) => {}
+                    Err(e) => panic!("{e}"),
+                }
                 n += 1;
             }
         }
