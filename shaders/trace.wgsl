@@ -37,7 +37,10 @@ const RR_MAX_SURVIVAL: f32 = 0.95;
 const PATH_BOUNCE_CAP: u32 = 1024u;
 
 @group(0) @binding(0) var<uniform> frame: Frame;
-// Per pixel: rgb = sum of accepted samples, a = number of accepted samples.
+// Per pixel two records: [2i] all samples, [2i + 1] the odd-indexed ones
+// only; rgb = sum of accepted samples, a = their number. The two half
+// streams (even, odd) are independent estimates, so their difference
+// measures the noise without a reference (src/metrics.rs).
 @group(0) @binding(1) var<storage, read_write> accum: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read_write> stats: Stats;
 
@@ -158,6 +161,8 @@ fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
     let n = frame.samples_per_dispatch;
     var sum = vec3<f32>(0.0);
     var accepted = 0u;
+    var sum_odd = vec3<f32>(0.0);
+    var accepted_odd = 0u;
     var done = 0u;
     var rng: Rng;
     var path = path_start(gid.xy, frame.sample_offset, &rng);
@@ -170,6 +175,10 @@ fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
         if is_finite3(path.radiance) {
             sum += path.radiance;
             accepted += 1u;
+            if ((frame.sample_offset + done) & 1u) == 1u {
+                sum_odd += path.radiance;
+                accepted_odd += 1u;
+            }
         }
         done += 1u;
         if done == n {
@@ -177,7 +186,9 @@ fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         path = path_start(gid.xy, frame.sample_offset + done, &rng);
     }
-    accum[gid.y * frame.width + gid.x] += vec4<f32>(sum, f32(accepted));
+    let pixel = gid.y * frame.width + gid.x;
+    accum[2u * pixel] += vec4<f32>(sum, f32(accepted));
+    accum[2u * pixel + 1u] += vec4<f32>(sum_odd, f32(accepted_odd));
     let dropped = n - accepted;
     if dropped > 0u {
         atomicAdd(&stats.nonfinite, dropped);

@@ -13,8 +13,9 @@ use crate::flatten::{self, Flattened, GpuStats};
 use crate::scene::{CameraBasis, Scene};
 use crate::specialise::{self, Features};
 
-/// Bytes per pixel of the accumulation buffer: vec4<f32>.
-const ACCUM_TEXEL: u64 = 16;
+/// Bytes per pixel of the accumulation buffer: two vec4<f32> (all samples,
+/// odd-indexed samples).
+const ACCUM_TEXEL: u64 = 32;
 
 /// A scene uploaded to a device, ready to accumulate samples.
 pub struct Renderer {
@@ -196,12 +197,14 @@ impl Renderer {
 
     /// Copies the accumulation and counters back to the host.
     pub fn read_back(&self) -> Result<Accumulation> {
-        let sums: Vec<[f32; 4]> = read_buffer(&self.device, &self.queue, &self.accum_buffer)?;
+        let records: Vec<[f32; 4]> = read_buffer(&self.device, &self.queue, &self.accum_buffer)?;
+        let (sums, odd_sums) = records.chunks_exact(2).map(|r| (r[0], r[1])).unzip();
         let stats: Vec<GpuStats> = read_buffer(&self.device, &self.queue, &self.stats_buffer)?;
         Ok(Accumulation {
             width: self.scene.film.width,
             height: self.scene.film.height,
             sums,
+            odd_sums,
             samples: self.samples,
             nonfinite: u64::from(stats[0].nonfinite),
         })

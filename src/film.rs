@@ -15,6 +15,8 @@ pub struct Accumulation {
     pub height: u32,
     /// Per pixel: rgb sum of accepted samples, and their count.
     pub sums: Vec<[f32; 4]>,
+    /// The same over the odd-indexed samples only (half the stream).
+    pub odd_sums: Vec<[f32; 4]>,
     /// Samples per pixel dispatched.
     pub samples: u32,
     /// Non-finite samples dropped (summed over all pixels).
@@ -29,14 +31,34 @@ pub struct Image {
     pub pixels: Vec<[f32; 3]>,
 }
 
+fn mean_of(&[r, g, b, n]: &[f32; 4]) -> [f32; 3] {
+    if n > 0.0 {
+        [r / n, g / n, b / n]
+    } else {
+        [0.0; 3]
+    }
+}
+
 impl Accumulation {
     /// The per-pixel mean of the accepted samples (0 where none was).
     pub fn image(&self) -> Image {
-        let pixels = self
+        self.image_from(self.sums.iter().map(mean_of).collect())
+    }
+
+    /// The means of the even- and odd-indexed half streams: two independent
+    /// estimates of the same image.
+    pub fn half_images(&self) -> (Image, Image) {
+        let even = self
             .sums
             .iter()
-            .map(|&[r, g, b, n]| if n > 0.0 { [r / n, g / n, b / n] } else { [0.0; 3] })
+            .zip(&self.odd_sums)
+            .map(|(a, o)| mean_of(&[a[0] - o[0], a[1] - o[1], a[2] - o[2], a[3] - o[3]]))
             .collect();
+        let odd = self.odd_sums.iter().map(mean_of).collect();
+        (self.image_from(even), self.image_from(odd))
+    }
+
+    fn image_from(&self, pixels: Vec<[f32; 3]>) -> Image {
         Image {
             width: self.width,
             height: self.height,
@@ -155,30 +177,6 @@ fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> image::ImageResult
     })
 }
 
-/// Relative mean squared error of `x` against `reference`: the mean over
-/// pixels and channels of (x − ref)² / (ref² + ε), with ε = 1e-2·mean(ref)²
-/// so black reference pixels don't divide by zero.
-pub fn rel_mse(x: &Image, reference: &Image) -> f64 {
-    assert_eq!(
-        (x.width, x.height),
-        (reference.width, reference.height),
-        "image sizes differ"
-    );
-    let n = (reference.pixels.len() * 3) as f64;
-    let mean: f64 = reference.pixels.iter().flatten().map(|&c| f64::from(c)).sum::<f64>() / n;
-    let eps = 1e-2 * mean * mean;
-    x.pixels
-        .iter()
-        .flatten()
-        .zip(reference.pixels.iter().flatten())
-        .map(|(&a, &r)| {
-            let (a, r) = (f64::from(a), f64::from(r));
-            (a - r).powi(2) / (r * r + eps)
-        })
-        .sum::<f64>()
-        / n
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -220,19 +218,5 @@ mod tests {
             .collect();
         assert_eq!(leftovers.len(), 1, "temporary file left: {leftovers:?}");
         std::fs::remove_dir_all(&dir).unwrap();
-    }
-
-    #[test]
-    fn rel_mse_known_values() {
-        let r = Image {
-            width: 2,
-            height: 1,
-            pixels: vec![[1.0; 3], [1.0; 3]],
-        };
-        let mut x = r.clone();
-        assert_eq!(rel_mse(&x, &r), 0.0);
-        // One of six values off by 0.1: 0.01 / (1 + 0.01) / 6.
-        x.pixels[0][0] = 1.1;
-        assert!((rel_mse(&x, &r) - 0.01 / 1.01 / 6.0).abs() < 1e-9);
     }
 }

@@ -4,7 +4,8 @@
 //! The data flow, one module each:
 //! [`scene`] (load + validate) → [`flatten`] (Pod buffers) →
 //! [`specialise`] (WGSL for this scene) → [`accumulate`] (progressive
-//! dispatches on a device) → [`film`] (tone map, PNG/EXR, metrics).
+//! dispatches on a device) → [`film`] (tone map, PNG/EXR) and [`metrics`]
+//! (relMSE with or without a reference).
 //!
 //! ```no_run
 //! let scene = caustica::scene::load(std::path::Path::new("scenes/fig7.toml"))?;
@@ -21,6 +22,7 @@ pub mod device;
 pub mod error;
 pub mod film;
 pub mod flatten;
+pub mod metrics;
 pub mod probe;
 pub mod scene;
 pub mod specialise;
@@ -47,15 +49,120 @@ pub const MAX_SAMPLES_PER_DISPATCH: u32 = 32;
 /// so it takes about [`DISPATCH_TARGET`]; `progress(done, total)` is called
 /// after each dispatch. Returns the read-back accumulation.
 pub fn render(renderer: &mut Renderer, spp: u32, mut progress: impl FnMut(u32, u32)) -> Result<Accumulation> {
-    let mut k = 1u32;
+    let mut pacer = Pacer::default();
     while renderer.samples() < spp {
-        let step = k.min(spp - renderer.samples());
-        let start = Instant::now();
-        renderer.accumulate(step)?;
+        pacer.step(renderer, spp - renderer.samples())?;
         progress(renderer.samples(), spp);
-        k = next_dispatch_size(step, start.elapsed());
     }
     renderer.read_back()
+}
+
+/// Sizes dispatches so each takes about [`DISPATCH_TARGET`].
+#[derive(Clone, Debug)]
+pub struct Pacer {
+    k: u32,
+    /// Device time spent in dispatches so far.
+    pub busy: Duration,
+}
+
+impl Default for Pacer {
+    fn default() -> Self {
+        Pacer {
+            k: 1,
+            busy: Duration::ZERO,
+        }
+    }
+}
+
+impl Pacer {
+    /// One dispatch of at most `max` samples per pixel; returns how many.
+    pub fn step(&mut self, renderer: &mut Renderer, max: u32) -> Result<u32> {
+        let step = self.k.min(max).max(1);
+        let start = Instant::now();
+        renderer.accumulate(step)?;
+        let took = start.elapsed();
+        self.busy += took;
+        self.k = next_dispatch_size(step, took);
+        Ok(step)
+    }
+}
+
+/// When a progressive render stops: the first limit reached ends it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Budget {
+    /// Samples per pixel.
+    pub spp: Option<u32>,
+    /// Wall-clock seconds of rendering.
+    pub seconds: Option<f64>,
+    /// Estimated relMSE (see [`metrics::estimated_rel_mse`]) to reach.
+    pub target_rel_mse: Option<f64>,
+}
+
+/// Most samples per pixel any render accumulates: f32 counts and sums stay
+/// exact integers up to 2^24.
+pub const MAX_SPP: u32 = 1 << 24;
+/// The error estimate is checked from this many samples per pixel on (below
+/// it the half streams are too noisy to trust)...
+pub const ESTIMATE_MIN_SPP: u32 = 16;
+/// ...and at most this often, since each check reads the film back.
+pub const ESTIMATE_INTERVAL: Duration = Duration::from_millis(500);
+
+/// Why a budgeted render stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stop {
+    Spp,
+    Time,
+    TargetError,
+    /// [`MAX_SPP`] reached first.
+    Cap,
+}
+
+/// Accumulates until the first limit of `budget` is reached (at least one
+/// sample per pixel). Returns the accumulation, the wall time, and why it
+/// stopped.
+pub fn render_budget(
+    renderer: &mut Renderer,
+    budget: &Budget,
+    mut progress: impl FnMut(u32, Duration),
+) -> Result<(Accumulation, Duration, Stop)> {
+    let start = Instant::now();
+    let mut pacer = Pacer::default();
+    let mut last_check = Instant::now();
+    let spp_limit = budget.spp.unwrap_or(MAX_SPP).min(MAX_SPP);
+    loop {
+        let done = renderer.samples();
+        if done >= spp_limit {
+            let stop = if budget.spp.is_some_and(|s| s <= MAX_SPP) {
+                Stop::Spp
+            } else {
+                Stop::Cap
+            };
+            return Ok((renderer.read_back()?, start.elapsed(), stop));
+        }
+        if done > 0 && budget.seconds.is_some_and(|t| start.elapsed().as_secs_f64() >= t) {
+            return Ok((renderer.read_back()?, start.elapsed(), Stop::Time));
+        }
+        if let Some(target) = budget.target_rel_mse {
+            if done >= ESTIMATE_MIN_SPP && last_check.elapsed() >= ESTIMATE_INTERVAL {
+                last_check = Instant::now();
+                let acc = renderer.read_back()?;
+                if metrics::estimated_rel_mse(&acc).is_some_and(|e| e <= target) {
+                    return Ok((acc, start.elapsed(), Stop::TargetError));
+                }
+            }
+        }
+        // Don't let one dispatch run far past the time budget.
+        let mut max = spp_limit - done;
+        if let Some(t) = budget.seconds {
+            let left = t - start.elapsed().as_secs_f64();
+            let per_sample = pacer.busy.as_secs_f64() / f64::from(done.max(1));
+            if done > 0 && per_sample > 0.0 {
+                max = max.min(((left / per_sample).ceil() as u32).max(1));
+            }
+        }
+        pacer.step(renderer, max)?;
+        progress(renderer.samples(), start.elapsed());
+    }
 }
 
 /// Scales the samples per dispatch towards [`DISPATCH_TARGET`], at most

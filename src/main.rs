@@ -34,6 +34,28 @@ enum Command {
         /// Default: the scene's name with .png, in the current directory.
         #[arg(short = 'o', long = "output")]
         outputs: Vec<PathBuf>,
+        #[command(flatten)]
+        budget: BudgetArgs,
+    },
+    /// Render progressively and record error against run time at
+    /// log-spaced checkpoints (1, 2, 4, ... spp) as CSV:
+    /// wall_s,spp,est_relmse,true_relmse,display_rmse (the last two with
+    /// --reference).
+    Converge {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        #[command(flatten)]
+        overrides: OverrideArgs,
+        /// A reference image (linear EXR, any renderer of the same
+        /// conventions) for the true relMSE and display RMSE.
+        #[arg(long)]
+        reference: Option<PathBuf>,
+        /// Seconds of rendering to record.
+        #[arg(long, default_value_t = 30.0)]
+        time: f64,
+        /// Where to write the CSV (default: standard output).
+        #[arg(long)]
+        csv: Option<PathBuf>,
     },
     /// Measure samples per second on a scene (no image written).
     Bench {
@@ -45,6 +67,20 @@ enum Command {
         #[arg(long, default_value_t = 3)]
         repeat: u32,
     },
+}
+
+/// Stopping rules beside --spp: the first one reached ends the render.
+/// With --time or --target-error the scene file's spp is no limit (an
+/// explicit --spp still is).
+#[derive(Args, Default)]
+struct BudgetArgs {
+    /// Stop after this many seconds of rendering.
+    #[arg(long = "time")]
+    seconds: Option<f64>,
+    /// Stop once the estimated relMSE (from two independent half streams)
+    /// is at most this.
+    #[arg(long)]
+    target_error: Option<f64>,
 }
 
 #[derive(Args)]
@@ -81,12 +117,25 @@ impl OverrideArgs {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        None => render(None, &OverrideArgs::none(), &[PathBuf::from("caustica.png")]),
+        None => render(
+            None,
+            &OverrideArgs::none(),
+            &[PathBuf::from("caustica.png")],
+            &BudgetArgs::default(),
+        ),
         Some(Command::Render {
             scene,
             overrides,
             outputs,
-        }) => render(Some(&scene), &overrides, &outputs),
+            budget,
+        }) => render(Some(&scene), &overrides, &outputs, &budget),
+        Some(Command::Converge {
+            scene,
+            overrides,
+            reference,
+            time,
+            csv,
+        }) => converge(&scene, &overrides, reference.as_deref(), time, csv.as_deref()),
         Some(Command::Bench {
             scene,
             overrides,
@@ -127,7 +176,12 @@ fn load(path: Option<&Path>, overrides: &OverrideArgs) -> caustica::Result<Scene
     Ok(scene)
 }
 
-fn render(path: Option<&Path>, overrides: &OverrideArgs, outputs: &[PathBuf]) -> caustica::Result<()> {
+fn render(
+    path: Option<&Path>,
+    overrides: &OverrideArgs,
+    outputs: &[PathBuf],
+    budget: &BudgetArgs,
+) -> caustica::Result<()> {
     let scene = load(path, overrides)?;
     let default_output;
     let outputs = if outputs.is_empty() {
@@ -137,22 +191,48 @@ fn render(path: Option<&Path>, overrides: &OverrideArgs, outputs: &[PathBuf]) ->
     } else {
         outputs
     };
-    // Reject bad output names before spending time on the render.
+    // Reject bad output names and budgets before spending time on the render.
     for o in outputs {
         Format::from_path(o)?;
     }
+    if let Some(t) = budget.seconds {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(Error::invalid(
+                "command line",
+                "--time",
+                format!("must be a positive number of seconds, got {t}"),
+            ));
+        }
+    }
+    if let Some(e) = budget.target_error {
+        if !(e.is_finite() && e > 0.0) {
+            return Err(Error::invalid(
+                "command line",
+                "--target-error",
+                format!("must be a positive relMSE, got {e}"),
+            ));
+        }
+    }
+    let limits = caustica::Budget {
+        spp: if budget.seconds.is_some() || budget.target_error.is_some() {
+            overrides.spp
+        } else {
+            Some(scene.render.spp)
+        },
+        seconds: budget.seconds,
+        target_rel_mse: budget.target_error,
+    };
 
     let (device, queue, info) = caustica::device::create_device()?;
     let mut renderer = Renderer::new(&device, &queue, &scene)?;
-    let start = Instant::now();
     let show_progress = std::io::stderr().is_terminal();
-    let acc = caustica::render(&mut renderer, scene.render.spp, |done, total| {
+    let (acc, took, _stop) = caustica::render_budget(&mut renderer, &limits, |done, elapsed| {
         if show_progress {
-            eprint!("\r{done}/{total} spp, {:.1} s", start.elapsed().as_secs_f64());
+            eprint!("\r{done} spp, {:.1} s", elapsed.as_secs_f64());
             let _ = std::io::stderr().flush();
         }
     })?;
-    let seconds = start.elapsed().as_secs_f64();
+    let seconds = took.as_secs_f64();
     if show_progress {
         eprintln!();
     }
@@ -161,21 +241,110 @@ fn render(path: Option<&Path>, overrides: &OverrideArgs, outputs: &[PathBuf]) ->
         image.save(o, scene.film.exposure, scene.film.gamma)?;
     }
     let samples = f64::from(acc.samples) * f64::from(acc.width) * f64::from(acc.height);
+    let estimate = caustica::metrics::estimated_rel_mse(&acc).map_or("n/a (1 spp)".to_string(), |e| format!("{e:.3e}"));
     println!(
-        "{}x{} {} spp in {seconds:.2} s ({:.2} Msamples/s on {}), {} non-finite samples dropped -> {}",
+        "{}x{} {} spp in {seconds:.2} s ({:.2} Msamples/s on {}), estimated relMSE {estimate}, {} non-finite samples dropped -> {}",
         acc.width,
         acc.height,
         acc.samples,
         samples / seconds / 1e6,
         info.name,
         acc.nonfinite,
-        outputs
-            .iter()
-            .map(|o| o.display().to_string())
-            .collect::<Vec<_>>()
-            .join(", ")
+        outputs.iter().map(|o| o.display().to_string()).collect::<Vec<_>>().join(", ")
     );
     Ok(())
+}
+
+fn converge(
+    path: &Path,
+    overrides: &OverrideArgs,
+    reference: Option<&Path>,
+    time: f64,
+    csv: Option<&Path>,
+) -> caustica::Result<()> {
+    let scene = load(Some(path), overrides)?;
+    if !(time.is_finite() && time > 0.0) {
+        return Err(Error::invalid(
+            "command line",
+            "--time",
+            format!("must be a positive number of seconds, got {time}"),
+        ));
+    }
+    let reference = match reference {
+        Some(r) => {
+            let img = caustica::Image::load_exr(r)?;
+            if (img.width, img.height) != (scene.film.width, scene.film.height) {
+                return Err(Error::invalid(
+                    "command line",
+                    format!("--reference {}", r.display()),
+                    format!(
+                        "is {}x{}, the render is {}x{}",
+                        img.width, img.height, scene.film.width, scene.film.height
+                    ),
+                ));
+            }
+            Some(img)
+        }
+        None => None,
+    };
+    let (device, queue, _) = caustica::device::create_device()?;
+    let mut renderer = Renderer::new(&device, &queue, &scene)?;
+    let mut pacer = caustica::Pacer::default();
+    let mut rows = vec!["wall_s,spp,est_relmse,true_relmse,display_rmse".to_string()];
+    let mut checkpoint = 1u32;
+    // Wall time counts dispatches only: reading back and measuring at each
+    // checkpoint is bookkeeping, not rendering.
+    while pacer.busy.as_secs_f64() < time && checkpoint <= caustica::MAX_SPP {
+        while renderer.samples() < checkpoint {
+            let left = checkpoint - renderer.samples();
+            pacer.step(&mut renderer, left)?;
+        }
+        let acc = renderer.read_back()?;
+        let est = caustica::metrics::estimated_rel_mse(&acc).map_or(String::new(), |e| format!("{e:.6e}"));
+        let (true_relmse, display) = match &reference {
+            Some(r) => {
+                let img = acc.image();
+                (
+                    format!("{:.6e}", caustica::metrics::rel_mse(&img, r)),
+                    format!(
+                        "{:.6e}",
+                        caustica::metrics::display_rmse(&img, r, scene.film.exposure, scene.film.gamma)
+                    ),
+                )
+            }
+            None => (String::new(), String::new()),
+        };
+        rows.push(format!(
+            "{:.4},{},{est},{true_relmse},{display}",
+            pacer.busy.as_secs_f64(),
+            acc.samples
+        ));
+        checkpoint = checkpoint.saturating_mul(2);
+    }
+    let text = rows.join("\n") + "\n";
+    match csv {
+        Some(p) => write_text_atomically(p, &text),
+        None => {
+            print!("{text}");
+            Ok(())
+        }
+    }
+}
+
+/// Writes text to a temporary name beside `path`, then renames it in place.
+fn write_text_atomically(path: &Path, text: &str) -> caustica::Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(format!(".{}.tmp", std::process::id()));
+    let tmp = PathBuf::from(tmp);
+    std::fs::write(&tmp, text)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            Error::Write {
+                path: path.to_owned(),
+                message: e.to_string(),
+            }
+        })
 }
 
 fn bench(path: &Path, overrides: &OverrideArgs, repeat: u32) -> caustica::Result<()> {

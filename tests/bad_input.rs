@@ -201,3 +201,74 @@ fn missing_driver_names_the_package() {
     assert!(stderr.contains("mesa-vulkan-drivers"), "{stderr}");
     assert!(case.outputs_left().is_empty(), "{:?}", case.outputs_left());
 }
+
+#[test]
+fn bad_budgets_are_input_errors() {
+    expect_error("negative-time", Some(GOOD), &["--time=-1"], &["--time"]);
+    expect_error("zero-target", Some(GOOD), &["--target-error", "0"], &["--target-error"]);
+}
+
+/// `converge` writes the documented CSV: log-spaced spp from 1, increasing
+/// wall time, an estimate from 2 spp on, and true errors with a reference;
+/// a reference of the wrong size is an input error.
+#[test]
+fn converge_writes_csv_and_checks_the_reference() {
+    if std::env::var("CAUSTICA_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") {
+        return;
+    }
+    let case = Case::new("converge");
+    let scene = case.dir.join("scene.toml");
+    std::fs::write(&scene, format!("{GOOD}[render]\nbackground = [0.5, 0.5, 0.5]\n")).unwrap();
+    let reference = case.dir.join("ref.exr");
+    let bin = env!("CARGO_BIN_EXE_caustica");
+    let status = Command::new(bin)
+        .args([
+            "render",
+            scene.to_str().unwrap(),
+            "--spp",
+            "256",
+            "-o",
+            reference.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    let csv = case.dir.join("c.csv");
+    let out = Command::new(bin)
+        .args(["converge", scene.to_str().unwrap(), "--time", "0.3", "--reference"])
+        .arg(&reference)
+        .arg("--csv")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("wall_s,spp,est_relmse,true_relmse,display_rmse"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert!(rows.len() >= 3, "{text}");
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r.len(), 5, "{text}");
+        assert_eq!(r[1].parse::<u32>().unwrap(), 1 << i, "spp column: {text}");
+        assert_eq!(r[2].is_empty(), i == 0, "estimate only from 2 spp: {text}");
+        assert!(r[3].parse::<f64>().unwrap() >= 0.0 && r[4].parse::<f64>().unwrap() >= 0.0);
+    }
+    let walls: Vec<f64> = rows.iter().map(|r| r[0].parse().unwrap()).collect();
+    assert!(walls.windows(2).all(|w| w[0] <= w[1]), "{text}");
+
+    let out = Command::new(bin)
+        .args([
+            "converge",
+            scene.to_str().unwrap(),
+            "--width",
+            "16",
+            "--time",
+            "0.1",
+            "--reference",
+        ])
+        .arg(&reference)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("8x8"));
+}

@@ -7,7 +7,8 @@ mod common;
 
 use std::path::Path;
 
-use caustica::film::{rel_mse, Image};
+use caustica::film::Image;
+use caustica::metrics::rel_mse;
 use common::{gpu, render, scene};
 
 #[test]

@@ -1,0 +1,144 @@
+//! Error metrics, with and without a reference.
+//!
+//! - relMSE: the mean over pixels and channels of (x − ref)² / (ref² + ε),
+//!   with ε = 1e-2 · mean(ref)² so black reference pixels don't divide by
+//!   zero (the convention of Rousselle et al. and Mitsuba's tooling).
+//! - display RMSE: root mean squared difference of the display images
+//!   (exposure, clamp to [0, 1], gamma; before 8-bit quantisation).
+//! - estimated relMSE, no reference needed: the shader accumulates the even-
+//!   and odd-indexed samples separately, giving two independent estimates A
+//!   and B of each pixel. Their difference has variance 2·Var(half) =
+//!   4·Var(full), so (A − B)²/4 estimates the full image's squared error.
+//!   For the denominator, the squared mean ((A + B)/2)² overestimates ref²
+//!   by exactly that variance; subtracting it leaves A·B, an unbiased
+//!   estimate of ref² (A and B are independent). So the estimate is
+//!   mean((A − B)²/4 / (A·B + ε)), ε = 1e-2 · mean((A + B)/2)². Measured on
+//!   fig7 at 64x64 against Mitsuba's reference (tests/estimate.rs), seeds
+//!   0-2: estimate / true relMSE is 0.80-0.96 at 16 spp and 0.93-1.0 from
+//!   32 spp, where the plain ((A + B)/2)² denominator gives 0.56-0.65 at
+//!   16 spp and 0.70-0.75 at 32 spp (fireflies inflate it).
+
+use crate::film::{Accumulation, Image};
+
+/// ε = EPSILON_FACTOR · mean(reference)².
+pub const EPSILON_FACTOR: f64 = 1e-2;
+
+/// ε for an image of mean `m`; never 0, so a black reference gives 0 error
+/// where the image is black too instead of 0/0.
+fn epsilon(m: f64) -> f64 {
+    (EPSILON_FACTOR * m * m).max(f64::MIN_POSITIVE)
+}
+
+fn mean(img: &Image) -> f64 {
+    let n = (img.pixels.len() * 3) as f64;
+    img.pixels.iter().flatten().map(|&c| f64::from(c)).sum::<f64>() / n
+}
+
+/// Relative mean squared error of `x` against `reference` (same size).
+pub fn rel_mse(x: &Image, reference: &Image) -> f64 {
+    assert_eq!(
+        (x.width, x.height),
+        (reference.width, reference.height),
+        "image sizes differ"
+    );
+    let eps = epsilon(mean(reference));
+    let n = (reference.pixels.len() * 3) as f64;
+    x.pixels
+        .iter()
+        .flatten()
+        .zip(reference.pixels.iter().flatten())
+        .map(|(&a, &r)| {
+            let (a, r) = (f64::from(a), f64::from(r));
+            (a - r).powi(2) / (r * r + eps)
+        })
+        .sum::<f64>()
+        / n
+}
+
+/// RMSE of the display images (values in [0, 1]).
+pub fn display_rmse(x: &Image, reference: &Image, exposure: f32, gamma: f32) -> f64 {
+    assert_eq!(
+        (x.width, x.height),
+        (reference.width, reference.height),
+        "image sizes differ"
+    );
+    let inv_gamma = 1.0 / gamma;
+    let d = |c: f32| f64::from((c * exposure).clamp(0.0, 1.0).powf(inv_gamma));
+    let n = (reference.pixels.len() * 3) as f64;
+    let sum: f64 = x
+        .pixels
+        .iter()
+        .flatten()
+        .zip(reference.pixels.iter().flatten())
+        .map(|(&a, &r)| (d(a) - d(r)).powi(2))
+        .sum();
+    (sum / n).sqrt()
+}
+
+/// The reference-free relMSE estimate from the two half streams; `None`
+/// below 2 samples per pixel (one half would be empty).
+pub fn estimated_rel_mse(acc: &Accumulation) -> Option<f64> {
+    if acc.samples < 2 {
+        return None;
+    }
+    let (a, b) = acc.half_images();
+    let full: Vec<[f64; 3]> = a
+        .pixels
+        .iter()
+        .zip(&b.pixels)
+        .map(|(p, q)| [0, 1, 2].map(|c| 0.5 * (f64::from(p[c]) + f64::from(q[c]))))
+        .collect();
+    let n = (full.len() * 3) as f64;
+    let eps = epsilon(full.iter().flatten().sum::<f64>() / n);
+    let sum: f64 = a
+        .pixels
+        .iter()
+        .zip(&b.pixels)
+        .map(|(p, q)| {
+            (0..3)
+                .map(|c| {
+                    let (x, y) = (f64::from(p[c]), f64::from(q[c]));
+                    0.25 * (x - y).powi(2) / ((x * y).max(0.0) + eps)
+                })
+                .sum::<f64>()
+        })
+        .sum();
+    Some(sum / n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rel_mse_known_values() {
+        let r = Image {
+            width: 2,
+            height: 1,
+            pixels: vec![[1.0; 3], [1.0; 3]],
+        };
+        let mut x = r.clone();
+        assert_eq!(rel_mse(&x, &r), 0.0);
+        // One of six values off by 0.1: 0.01 / (1 + 0.01) / 6.
+        x.pixels[0][0] = 1.1;
+        assert!((rel_mse(&x, &r) - 0.01 / 1.01 / 6.0).abs() < 1e-9);
+        // Display: 1.1 and 1.0 both clamp to 1: no display error.
+        assert_eq!(display_rmse(&x, &r, 1.0, 2.2), 0.0);
+    }
+
+    #[test]
+    fn estimate_from_known_half_streams() {
+        // One pixel, 4 samples: odd ones sum to 2 (mean 1), even ones to 6
+        // (mean 3): (A − B)²/4 = 1, A·B = 3, ε = 1e-2·2² → 1/(3 + 0.04).
+        let acc = Accumulation {
+            width: 1,
+            height: 1,
+            sums: vec![[8.0, 8.0, 8.0, 4.0]],
+            odd_sums: vec![[2.0, 2.0, 2.0, 2.0]],
+            samples: 4,
+            nonfinite: 0,
+        };
+        let est = estimated_rel_mse(&acc).unwrap();
+        assert!((est - 1.0 / 3.04).abs() < 1e-12, "{est}");
+    }
+}
