@@ -23,6 +23,7 @@ pub mod error;
 pub mod film;
 pub mod flatten;
 pub mod metrics;
+pub mod plot;
 pub mod probe;
 pub mod scene;
 pub mod specialise;

@@ -56,6 +56,9 @@ enum Command {
         /// Where to write the CSV (default: standard output).
         #[arg(long)]
         csv: Option<PathBuf>,
+        /// A log-log PNG of the errors against wall time, with a slope -1 guide.
+        #[arg(long)]
+        plot: Option<PathBuf>,
     },
     /// Measure samples per second on a scene (no image written).
     Bench {
@@ -135,7 +138,15 @@ fn main() -> ExitCode {
             reference,
             time,
             csv,
-        }) => converge(&scene, &overrides, reference.as_deref(), time, csv.as_deref()),
+            plot,
+        }) => converge(
+            &scene,
+            &overrides,
+            reference.as_deref(),
+            time,
+            csv.as_deref(),
+            plot.as_deref(),
+        ),
         Some(Command::Bench {
             scene,
             overrides,
@@ -261,8 +272,18 @@ fn converge(
     reference: Option<&Path>,
     time: f64,
     csv: Option<&Path>,
+    plot: Option<&Path>,
 ) -> caustica::Result<()> {
     let scene = load(Some(path), overrides)?;
+    if let Some(p) = plot {
+        if Format::from_path(p)? != Format::Png {
+            return Err(Error::invalid(
+                "command line",
+                format!("--plot {}", p.display()),
+                "the plot is a .png",
+            ));
+        }
+    }
     if !(time.is_finite() && time > 0.0) {
         return Err(Error::invalid(
             "command line",
@@ -291,6 +312,8 @@ fn converge(
     let mut renderer = Renderer::new(&device, &queue, &scene)?;
     let mut pacer = caustica::Pacer::default();
     let mut rows = vec!["wall_s,spp,est_relmse,true_relmse,display_rmse".to_string()];
+    let mut estimated = Vec::new();
+    let mut true_errors = Vec::new();
     let mut checkpoint = 1u32;
     // Wall time counts dispatches only: reading back and measuring at each
     // checkpoint is bookkeeping, not rendering.
@@ -300,26 +323,41 @@ fn converge(
             pacer.step(&mut renderer, left)?;
         }
         let acc = renderer.read_back()?;
-        let est = caustica::metrics::estimated_rel_mse(&acc).map_or(String::new(), |e| format!("{e:.6e}"));
+        let wall = pacer.busy.as_secs_f64();
+        let est_value = caustica::metrics::estimated_rel_mse(&acc);
+        let est = est_value.map_or(String::new(), |e| format!("{e:.6e}"));
+        if let Some(e) = est_value {
+            estimated.push((wall, e));
+        }
         let (true_relmse, display) = match &reference {
             Some(r) => {
                 let img = acc.image();
-                (
-                    format!("{:.6e}", caustica::metrics::rel_mse(&img, r)),
-                    format!(
-                        "{:.6e}",
-                        caustica::metrics::display_rmse(&img, r, scene.film.exposure, scene.film.gamma)
-                    ),
-                )
+                let t = caustica::metrics::rel_mse(&img, r);
+                true_errors.push((wall, t));
+                let d = caustica::metrics::display_rmse(&img, r, scene.film.exposure, scene.film.gamma);
+                (format!("{t:.6e}"), format!("{d:.6e}"))
             }
             None => (String::new(), String::new()),
         };
-        rows.push(format!(
-            "{:.4},{},{est},{true_relmse},{display}",
-            pacer.busy.as_secs_f64(),
-            acc.samples
-        ));
+        rows.push(format!("{wall:.4},{},{est},{true_relmse},{display}", acc.samples));
         checkpoint = checkpoint.saturating_mul(2);
+    }
+    if let Some(p) = plot {
+        let mut series = vec![caustica::plot::Series {
+            name: "caustica, estimated relMSE".into(),
+            points: estimated,
+        }];
+        if !true_errors.is_empty() {
+            series.insert(
+                0,
+                caustica::plot::Series {
+                    name: "caustica, relMSE vs reference".into(),
+                    points: true_errors,
+                },
+            );
+        }
+        let title = format!("{} ({}x{})", path.display(), scene.film.width, scene.film.height);
+        caustica::plot::convergence_plot(p, &title, "relMSE", &series)?;
     }
     let text = rows.join("\n") + "\n";
     match csv {
