@@ -95,9 +95,17 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             "bsdf": bsdfs[sp["material"]],
         }
     base = os.path.dirname(os.path.abspath(path))
+    meshes = []
     for i, m in enumerate(s.get("mesh", [])):
-        if "material" not in m:
-            raise SystemExit(f"{path}: mesh[{i}] takes its materials from an MTL file, which Mitsuba's OBJ loader ignores")
+        if "material" in m:
+            meshes.append(m)
+            continue
+        # Mitsuba's OBJ loader ignores MTL files: split the OBJ by usemtl
+        # into one file per material, each with that material's Kd.
+        for name, (obj, kd) in split_by_material(os.path.join(base, m["file"])).items():
+            bsdfs[f"mtl:{name}"] = {"type": "diffuse", "reflectance": {"type": "rgb", "value": [min(c, 1.0) for c in kd]}}
+            meshes.append(dict(m, file=obj, material=f"mtl:{name}"))
+    for i, m in enumerate(meshes):
         scale = m.get("scale", 1.0)
         scale = [scale] * 3 if isinstance(scale, (int, float)) else scale
         rx, ry, rz = m.get("rotate", [0, 0, 0])
@@ -108,7 +116,7 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             @ T().rotate([1, 0, 0], rx)
             @ T().scale(scale)
         )
-        filename = os.path.join(base, m["file"])
+        filename = m["file"] if os.path.isabs(m["file"]) else os.path.join(base, m["file"])
         scene[f"mesh{i}"] = {
             "type": "ply" if filename.lower().endswith(".ply") else "obj",
             "filename": filename,
@@ -128,6 +136,40 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             "intensity": {"type": "rgb", "value": [c / (4 * math.pi) for c in p]},
         }
     return scene
+
+
+def split_by_material(obj_path):
+    """Splits a plain OBJ (v/vt/vn/f lines) by usemtl: {name: (path, Kd)}."""
+    import tempfile
+
+    folder = os.path.dirname(obj_path)
+    kd, current_mtl = {}, None
+    verts, groups, current = [], {}, None
+    for line in open(obj_path):
+        w = line.split()
+        if not w:
+            continue
+        if w[0] == "mtllib":
+            for l in open(os.path.join(folder, w[1])):
+                x = l.split()
+                if x and x[0] == "newmtl":
+                    current_mtl = x[1]
+                elif x and x[0] == "Kd":
+                    kd[current_mtl] = [float(c) for c in x[1:4]]
+        elif w[0] in ("v", "vt", "vn"):
+            verts.append(line)
+        elif w[0] == "usemtl":
+            current = w[1]
+        elif w[0] == "f":
+            groups.setdefault(current, []).append(line)
+    out = {}
+    tmp = tempfile.mkdtemp(prefix="caustica-mtl-")
+    for name, faces in groups.items():
+        p = os.path.join(tmp, f"{name}.obj")
+        with open(p, "w") as f:
+            f.writelines(verts + faces)
+        out[name] = (p, kd.get(name, [0.8] * 3))
+    return out
 
 
 if __name__ == "__main__":
