@@ -1,0 +1,161 @@
+"""Error against wall time, caustica beside Mitsuba 3, measured in one run.
+
+For each scene: Mitsuba 3 (llvm_ad_rgb) renders a reference as two
+independent halves (different seeds); their difference estimates the
+reference's own noise, which is subtracted from every measured relMSE
+(E[relMSE(x, ref)] = relMSE(x) + relMSE(ref) for independent noise). Then
+caustica (`caustica converge`, progressive) and each Mitsuba variant
+(--variants, default scalar_rgb and llvm_ad_rgb; independent renders at 1, 2,
+4, ... spp, each timed) record relMSE against that reference for --time
+seconds each. Writes one combined log-log plot and prints a markdown
+table: time to reach relMSE 1e-2 and 1e-3 per renderer and their ratio, and
+the bias check (caustica's last relMSE against the reference-noise level).
+
+    python3 benches/mitsuba/converge.py --size 256 --time 20 --ref-spp 4096
+"""
+import argparse
+import csv
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+sys.path.insert(0, os.path.dirname(__file__))
+from caustica_to_mitsuba import load  # noqa: E402
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+# fig6 is the seed's Whitted-style figure (direct light at diffuse surfaces
+# only), which Mitsuba cannot express: it is compared with indirect light on.
+SCENES = ["fig7", "fig6", "cornell-box", "fig10"]
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--scenes", nargs="*", default=SCENES)
+ap.add_argument("--size", type=int, default=256)
+ap.add_argument("--time", type=float, default=20.0)
+ap.add_argument("--ref-spp", type=int, default=4096)
+ap.add_argument("--out", default=os.path.join(ROOT, "docs"))
+ap.add_argument("--variants", nargs="*", default=["scalar_rgb", "llvm_ad_rgb"])
+a = ap.parse_args()
+
+import mitsuba as mi  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def rel_mse(x, r):
+    eps = max(1e-2 * r.mean() ** 2, np.finfo(np.float64).tiny)
+    return float(((x - r) ** 2 / (r**2 + eps)).mean())
+
+
+def render(scene, spp, seed):
+    start = time.perf_counter()
+    img = np.array(mi.render(scene, spp=spp, seed=seed), dtype=np.float64)[:, :, :3]
+    return img, time.perf_counter() - start
+
+
+def time_to(points, target):
+    """Log-log interpolated time at which the error first falls to target."""
+    for (t0, e0), (t1, e1) in zip(points, points[1:]):
+        if e0 > target >= e1 and e1 > 0 and e0 > 0:
+            f = (math.log(e0) - math.log(target)) / (math.log(e0) - math.log(e1))
+            return math.exp(math.log(t0) + f * (math.log(t1) - math.log(t0)))
+    return points[0][0] if points and points[0][1] <= target else None
+
+
+caustica = os.path.join(ROOT, "target", "release", "caustica")
+rows, curves = [], {}
+tmp = tempfile.mkdtemp(prefix="caustica-converge-")
+for name in a.scenes:
+    path = os.path.join(ROOT, "scenes", f"{name}.toml")
+    if name == "fig6":
+        text = open(path).read().replace("indirect = false", "indirect = true")
+        path = os.path.join(ROOT, "scenes", "fig6-indirect.tmp.toml")
+        open(path, "w").write(text)
+    mi.set_variant("llvm_ad_rgb")
+    scene = mi.load_dict(load(path, a.size, a.size, 1))
+    render(scene, 1, 0)  # JIT warm-up
+    half = a.ref_spp // 2
+    r1, _ = render(scene, half, 1_000_001)
+    r2, _ = render(scene, half, 2_000_002)
+    ref = 0.5 * (r1 + r2)
+    # Reference noise: the half-stream estimate of its own relMSE.
+    eps = 1e-2 * ref.mean() ** 2
+    ref_noise = float((0.25 * (r1 - r2) ** 2 / (np.maximum(r1 * r2, 0) + eps)).mean())
+    ref_path = os.path.join(tmp, f"{name}-ref.exr")
+    mi.Bitmap(ref.astype(np.float32)).write(ref_path)
+
+    csv_path = os.path.join(tmp, f"{name}-caustica.csv")
+    subprocess.run(
+        [caustica, "converge", path, "--width", str(a.size), "--height", str(a.size),
+         "--reference", ref_path, "--time", str(a.time), "--csv", csv_path],
+        check=True, stderr=subprocess.DEVNULL,
+    )
+    c_points = []
+    for row in csv.DictReader(open(csv_path)):
+        est = float(row["est_relmse"]) if row["est_relmse"] else float("nan")
+        c_points.append((float(row["wall_s"]), max(float(row["true_relmse"]) - ref_noise, 1e-12), int(row["spp"]), est))
+    m_curves = {}
+    for variant in a.variants:
+        mi.set_variant(variant)
+        v_scene = mi.load_dict(load(path, a.size, a.size, 1))
+        render(v_scene, 1, 0)  # warm-up (JIT for llvm)
+        m_points, spp, spent = [], 1, 0.0
+        while spent < a.time:
+            img, took = render(v_scene, spp, spp)
+            spent += took
+            m_points.append((took, max(rel_mse(img, ref) - ref_noise, 1e-12), spp))
+            spp *= 2
+        m_curves[variant] = m_points
+    curves[name] = (c_points, m_curves)
+    tc = [time_to([(p[0], p[1]) for p in c_points], x) for x in (1e-2, 1e-3)]
+    tm = {v: [time_to([(t, e) for t, e, _ in p], x) for x in (1e-2, 1e-3)] for v, p in m_curves.items()}
+    rows.append((name, tc, tm, c_points[-1], ref_noise))
+    if name == "fig6":
+        os.remove(path)
+
+fmt = lambda t: "not reached" if t is None else f"{t:.2f} s"  # noqa: E731
+ratio = lambda c, m: "" if c is None or m is None else f"{m / c:.2f}"  # noqa: E731
+for target, k in ((1e-2, 0), (1e-3, 1)):
+    head = " | ".join(f"Mitsuba {v} | {v} / caustica" for v in a.variants)
+    print(f"| scene ({a.size}x{a.size}), time to relMSE {target:g} | caustica | {head} |")
+    print("|---|---|" + "---|---|" * len(a.variants))
+    for name, tc, tm, _, _ in rows:
+        cells = " | ".join(f"{fmt(tm[v][k])} | {ratio(tc[k], tm[v][k])}" for v in a.variants)
+        print(f"| {name} | {fmt(tc[k])} | {cells} |")
+    print()
+# Bias check: at caustica's last checkpoint, its relMSE against Mitsuba's
+# reference (reference noise taken out) should equal its own noise, which
+# the half-stream estimate measures; a ratio well above 1 means bias.
+print("| scene | caustica's last checkpoint | relMSE vs Mitsuba reference (its noise subtracted) | caustica's own estimated relMSE | ratio | reference noise |")
+print("|---|---|---|---|---|---|")
+for name, _, _, last, noise in rows:
+    print(f"| {name} | {last[2]} spp, {last[0]:.1f} s | {last[1]:.2e} | {last[3]:.2e} | {last[1] / last[3]:.2f} | {noise:.2e} |")
+
+try:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(curves), figsize=(4.2 * len(curves), 4), squeeze=False)
+    for ax, (name, (c, m)) in zip(axes[0], curves.items()):
+        ax.loglog([p[0] for p in c], [p[1] for p in c], "o-", label="caustica (lavapipe)")
+        everything = list(c)
+        for v, m in m.items():
+            ax.loglog([p[0] for p in m], [p[1] for p in m], "s-", label=f"Mitsuba 3 {v}")
+            everything += m
+        t_ref, e_ref = c[-1][0], c[-1][1]
+        ts = [min(p[0] for p in everything), max(p[0] for p in everything)]
+        ax.loglog(ts, [e_ref * t_ref / t for t in ts], "k--", lw=0.8, label="slope -1")
+        ax.set_title(name)
+        ax.set_xlabel("wall time (s)")
+        ax.set_ylabel("relMSE")
+        ax.grid(True, which="both", lw=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    out = os.path.join(a.out, "convergence-vs-mitsuba.png")
+    fig.savefig(out, dpi=90)
+    print(f"\nplot: {out}")
+except ImportError:
+    print("\n(matplotlib not installed: no plot)")
