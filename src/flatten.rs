@@ -22,6 +22,11 @@ use crate::scene::{CameraBasis, MaterialKind, Scene};
 /// a traversal step, so a root box test and a plain loop beat a tree.
 pub const SPHERE_MAX_LEAF: usize = 16;
 
+/// Up to this many triangles form a single leaf too: the Cornell box's 30
+/// triangles render 17% faster on lavapipe as one list than as a 13-node SAH
+/// tree (measured: 0.68 vs 0.58 Msamples/s at 256x256).
+pub const TRIANGLE_LIST_MAX: usize = 32;
+
 /// "No index" in u32 fields (no texture, no shading record).
 pub const NONE: u32 = u32::MAX;
 
@@ -280,7 +285,11 @@ fn flatten_triangles(scene: &Scene, out: &mut Flattened) {
         return;
     }
     let bounds: Vec<Aabb> = all.iter().map(|(_, _, v)| Aabb::of_points(v)).collect();
-    let bvh = Bvh::build(&bounds, bvh::MAX_LEAF);
+    let bvh = if bounds.len() <= TRIANGLE_LIST_MAX {
+        Bvh::single_leaf(&bounds)
+    } else {
+        Bvh::build(&bounds, bvh::MAX_LEAF)
+    };
     for &k in &bvh.order {
         let (m, t, v) = all[k as usize];
         let mesh = &scene.meshes[m];
