@@ -41,12 +41,6 @@ impl Renderer {
 
     /// As [`Renderer::new`], for a scene already flattened (BVHs built).
     pub fn with_flattened(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, flat: &Flattened) -> Result<Self> {
-        let features = Features::of(scene);
-        let source = specialise::compose(&features).map_err(Error::Gpu)?;
-        // Validate on the host first: naga's message is far clearer than a
-        // device error, and it never reaches the driver.
-        specialise::validate(&source).map_err(Error::Gpu)?;
-
         let (width, height) = (scene.film.width, scene.film.height);
         let accum_size = u64::from(width) * u64::from(height) * ACCUM_TEXEL;
         check_binding(
@@ -57,22 +51,12 @@ impl Renderer {
         )?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let buffers = SceneBuffers::new(device, flat)?;
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("trace.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
-        let constants = specialise::overrides(scene, flat);
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("trace"),
-            layout: None,
-            module: &module,
-            entry_point: Some(specialise::ENTRY_POINT),
-            compilation_options: wgpu::PipelineCompilationOptions {
-                constants: &constants,
-                zero_initialize_workgroup_memory: false,
-            },
-            cache: None,
-        });
+        let pipeline = specialised_pipeline(
+            device,
+            specialise::ENTRY_POINT,
+            scene,
+            &specialise::overrides(scene, flat),
+        )?;
 
         // Buffers: the frame uniform is rewritten before every dispatch.
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -209,6 +193,36 @@ impl Renderer {
             nonfinite: u64::from(stats[0].nonfinite),
         })
     }
+}
+
+/// The compute pipeline of entry module `entry` (and its entry point of the
+/// same name) specialised for `scene`: modules joined for its features,
+/// validated by naga on the host first (its message is far clearer than a
+/// device error, and bad WGSL never reaches the driver), then compiled with
+/// the override constants. Call inside an error scope.
+pub(crate) fn specialised_pipeline(
+    device: &wgpu::Device,
+    entry: &'static str,
+    scene: &Scene,
+    constants: &[(&str, f64)],
+) -> Result<wgpu::ComputePipeline> {
+    let source = specialise::compose_entry(entry, &Features::of(scene)).map_err(Error::Gpu)?;
+    specialise::validate(&source).map_err(Error::Gpu)?;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(entry),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    Ok(device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(entry),
+        layout: None,
+        module: &module,
+        entry_point: Some(entry),
+        compilation_options: wgpu::PipelineCompilationOptions {
+            constants,
+            zero_initialize_workgroup_memory: false,
+        },
+        cache: None,
+    }))
 }
 
 /// Copies a whole buffer (with COPY_SRC usage) back to the host.

@@ -6,11 +6,11 @@
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
-use crate::accumulate::{read_buffer, SceneBuffers};
+use crate::accumulate::{read_buffer, specialised_pipeline, SceneBuffers};
 use crate::error::{Error, Result};
 use crate::flatten::Flattened;
 use crate::scene::Scene;
-use crate::specialise::{self, Features};
+use crate::specialise;
 
 /// Mirror of WGSL `ProbeRay` (shaders/probe.wgsl).
 #[repr(C)]
@@ -46,26 +46,9 @@ pub fn probe(
     flat: &Flattened,
     rays: &[GpuProbeRay],
 ) -> Result<Vec<GpuProbeHit>> {
-    let source = specialise::compose_entry("probe", &Features::of(scene)).map_err(Error::Gpu)?;
-    specialise::validate(&source).map_err(Error::Gpu)?;
     let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
     let buffers = SceneBuffers::new(device, flat)?;
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("probe.wgsl"),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    });
-    let constants = specialise::geometry_overrides(flat);
-    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("probe"),
-        layout: None,
-        module: &module,
-        entry_point: Some("probe"),
-        compilation_options: wgpu::PipelineCompilationOptions {
-            constants: &constants,
-            zero_initialize_workgroup_memory: false,
-        },
-        cache: None,
-    });
+    let pipeline = specialised_pipeline(device, "probe", scene, &specialise::geometry_overrides(flat))?;
     let ray_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("probe rays"),
         contents: bytemuck::cast_slice(rays),
