@@ -155,7 +155,10 @@ fn display_value(c: f32, exposure: f32, inv_gamma: f32) -> u8 {
 
 /// Writes to `path.<pid>.tmp` and renames over `path`: readers never see a
 /// half-written file and a failure leaves nothing behind.
-pub(crate) fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> image::ImageResult<()>) -> Result<()> {
+pub fn write_atomically<E: std::fmt::Display>(
+    path: &Path,
+    write: impl FnOnce(&Path) -> std::result::Result<(), E>,
+) -> Result<()> {
     let file_name = path.file_name().ok_or_else(|| Error::Write {
         path: path.to_owned(),
         message: "not a file path".into(),

@@ -86,7 +86,7 @@ struct BudgetArgs {
     target_error: Option<f64>,
 }
 
-#[derive(Args)]
+#[derive(Args, Default)]
 struct OverrideArgs {
     /// Samples per pixel.
     #[arg(long)]
@@ -122,7 +122,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         None => render(
             None,
-            &OverrideArgs::none(),
+            &OverrideArgs::default(),
             &[PathBuf::from("caustica.png")],
             &BudgetArgs::default(),
         ),
@@ -162,18 +162,6 @@ fn main() -> ExitCode {
     }
 }
 
-impl OverrideArgs {
-    fn none() -> Self {
-        OverrideArgs {
-            spp: None,
-            width: None,
-            height: None,
-            seed: None,
-            max_bounces: None,
-        }
-    }
-}
-
 /// Loads a scene (or the embedded default) and applies the overrides.
 fn load(path: Option<&Path>, overrides: &OverrideArgs) -> caustica::Result<Scene> {
     let mut scene = match path {
@@ -207,13 +195,7 @@ fn render(
         Format::from_path(o)?;
     }
     if let Some(t) = budget.seconds {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(Error::invalid(
-                "command line",
-                "--time",
-                format!("must be a positive number of seconds, got {t}"),
-            ));
-        }
+        check_seconds(t)?;
     }
     if let Some(e) = budget.target_error {
         if !(e.is_finite() && e > 0.0) {
@@ -266,6 +248,19 @@ fn render(
     Ok(())
 }
 
+/// `--time` must be a positive, finite number of seconds.
+fn check_seconds(t: f64) -> caustica::Result<()> {
+    if t.is_finite() && t > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            "command line",
+            "--time",
+            format!("must be a positive number of seconds, got {t}"),
+        ))
+    }
+}
+
 fn converge(
     path: &Path,
     overrides: &OverrideArgs,
@@ -284,13 +279,7 @@ fn converge(
             ));
         }
     }
-    if !(time.is_finite() && time > 0.0) {
-        return Err(Error::invalid(
-            "command line",
-            "--time",
-            format!("must be a positive number of seconds, got {time}"),
-        ));
-    }
+    check_seconds(time)?;
     let reference = match reference {
         Some(r) => {
             let img = caustica::Image::load_exr(r)?;
@@ -361,28 +350,12 @@ fn converge(
     }
     let text = rows.join("\n") + "\n";
     match csv {
-        Some(p) => write_text_atomically(p, &text),
+        Some(p) => caustica::film::write_atomically(p, |tmp| std::fs::write(tmp, &text)),
         None => {
             print!("{text}");
             Ok(())
         }
     }
-}
-
-/// Writes text to a temporary name beside `path`, then renames it in place.
-fn write_text_atomically(path: &Path, text: &str) -> caustica::Result<()> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(format!(".{}.tmp", std::process::id()));
-    let tmp = PathBuf::from(tmp);
-    std::fs::write(&tmp, text)
-        .and_then(|()| std::fs::rename(&tmp, path))
-        .map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            Error::Write {
-                path: path.to_owned(),
-                message: e.to_string(),
-            }
-        })
 }
 
 fn bench(path: &Path, overrides: &OverrideArgs, repeat: u32) -> caustica::Result<()> {

@@ -1,6 +1,8 @@
 //! Bad input through the real CLI: a clear message naming the file and
 //! key (or line), exit code 2, no panic, and no output file left behind.
-//! None of these reach the GPU, so they run without an adapter.
+//! Most never reach the GPU; the few that must render skip with the GPU tests.
+
+mod common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -170,7 +172,7 @@ fn bad_output_extension_and_directory() {
     );
     // An output in a missing directory fails only after rendering, so this
     // case needs a device; the scene and the write error are what is checked.
-    if std::env::var("CAUSTICA_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") {
+    if std::env::var(common::SKIP_ENV).is_ok_and(|v| v == "1") {
         return;
     }
     let case = Case::new("missing-dir");
@@ -213,7 +215,7 @@ fn bad_budgets_are_input_errors() {
 /// a reference of the wrong size is an input error.
 #[test]
 fn converge_writes_csv_and_checks_the_reference() {
-    if std::env::var("CAUSTICA_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") {
+    if std::env::var(common::SKIP_ENV).is_ok_and(|v| v == "1") {
         return;
     }
     let case = Case::new("converge");
