@@ -31,9 +31,11 @@ override INDIRECT: bool = true;
 // min(max throughput, 0.95), as Mitsuba 3's path integrator.
 const RR_DEPTH: u32 = 5u;
 const RR_MAX_SURVIVAL: f32 = 0.95;
-// A hard stop that only an unbounded path in a lossless trap reaches: with
-// survival <= 0.95 per bounce past RR_DEPTH, reaching it has probability
-// below 0.95^1019 ≈ 2e-23, so the bias it adds is nil.
+// A hard stop on segments (bounces and index-matched crossings) that only an
+// unbounded path in a lossless trap reaches: with survival <= 0.95 per
+// bounce past RR_DEPTH, a path of real bounces reaches it with probability
+// below 0.95^1019 ≈ 2e-23, so the bias it adds is nil; it also ends a path
+// caught between index-matched surfaces (which a valid scene cannot make).
 const PATH_BOUNCE_CAP: u32 = 1024u;
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -65,12 +67,14 @@ struct Path {
     eta2: f32,
     // Surface interactions so far.
     bounces: u32,
+    // Segments traced so far (bounces plus index-matched crossings).
+    segments: u32,
 }
 
 // A new camera path for sample `sample` of `pixel`, and its random stream.
 fn path_start(pixel: vec2<u32>, sample: u32, rng: ptr<function, Rng>) -> Path {
     *rng = rng_new(pixel.y * frame.width + pixel.x, sample, frame.seed);
-    return Path(camera_ray(pixel, rng), vec3<f32>(1.0), vec3<f32>(0.0), 1.0, 0u);
+    return Path(camera_ray(pixel, rng), vec3<f32>(1.0), vec3<f32>(0.0), 1.0, 0u, 0u);
 }
 
 // Extends the path by one segment; false once it has ended.
@@ -81,9 +85,25 @@ fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
         (*path).radiance += (*path).throughput * frame.background;
         return false;
     }
+    (*path).segments += 1u;
+    if (*path).segments > PATH_BOUNCE_CAP {
+        return false;
+    }
+#ifdef GLASS
+    // Index-matched glass: carry straight on, tinted, without a bounce or a
+    // random number, so a clear one changes nothing in the image.
+    let crossed = materials[prim_material(hit.kind, hit.prim)];
+    if index_matched(crossed) {
+        let surf = surface(ray, hit);
+        let far_side = select(surf.ng, -surf.ng, dot(ray.dir, surf.ng) < 0.0);
+        (*path).throughput *= crossed.albedo;
+        (*path).ray = Ray(offset_ray_origin(surf.p, far_side), ray.dir);
+        return max3((*path).throughput) > 0.0;
+    }
+#endif
     let bounces = (*path).bounces + 1u;
     (*path).bounces = bounces;
-    if bounces > MAX_BOUNCES || bounces > PATH_BOUNCE_CAP {
+    if bounces > MAX_BOUNCES {
         return false;
     }
     let surf = surface(ray, hit);

@@ -52,6 +52,7 @@ pub struct GpuFrame {
 pub struct GpuMaterial {
     pub albedo: [f32; 3],
     pub kind: u32,
+    /// Glass: the relative index inside / outside ([`MaterialKind::relative_ior`]).
     pub ior: f32,
     pub fresnel: u32,
     /// Index into the textures, or [`NONE`].
@@ -228,14 +229,14 @@ pub fn flatten(scene: &Scene) -> Flattened {
         .materials
         .iter()
         .map(|m| {
-            let (ior, fresnel) = match m.kind {
-                MaterialKind::Glass { ior, fresnel } => (ior, fresnel.tag()),
-                _ => (1.0, 0),
+            let fresnel = match m.kind {
+                MaterialKind::Glass { fresnel, .. } => fresnel.tag(),
+                _ => 0,
             };
             GpuMaterial {
                 albedo: m.albedo.to_array(),
                 kind: m.kind.tag(),
-                ior,
+                ior: m.kind.relative_ior(),
                 fresnel,
                 texture: m.texture.unwrap_or(NONE),
                 ..Default::default()

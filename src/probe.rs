@@ -71,8 +71,13 @@ pub fn probe(
             resource: hit_buffer.as_entire_binding(),
         },
     ];
-    // Geometry only: spheres, triangles, nodes.
-    entries.extend(buffers.entries(&[4, 6, 7]));
+    // Geometry (spheres, triangles, nodes), and materials where the scene
+    // has glass: any-hit queries pass index-matched glass.
+    let mut bindings = vec![4, 6, 7];
+    if specialise::Features::of(scene).glass {
+        bindings.push(3);
+    }
+    entries.extend(buffers.entries(&bindings));
     let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("probe"),
         layout: &pipeline.get_bind_group_layout(0),

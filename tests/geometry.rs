@@ -177,8 +177,10 @@ fn gpu_hits_match_cpu() {
     let mut rays = Vec::new();
     for y in 0..64 {
         for x in 0..64 {
-            let target = Vec3::new(-12.0 + 24.0 * x as f32 / 63.0, 12.0 - 12.0 * y as f32 / 63.0, 0.0);
-            let origin = Vec3::new(0.0, 4.0, 20.0);
+            // World points, made relative to the scene's origin (the camera).
+            let target =
+                Vec3::new(-12.0 + 24.0 * x as f32 / 63.0, 12.0 - 12.0 * y as f32 / 63.0, 0.0) - scene.origin.as_vec3();
+            let origin = Vec3::new(0.0, 4.0, 20.0) - scene.origin.as_vec3();
             rays.push(caustica::probe::GpuProbeRay {
                 origin: origin.to_array(),
                 t_max: 20.0,

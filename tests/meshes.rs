@@ -4,32 +4,11 @@
 
 mod common;
 
-use std::path::PathBuf;
+use common::{icosphere, Dir};
+
 use std::process::Command;
 
 use caustica::scene::{parse_in, Scene};
-
-struct Dir(PathBuf);
-
-impl Dir {
-    fn new(name: &str) -> Dir {
-        let d = std::env::temp_dir().join(format!("caustica-meshes-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Dir(d)
-    }
-    fn write(&self, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
-        let p = self.0.join(name);
-        std::fs::write(&p, bytes).unwrap();
-        p
-    }
-}
-
-impl Drop for Dir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 /// A scene holding one `[[mesh]]` with the given extra keys.
 fn mesh_scene(mesh_keys: &str) -> String {
@@ -188,7 +167,8 @@ fn mtl_colours_become_materials_and_transforms_apply() {
     assert!(s.warnings.iter().any(|w| w.contains("clamped")), "{:?}", s.warnings);
     assert_eq!(s.meshes[0].materials, [1, 2]);
     // (1, 0, 0) scaled to (2, 0, 0), rotated 90° about z to (0, 2, 0), moved by +10 x.
-    assert!((s.meshes[0].positions[1] - glam::Vec3::new(10.0, 2.0, 0.0)).length() < 1e-5);
+    // Stored relative to the camera at (0, 0, 5).
+    assert!((s.meshes[0].positions[1] - glam::Vec3::new(10.0, 2.0, -5.0)).length() < 1e-5);
 }
 
 #[test]
@@ -207,79 +187,6 @@ fn cli_reports_mesh_errors_with_exit_code_2() {
         "{stderr}"
     );
     assert!(!d.0.join("out.png").exists());
-}
-
-/// An icosphere (subdivided icosahedron, outward winding) as OBJ text.
-fn icosphere(subdivisions: u32) -> String {
-    let t = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut v: Vec<[f64; 3]> = [
-        [-1.0, t, 0.0],
-        [1.0, t, 0.0],
-        [-1.0, -t, 0.0],
-        [1.0, -t, 0.0],
-        [0.0, -1.0, t],
-        [0.0, 1.0, t],
-        [0.0, -1.0, -t],
-        [0.0, 1.0, -t],
-        [t, 0.0, -1.0],
-        [t, 0.0, 1.0],
-        [-t, 0.0, -1.0],
-        [-t, 0.0, 1.0],
-    ]
-    .to_vec();
-    let mut f: Vec<[usize; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    let norm = |p: [f64; 3]| {
-        let l = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-        [p[0] / l, p[1] / l, p[2] / l]
-    };
-    for p in v.iter_mut() {
-        *p = norm(*p);
-    }
-    for _ in 0..subdivisions {
-        let mut cache = std::collections::HashMap::new();
-        let mut mid = |a: usize, b: usize, v: &mut Vec<[f64; 3]>| {
-            *cache.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                let (p, q) = (v[a], v[b]);
-                v.push(norm([(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0, (p[2] + q[2]) / 2.0]));
-                v.len() - 1
-            })
-        };
-        let mut next = Vec::new();
-        for [a, b, c] in f {
-            let (ab, bc, ca) = (mid(a, b, &mut v), mid(b, c, &mut v), mid(c, a, &mut v));
-            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        f = next;
-    }
-    let mut s = String::new();
-    for p in &v {
-        s += &format!("v {} {} {}\n", p[0], p[1], p[2]);
-    }
-    for t in &f {
-        s += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
-    }
-    s
 }
 
 /// Furnace tests on a closed mesh: a diffuse icosphere of albedo ρ reads ρ

@@ -9,7 +9,7 @@ Conventions matched (see README "Comparing with Mitsuba 3"):
 - diffuse: Mitsuba's diffuse is one-sided, caustica's two-sided: identical
   for surfaces seen from outside, as in every scene compared here;
 - mirror: conductor with material 'none' (reflectance 1) times the albedo;
-- glass: dielectric int_ior = ior, ext_ior = 1; caustica's 'schlick' and
+- glass: dielectric int_ior = ior, ext_ior = exterior_ior (default 1); caustica's 'schlick' and
   'none' Fresnel modes have no Mitsuba counterpart and are rejected;
 - path integrator, max_depth = max_bounces + 1 (-1 when unbounded), rr_depth 5;
 - meshes: Mitsuba's obj/ply shapes with the same scale, rotate (x, then y,
@@ -83,7 +83,7 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             bsdfs[m["name"]] = {
                 "type": "dielectric",
                 "int_ior": float(m.get("ior", 1.5)),
-                "ext_ior": 1.0,
+                "ext_ior": float(m.get("exterior_ior", 1.0)),
                 "specular_reflectance": {"type": "rgb", "value": albedo},
                 "specular_transmittance": {"type": "rgb", "value": albedo},
             }

@@ -56,6 +56,18 @@ fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: 
         }
 #endif
         if t < (*hit).t {
+#ifdef GLASS
+            // Shadow rays pass index-matched glass, taking on its tint
+            // (each primitive is tested at most once per query, so the
+            // product counts every crossing once).
+            if any_hit {
+                let m = materials[prim_material(kind, i)];
+                if index_matched(m) {
+                    shadow_tint *= m.albedo;
+                    continue;
+                }
+            }
+#endif
             *hit = Hit(t, i, kind, bary);
             found = true;
             if any_hit {

@@ -53,6 +53,35 @@ fn sphere_hits(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool {
 }
 #endif
 
+#ifdef GLASS
+// The material index of primitive `prim` of `kind`.
+fn prim_material(kind: u32, prim: u32) -> u32 {
+    var m = 0u;
+#ifdef SPHERES
+    if kind == PRIM_SPHERE {
+        m = spheres[prim].material;
+    }
+#endif
+#ifdef TRIANGLES
+    if kind == PRIM_TRIANGLE {
+        m = triangles[prim].material;
+    }
+#endif
+    return m;
+}
+
+// Glass with equal indices on both sides (relative ior exactly 1): Fresnel
+// reflectance is 0 and refraction does not bend, so the interface only tints
+// what crosses it. Paths cross it without a bounce and shadow rays pass it,
+// so clear index-matched glass is invisible, as it physically is.
+fn index_matched(m: Material) -> bool {
+    return m.kind == MATERIAL_GLASS && m.ior == 1.0;
+}
+
+// Product of the tints of the index-matched surfaces a shadow ray passed.
+var<private> shadow_tint: vec3<f32>;
+#endif
+
 // The nearest hit along the ray, over every primitive kind the scene has.
 fn closest_hit(ray: Ray) -> Hit {
     var hit = Hit(T_INFINITY, 0u, PRIM_NONE, vec2<f32>(0.0));
@@ -65,7 +94,8 @@ fn closest_hit(ray: Ray) -> Hit {
     return hit;
 }
 
-// True when anything lies on the ray strictly before t_max.
+// True when anything (but index-matched glass) lies on the ray strictly
+// before t_max.
 fn occluded(ray: Ray, t_max: f32) -> bool {
     var hit = Hit(t_max, 0u, PRIM_NONE, vec2<f32>(0.0));
 #ifdef TRIANGLES
@@ -79,6 +109,23 @@ fn occluded(ray: Ray, t_max: f32) -> bool {
     }
 #endif
     return false;
+}
+
+// The fraction of light that arrives along the ray from t_max: 0 when an
+// opaque or refracting surface lies before it, else the tint of the
+// index-matched glass crossed (1 when none).
+fn transmittance(ray: Ray, t_max: f32) -> vec3<f32> {
+#ifdef GLASS
+    shadow_tint = vec3<f32>(1.0);
+#endif
+    if occluded(ray, t_max) {
+        return vec3<f32>(0.0);
+    }
+#ifdef GLASS
+    return shadow_tint;
+#else
+    return vec3<f32>(1.0);
+#endif
 }
 
 // The surface at a hit. Triangle points are rebuilt from barycentrics (exact

@@ -22,9 +22,12 @@ fn direct_irradiance(p: vec3<f32>, n: vec3<f32>, ns: vec3<f32>) -> vec3<f32> {
             // itself does not shadow it.
             let to_light_o = light.position - origin;
             let dist = length(to_light_o);
-            if occluded(Ray(origin, to_light_o / dist), dist * (1.0 - 1e-5)) {
+            let tr = transmittance(Ray(origin, to_light_o / dist), dist * (1.0 - 1e-5));
+            if all(tr == vec3<f32>(0.0)) {
                 continue;
             }
+            e += light.intensity * tr * (cos_theta / d2);
+            continue;
         }
         e += light.intensity * (cos_theta / d2);
     }

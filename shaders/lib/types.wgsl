@@ -39,6 +39,8 @@ const NONE: u32 = 0xffffffffu;
 struct Material {
     albedo: vec3<f32>,
     kind: u32,
+    // Glass: relative index of refraction, inside over outside (1: the
+    // interface is index-matched and only tints).
     ior: f32,
     fresnel: u32,
     // Index into `textures` replacing albedo, or NONE.

@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -46,7 +46,18 @@ pub fn parse_in(text: &str, origin: &str, base: &Path) -> Result<Scene> {
         path: origin.into(),
         message: e.to_string().trim_end().replace('\n', "\n  "),
     })?;
-    Validator { text, origin, base }.scene(def)
+    // Camera-relative coordinates: every position is stored relative to the
+    // camera, subtracted in f64 before rounding to f32, so precision is
+    // finest where the viewer is, wherever in the world the scene sits (a
+    // scene moved by 1e5 renders like the same scene at the origin).
+    let world_origin = DVec3::from(def.camera.get_ref().position);
+    Validator {
+        text,
+        origin,
+        base,
+        world_origin,
+    }
+    .scene(def)
 }
 
 #[derive(Deserialize)]
@@ -70,8 +81,8 @@ struct SceneDef {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct CameraDef {
-    position: [f32; 3],
-    look_at: [f32; 3],
+    position: [f64; 3],
+    look_at: [f64; 3],
     #[serde(default = "default_up")]
     up: [f32; 3],
     #[serde(default = "default_vfov")]
@@ -116,6 +127,7 @@ struct MaterialDef {
     kind: MaterialName,
     albedo: Option<[f32; 3]>,
     ior: Option<f32>,
+    exterior_ior: Option<f32>,
     fresnel: Option<FresnelName>,
 }
 
@@ -138,7 +150,7 @@ enum FresnelName {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SphereDef {
-    center: [f32; 3],
+    center: [f64; 3],
     radius: f32,
     material: String,
 }
@@ -148,7 +160,7 @@ struct SphereDef {
 struct MeshDef {
     file: String,
     material: Option<String>,
-    translate: Option<[f32; 3]>,
+    translate: Option<[f64; 3]>,
     scale: Option<Scale>,
     rotate: Option<[f32; 3]>,
     smooth: Option<bool>,
@@ -167,7 +179,7 @@ enum Scale {
 struct LightDef {
     #[serde(rename = "type")]
     kind: LightName,
-    position: [f32; 3],
+    position: [f64; 3],
     power: Power,
 }
 
@@ -197,6 +209,8 @@ struct Validator<'a> {
     text: &'a str,
     origin: &'a str,
     base: &'a Path,
+    /// World position of the scene's origin (the camera position).
+    world_origin: DVec3,
 }
 
 impl Validator<'_> {
@@ -268,6 +282,7 @@ impl Validator<'_> {
             textures,
             lights,
             warnings,
+            origin: self.world_origin,
         })
     }
 
@@ -276,6 +291,21 @@ impl Validator<'_> {
             Ok(Vec3::from(v))
         } else {
             Err(self.err(at, key.into(), format!("components must be finite numbers, got {v:?}")))
+        }
+    }
+
+    /// A world position, made relative to the camera (exact in f64, then
+    /// rounded once to f32).
+    fn point3<T>(&self, at: &Spanned<T>, key: &str, v: [f64; 3]) -> Result<Vec3> {
+        let relative = DVec3::from(v) - self.world_origin;
+        if v.iter().all(|c| c.is_finite()) && relative.as_vec3().is_finite() {
+            Ok(relative.as_vec3())
+        } else {
+            Err(self.err(
+                at,
+                key.into(),
+                format!("components must be finite numbers within f32 range (|x| < 3.4e38), got {v:?}"),
+            ))
         }
     }
 
@@ -289,8 +319,8 @@ impl Validator<'_> {
 
     fn camera(&self, c: &Spanned<CameraDef>) -> Result<Camera> {
         let d = c.get_ref();
-        let position = self.finite3(c, "camera.position", d.position)?;
-        let look_at = self.finite3(c, "camera.look_at", d.look_at)?;
+        let position = self.point3(c, "camera.position", d.position)?;
+        let look_at = self.point3(c, "camera.look_at", d.look_at)?;
         let up = self.finite3(c, "camera.up", d.up)?;
         let view = look_at - position;
         if view.length() <= f32::MIN_POSITIVE || !view.length().is_finite() {
@@ -414,6 +444,9 @@ impl Validator<'_> {
             if d.ior.is_some() {
                 return Err(self.err(m, key("ior"), "only applies to type = \"glass\"".into()));
             }
+            if d.exterior_ior.is_some() {
+                return Err(self.err(m, key("exterior_ior"), "only applies to type = \"glass\"".into()));
+            }
             if d.fresnel.is_some() {
                 return Err(self.err(m, key("fresnel"), "only applies to type = \"glass\"".into()));
             }
@@ -422,16 +455,25 @@ impl Validator<'_> {
             MaterialName::Diffuse => MaterialKind::Diffuse,
             MaterialName::Mirror => MaterialKind::Mirror,
             MaterialName::Glass => {
-                let ior = d.ior.unwrap_or(1.5);
-                if !(ior.is_finite() && ior > 0.0) {
-                    return Err(self.err(m, key("ior"), format!("must be a finite number > 0, got {ior}")));
-                }
+                let index = |name: &str, value: f32| {
+                    if value.is_finite() && value > 0.0 {
+                        Ok(value)
+                    } else {
+                        Err(self.err(m, key(name), format!("must be a finite number > 0, got {value}")))
+                    }
+                };
+                let ior = index("ior", d.ior.unwrap_or(1.5))?;
+                let exterior_ior = index("exterior_ior", d.exterior_ior.unwrap_or(1.0))?;
                 let fresnel = match d.fresnel.unwrap_or(FresnelName::Exact) {
                     FresnelName::Exact => Fresnel::Exact,
                     FresnelName::Schlick => Fresnel::Schlick,
                     FresnelName::None => Fresnel::None,
                 };
-                MaterialKind::Glass { ior, fresnel }
+                MaterialKind::Glass {
+                    ior,
+                    exterior_ior,
+                    fresnel,
+                }
             }
         };
         Ok(Material {
@@ -456,7 +498,7 @@ impl Validator<'_> {
         let d = m.get_ref();
         let key = |k: &str| format!("mesh[{i}].{k}");
         let path: PathBuf = self.base.join(&d.file);
-        let translate = self.finite3(m, &key("translate"), d.translate.unwrap_or([0.0; 3]))?;
+        let translate = self.point3(m, &key("translate"), d.translate.unwrap_or([0.0; 3]))?;
         let rotate = self.finite3(m, &key("rotate"), d.rotate.unwrap_or([0.0; 3]))?;
         let scale = match d.scale {
             None => [1.0; 3],
@@ -557,7 +599,7 @@ impl Validator<'_> {
 
     fn sphere(&self, i: usize, s: &Spanned<SphereDef>, materials: &[Material]) -> Result<Sphere> {
         let d = s.get_ref();
-        let center = self.finite3(s, &format!("sphere[{i}].center"), d.center)?;
+        let center = self.point3(s, &format!("sphere[{i}].center"), d.center)?;
         if !(d.radius.is_finite() && d.radius > 0.0) {
             return Err(self.err(
                 s,
@@ -582,7 +624,7 @@ impl Validator<'_> {
     fn light(&self, i: usize, l: &Spanned<LightDef>) -> Result<PointLight> {
         let d = l.get_ref();
         let LightName::Point = d.kind;
-        let position = self.finite3(l, &format!("light[{i}].position"), d.position)?;
+        let position = self.point3(l, &format!("light[{i}].position"), d.position)?;
         let power = match d.power {
             Power::Gray(p) => [p; 3],
             Power::Rgb(rgb) => rgb,
@@ -649,6 +691,7 @@ mod tests {
             s.materials[0].kind,
             MaterialKind::Glass {
                 ior: 1.33,
+                exterior_ior: 1.0,
                 fresnel: Fresnel::Schlick
             }
         );

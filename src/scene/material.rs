@@ -21,9 +21,17 @@ pub enum MaterialKind {
     Diffuse,
     /// Perfect specular reflector.
     Mirror,
-    /// Smooth dielectric interface of index of refraction `ior` (inside over
-    /// outside); reflects with probability equal to the Fresnel reflectance.
-    Glass { ior: f32, fresnel: Fresnel },
+    /// Smooth dielectric interface between an inside of index `ior` and an
+    /// outside of index `exterior_ior` (Mitsuba's `int_ior`/`ext_ior`; 1 is
+    /// vacuum, so a sphere of water holding a glass bead gives the bead
+    /// `exterior_ior = 1.33`). Reflects with probability equal to the Fresnel
+    /// reflectance. With equal indices the interface is index-matched: it
+    /// neither reflects nor bends light, only tints it.
+    Glass {
+        ior: f32,
+        exterior_ior: f32,
+        fresnel: Fresnel,
+    },
 }
 
 /// Which reflectance a glass interface uses to pick reflection or refraction.
@@ -45,6 +53,22 @@ impl MaterialKind {
             MaterialKind::Mirror => 1,
             MaterialKind::Glass { .. } => 2,
         }
+    }
+}
+
+impl MaterialKind {
+    /// The relative index η = inside / outside the shader works with (1 for
+    /// other kinds).
+    pub fn relative_ior(self) -> f32 {
+        match self {
+            MaterialKind::Glass { ior, exterior_ior, .. } => ior / exterior_ior,
+            _ => 1.0,
+        }
+    }
+
+    /// Glass whose two indices are equal: light crosses it unchanged.
+    pub fn index_matched(self) -> bool {
+        matches!(self, MaterialKind::Glass { ior, exterior_ior, .. } if ior == exterior_ior)
     }
 }
 

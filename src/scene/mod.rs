@@ -2,7 +2,8 @@
 //! file format it came from and of the GPU layout it is flattened into.
 //!
 //! Units and conventions (chosen to match Mitsuba 3 so images can be compared):
-//! right-handed world space, the camera looks from `position` towards `look_at`,
+//! right-handed world space (stored relative to the camera: [`Scene::origin`]),
+//! the camera looks from `position` towards `look_at`,
 //! image row 0 is the top; radiance in W·sr⁻¹·m⁻² per RGB channel; point lights
 //! are given by their power P in watts, radiant intensity P/(4π).
 
@@ -12,7 +13,7 @@ pub mod material;
 pub mod mesh;
 pub mod texture;
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 pub use camera::{Camera, CameraBasis};
 pub use file::{load, parse, parse_in, DEFAULT_SCENE};
@@ -36,6 +37,11 @@ pub struct Scene {
     /// Things the loader fixed or dropped (e.g. degenerate triangles), for
     /// the user to read; the scene is still valid.
     pub warnings: Vec<String>,
+    /// Where this scene's coordinate origin lies in the file's world space.
+    /// The loader stores every position relative to the camera (subtracted
+    /// in f64, then rounded to f32), so f32 precision is finest near the
+    /// viewer wherever the scene sits: world = `origin` + stored position.
+    pub origin: DVec3,
 }
 
 /// Output image size and display transform.
