@@ -1,5 +1,5 @@
 // Entry point: one invocation per pixel adds `frame.samples_per_dispatch`
-// path-traced samples to the pixel's running sum (progressive accumulation).
+// path-traced samples to the pixel's running mean (progressive accumulation).
 // Modules are joined by src/specialise.rs: `#import name` pulls in
 // shaders/lib/name.wgsl once; `#ifdef FEATURE` blocks are kept only when the
 // scene uses the feature (spheres, lights, each material kind).
@@ -39,11 +39,10 @@ const RR_MAX_SURVIVAL: f32 = 0.95;
 const PATH_BOUNCE_CAP: u32 = 1024u;
 
 @group(0) @binding(0) var<uniform> frame: Frame;
-// Per pixel two records: [2i] all samples, [2i + 1] the odd-indexed ones
-// only; rgb = sum of accepted samples, a = their number. The two half
-// streams (even, odd) are independent estimates, so their difference
-// measures the noise without a reference (src/metrics.rs).
-@group(0) @binding(1) var<storage, read_write> accum: array<vec4<f32>>;
+// Per pixel two records: [2i] the even-indexed samples, [2i + 1] the
+// odd-indexed ones. The two half streams are independent estimates, so
+// their difference measures the noise without a reference (src/metrics.rs).
+@group(0) @binding(1) var<storage, read_write> accum: array<AccumRecord>;
 @group(0) @binding(2) var<storage, read_write> stats: Stats;
 
 fn max3(v: vec3<f32>) -> f32 {
@@ -55,6 +54,26 @@ fn max3(v: vec3<f32>) -> f32 {
 fn is_finite3(v: vec3<f32>) -> bool {
     let exponent = (bitcast<vec3<u32>>(v) >> vec3<u32>(23u)) & vec3<u32>(0xffu);
     return all(exponent != vec3<u32>(0xffu));
+}
+
+// Running means: adding x as the n-th value moves the mean by (x − mean)/n.
+// Unlike a running sum it never grows past its values, so f32 keeps their
+// precision at any count (a sum of 2^24 samples of 1 cannot grow by 1), and
+// a constant stays exactly constant: (x − x) is 0 (Welford, "Note on a
+// Method for Calculating Corrected Sums of Squares and Products",
+// Technometrics 4(3), 1962). Each dispatch averages its own samples in
+// registers, then merges that mean into the stored one with weight
+// k/(n + k), so rounding enters once per dispatch, not per sample: measured
+// over 1e6 samples below 1e-5 relative (tests/stability.rs).
+fn accumulate_record(index: u32, mean: vec3<f32>, k: u32) {
+    if k == 0u {
+        return;
+    }
+    var r = accum[index];
+    let n = r.count + k;
+    r.mean += (mean - r.mean) * (f32(k) / f32(n));
+    r.count = n;
+    accum[index] = r;
 }
 
 // The state of one path in flight.
@@ -179,9 +198,11 @@ fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let n = frame.samples_per_dispatch;
-    var sum = vec3<f32>(0.0);
-    var accepted = 0u;
-    var sum_odd = vec3<f32>(0.0);
+    // This dispatch's running means and counts of the even and odd half
+    // streams.
+    var mean_even = vec3<f32>(0.0);
+    var accepted_even = 0u;
+    var mean_odd = vec3<f32>(0.0);
     var accepted_odd = 0u;
     var done = 0u;
     var rng: Rng;
@@ -193,11 +214,12 @@ fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
         // A non-finite sample would poison the pixel for good: drop it and
         // count it (reported at the end of the render).
         if is_finite3(path.radiance) {
-            sum += path.radiance;
-            accepted += 1u;
-            if ((frame.sample_offset + done) & 1u) == 1u {
-                sum_odd += path.radiance;
+            if ((frame.sample_offset + done) & 1u) == 0u {
+                accepted_even += 1u;
+                mean_even += (path.radiance - mean_even) / f32(accepted_even);
+            } else {
                 accepted_odd += 1u;
+                mean_odd += (path.radiance - mean_odd) / f32(accepted_odd);
             }
         }
         done += 1u;
@@ -207,9 +229,9 @@ fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
         path = path_start(gid.xy, frame.sample_offset + done, &rng);
     }
     let pixel = gid.y * frame.width + gid.x;
-    accum[2u * pixel] += vec4<f32>(sum, f32(accepted));
-    accum[2u * pixel + 1u] += vec4<f32>(sum_odd, f32(accepted_odd));
-    let dropped = n - accepted;
+    accumulate_record(2u * pixel, mean_even, accepted_even);
+    accumulate_record(2u * pixel + 1u, mean_odd, accepted_odd);
+    let dropped = n - accepted_even - accepted_odd;
     if dropped > 0u {
         atomicAdd(&stats.nonfinite, dropped);
     }

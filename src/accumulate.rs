@@ -1,7 +1,8 @@
 //! Accumulate: the trace pipeline for one scene and its progressive
 //! accumulation buffer. Each [`Renderer::accumulate`] call is one dispatch
-//! that adds `k` samples to every pixel's running f32 sum; the film is read
-//! back whenever the caller wants an image.
+//! that adds `k` samples to every pixel's running f32 means (one per half
+//! stream, with u32 counts); the film is read back whenever the caller wants
+//! an image.
 
 use std::sync::mpsc;
 
@@ -9,13 +10,13 @@ use wgpu::util::DeviceExt;
 
 use crate::error::{Error, Result};
 use crate::film::Accumulation;
-use crate::flatten::{self, Flattened, GpuStats};
+use crate::flatten::{self, Flattened, GpuAccumRecord, GpuStats};
 use crate::scene::{CameraBasis, Scene};
 use crate::specialise::{self, Features};
 
-/// Bytes per pixel of the accumulation buffer: two vec4<f32> (all samples,
-/// odd-indexed samples).
-const ACCUM_TEXEL: u64 = 32;
+/// Bytes per pixel of the accumulation buffer: two `AccumRecord`s (even-
+/// and odd-indexed samples).
+const ACCUM_TEXEL: u64 = 2 * std::mem::size_of::<GpuAccumRecord>() as u64;
 
 /// A scene uploaded to a device, ready to accumulate samples.
 pub struct Renderer {
@@ -131,6 +132,34 @@ impl Renderer {
         Ok(())
     }
 
+    /// Continues from an accumulation read back earlier from a renderer of
+    /// the same scene: the next dispatch adds sample `acc.samples` on, as if
+    /// this renderer had accumulated it.
+    pub fn resume(&mut self, acc: &Accumulation) -> Result<()> {
+        let (w, h) = (self.scene.film.width, self.scene.film.height);
+        let pixels = (w as usize) * (h as usize);
+        if (acc.width, acc.height) != (w, h) || acc.even.len() != pixels || acc.odd.len() != pixels {
+            return Err(Error::Gpu(format!(
+                "cannot resume a {}x{} accumulation on a {w}x{h} film",
+                acc.width, acc.height
+            )));
+        }
+        let records: Vec<GpuAccumRecord> = acc.even.iter().zip(&acc.odd).flat_map(|(e, o)| [*e, *o]).collect();
+        self.queue
+            .write_buffer(&self.accum_buffer, 0, bytemuck::cast_slice(&records));
+        let stats = GpuStats {
+            nonfinite: u32::try_from(acc.nonfinite).unwrap_or(u32::MAX),
+        };
+        self.queue
+            .write_buffer(&self.stats_buffer, 0, bytemuck::bytes_of(&stats));
+        self.queue.submit([]);
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::Gpu(e.to_string()))?;
+        self.samples = acc.samples;
+        Ok(())
+    }
+
     /// Samples per pixel accumulated so far.
     pub fn samples(&self) -> u32 {
         self.samples
@@ -181,14 +210,14 @@ impl Renderer {
 
     /// Copies the accumulation and counters back to the host.
     pub fn read_back(&self) -> Result<Accumulation> {
-        let records: Vec<[f32; 4]> = read_buffer(&self.device, &self.queue, &self.accum_buffer)?;
-        let (sums, odd_sums) = records.chunks_exact(2).map(|r| (r[0], r[1])).unzip();
+        let records: Vec<GpuAccumRecord> = read_buffer(&self.device, &self.queue, &self.accum_buffer)?;
+        let (even, odd) = records.chunks_exact(2).map(|r| (r[0], r[1])).unzip();
         let stats: Vec<GpuStats> = read_buffer(&self.device, &self.queue, &self.stats_buffer)?;
         Ok(Accumulation {
             width: self.scene.film.width,
             height: self.scene.film.height,
-            sums,
-            odd_sums,
+            even,
+            odd,
             samples: self.samples,
             nonfinite: u64::from(stats[0].nonfinite),
         })

@@ -1,4 +1,4 @@
-//! Film: the accumulated sums turned into images. Linear radiance goes to
+//! Film: the accumulated means turned into images. Linear radiance goes to
 //! EXR unchanged; the display image applies exposure, clamps to [0, 1] and
 //! encodes with gamma (the seed's Figure 3 step) before 8-bit quantisation.
 //! Files are written to a temporary name beside the target and renamed into
@@ -7,16 +7,18 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
+use crate::flatten::GpuAccumRecord;
 
 /// The raw accumulation read back from the device.
 #[derive(Clone, Debug)]
 pub struct Accumulation {
     pub width: u32,
     pub height: u32,
-    /// Per pixel: rgb sum of accepted samples, and their count.
-    pub sums: Vec<[f32; 4]>,
-    /// The same over the odd-indexed samples only (half the stream).
-    pub odd_sums: Vec<[f32; 4]>,
+    /// Per pixel, the even-indexed samples' running mean and count.
+    pub even: Vec<GpuAccumRecord>,
+    /// Per pixel, the same over the odd-indexed samples: two independent
+    /// half streams of the same estimate.
+    pub odd: Vec<GpuAccumRecord>,
     /// Samples per pixel dispatched.
     pub samples: u32,
     /// Non-finite samples dropped (summed over all pixels).
@@ -31,31 +33,47 @@ pub struct Image {
     pub pixels: Vec<[f32; 3]>,
 }
 
-fn mean_of(&[r, g, b, n]: &[f32; 4]) -> [f32; 3] {
-    if n > 0.0 {
-        [r / n, g / n, b / n]
+/// A half stream's mean (0 where it has no sample).
+fn mean_of(r: &GpuAccumRecord) -> [f32; 3] {
+    if r.count > 0 {
+        r.mean
     } else {
         [0.0; 3]
     }
 }
 
 impl Accumulation {
-    /// The per-pixel mean of the accepted samples (0 where none was).
+    /// The per-pixel mean of the accepted samples (0 where none was): the
+    /// two half means weighted by their counts, combined in f64 so that
+    /// equal halves give back their value exactly.
     pub fn image(&self) -> Image {
-        self.image_from(self.sums.iter().map(mean_of).collect())
+        let pixels = self
+            .even
+            .iter()
+            .zip(&self.odd)
+            .map(|(e, o)| {
+                let (ne, no) = (f64::from(e.count), f64::from(o.count));
+                if ne + no == 0.0 {
+                    return [0.0; 3];
+                }
+                [0, 1, 2].map(|c| ((ne * f64::from(e.mean[c]) + no * f64::from(o.mean[c])) / (ne + no)) as f32)
+            })
+            .collect();
+        self.image_from(pixels)
+    }
+
+    /// Accepted samples of pixel `i`, both half streams.
+    pub fn count(&self, i: usize) -> u64 {
+        u64::from(self.even[i].count) + u64::from(self.odd[i].count)
     }
 
     /// The means of the even- and odd-indexed half streams: two independent
     /// estimates of the same image.
     pub fn half_images(&self) -> (Image, Image) {
-        let even = self
-            .sums
-            .iter()
-            .zip(&self.odd_sums)
-            .map(|(a, o)| mean_of(&[a[0] - o[0], a[1] - o[1], a[2] - o[2], a[3] - o[3]]))
-            .collect();
-        let odd = self.odd_sums.iter().map(mean_of).collect();
-        (self.image_from(even), self.image_from(odd))
+        (
+            self.image_from(self.even.iter().map(mean_of).collect()),
+            self.image_from(self.odd.iter().map(mean_of).collect()),
+        )
     }
 
     fn image_from(&self, pixels: Vec<[f32; 3]>) -> Image {

@@ -139,6 +139,15 @@ pub struct GpuTexture {
     pub _pad0: u32,
 }
 
+/// Mirror of WGSL `AccumRecord`: one half stream of one pixel, the running
+/// mean of its accepted samples and their number.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuAccumRecord {
+    pub mean: [f32; 3],
+    pub count: u32,
+}
+
 /// Mirror of WGSL `Stats` (an `atomic<u32>` there).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
@@ -196,6 +205,7 @@ pub fn host_layouts() -> Vec<HostLayout> {
         host_layout!(GpuSphere, "Sphere", [center, radius, material, _pad0, _pad1, _pad2]),
         host_layout!(GpuPointLight, "PointLight", [position, _pad0, intensity, _pad1]),
         host_layout!(GpuStats, "Stats", [nonfinite]),
+        host_layout!(GpuAccumRecord, "AccumRecord", [mean, count]),
     ]
 }
 

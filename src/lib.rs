@@ -99,9 +99,10 @@ pub struct Budget {
     pub target_rel_mse: Option<f64>,
 }
 
-/// Most samples per pixel any render accumulates: f32 counts and sums stay
-/// exact integers up to 2^24.
-pub const MAX_SPP: u32 = 1 << 24;
+/// Most samples per pixel any render accumulates: the u32 sample index and
+/// counts. (Running means keep f32 precision at any count; see
+/// `accumulate_record` in shaders/trace.wgsl.)
+pub const MAX_SPP: u32 = u32::MAX;
 /// The error estimate is checked from this many samples per pixel on (below
 /// it the half streams are too noisy to trust)...
 pub const ESTIMATE_MIN_SPP: u32 = 16;

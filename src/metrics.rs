@@ -109,6 +109,7 @@ pub fn estimated_rel_mse(acc: &Accumulation) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::flatten::GpuAccumRecord;
 
     #[test]
     fn rel_mse_known_values() {
@@ -128,13 +129,18 @@ mod tests {
 
     #[test]
     fn estimate_from_known_half_streams() {
-        // One pixel, 4 samples: odd ones sum to 2 (mean 1), even ones to 6
-        // (mean 3): (A − B)²/4 = 1, A·B = 3, ε = 1e-2·2² → 1/(3 + 0.04).
+        // One pixel, 4 samples: odd ones of mean 1, even ones of mean 3: (A − B)²/4 = 1, A·B = 3, ε = 1e-2·2² → 1/(3 + 0.04).
         let acc = Accumulation {
             width: 1,
             height: 1,
-            sums: vec![[8.0, 8.0, 8.0, 4.0]],
-            odd_sums: vec![[2.0, 2.0, 2.0, 2.0]],
+            even: vec![GpuAccumRecord {
+                mean: [3.0; 3],
+                count: 2,
+            }],
+            odd: vec![GpuAccumRecord {
+                mean: [1.0; 3],
+                count: 2,
+            }],
             samples: 4,
             nonfinite: 0,
         };

@@ -272,16 +272,24 @@ fn same_seed_same_image_regardless_of_dispatch_split() {
         }
         r.read_back().unwrap()
     };
-    // One dispatch of 8 sums samples 0..8 in the same order as 8 dispatches
-    // of 1, so the sums agree bit for bit.
-    assert_eq!(once.sums, split.sums);
+    // One dispatch of 8 and 8 dispatches of 1 add the same samples, so the
+    // images agree to rounding (the means are merged in a different order:
+    // once per dispatch).
+    let (a, b) = (once.image(), split.image());
+    for (p, q) in a.pixels.iter().flatten().zip(b.pixels.iter().flatten()) {
+        assert!((p - q).abs() <= 1e-6 * p.abs().max(1e-3), "{p} vs {q}");
+    }
     s.render.seed = 1;
     let other = {
         let mut r = caustica::Renderer::new(&device, &queue, &s).unwrap();
         r.accumulate(8).unwrap();
         r.read_back().unwrap()
     };
-    assert_ne!(once.sums, other.sums, "a different seed must give a different image");
+    assert_ne!(
+        once.image(),
+        other.image(),
+        "a different seed must give a different image"
+    );
 }
 
 /// Box and Gaussian pixel filters both integrate the image plane without

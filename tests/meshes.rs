@@ -258,8 +258,11 @@ fn largest_dispatches_keep_every_sample() {
     }
     let acc = r.read_back().unwrap();
     assert_eq!(acc.nonfinite, 0);
-    let want = (16 * k) as f32;
-    assert!(acc.sums.iter().all(|s| s[3] == want), "a pixel lost samples");
+    let want = u64::from(16 * k);
+    assert!(
+        (0..acc.even.len()).all(|i| acc.count(i) == want),
+        "a pixel lost samples"
+    );
 }
 
 #[test]

@@ -112,6 +112,15 @@ struct PointLight {
     _pad1: f32,
 }
 
+// One half stream (even- or odd-indexed samples) of one pixel: the running
+// mean of its accepted samples and their number. A mean, not a sum, so a
+// constant pixel stays exactly constant at any sample count (see
+// accumulate_record in trace.wgsl).
+struct AccumRecord {
+    mean: vec3<f32>,
+    count: u32,
+}
+
 // Counters the host reads back after a render.
 struct Stats {
     // Samples whose radiance was NaN or infinite, dropped from the average.

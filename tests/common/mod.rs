@@ -33,8 +33,11 @@ pub fn render(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) -> Accu
     let mut renderer = Renderer::new(device, queue, scene).unwrap_or_else(|e| panic!("{e}"));
     let acc = caustica::render(&mut renderer, scene.render.spp, |_, _| {}).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(acc.nonfinite, 0, "non-finite samples");
-    let spp = scene.render.spp as f32;
-    assert!(acc.sums.iter().all(|s| s[3] == spp), "a pixel lacks samples");
+    let spp = u64::from(scene.render.spp);
+    assert!(
+        (0..acc.even.len()).all(|i| acc.count(i) == spp),
+        "a pixel lacks samples"
+    );
     acc
 }
 
