@@ -130,11 +130,11 @@ pub fn render_budget(
     let start = Instant::now();
     let mut pacer = Pacer::default();
     let mut last_check = Instant::now();
-    let spp_limit = budget.spp.unwrap_or(MAX_SPP).min(MAX_SPP);
+    let spp_limit = budget.spp.unwrap_or(MAX_SPP);
     loop {
         let done = renderer.samples();
         if done >= spp_limit {
-            let stop = if budget.spp.is_some_and(|s| s <= MAX_SPP) {
+            let stop = if budget.spp.is_some() {
                 Stop::Spp
             } else {
                 Stop::Cap
