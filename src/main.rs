@@ -303,10 +303,10 @@ fn converge(
     let mut rows = vec!["wall_s,spp,est_relmse,true_relmse,display_rmse".to_string()];
     let mut estimated = Vec::new();
     let mut true_errors = Vec::new();
-    let mut checkpoint = 1u32;
+    let mut next = Some(1u32);
     // Wall time counts dispatches only: reading back and measuring at each
     // checkpoint is bookkeeping, not rendering.
-    while pacer.busy.as_secs_f64() < time && checkpoint <= caustica::MAX_SPP {
+    while let Some(checkpoint) = next.filter(|_| pacer.busy.as_secs_f64() < time) {
         while renderer.samples() < checkpoint {
             let left = checkpoint - renderer.samples();
             pacer.step(&mut renderer, left)?;
@@ -329,7 +329,7 @@ fn converge(
             None => (String::new(), String::new()),
         };
         rows.push(format!("{wall:.4},{},{est},{true_relmse},{display}", acc.samples));
-        checkpoint = checkpoint.saturating_mul(2);
+        next = checkpoint.checked_mul(2);
     }
     if let Some(p) = plot {
         let mut series = vec![caustica::plot::Series {
