@@ -113,10 +113,13 @@ fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
     // random number, so a clear one changes nothing in the image.
     let crossed = materials[prim_material(hit.kind, hit.prim)];
     if index_matched(crossed) {
+        // The ray goes on along the same line (no offset off the line, which
+        // would shift what is seen through it): self-exclusion skips the
+        // surface crossed, conservative roots and t bounds its neighbours.
         let surf = surface(ray, hit);
-        let far_side = select(surf.ng, -surf.ng, dot(ray.dir, surf.ng) < 0.0);
         (*path).throughput *= crossed.albedo;
-        (*path).ray = Ray(offset_ray_origin(surf.p, far_side), ray.dir);
+        let entering = dot(ray.dir, surf.ng) < 0.0;
+        (*path).ray = Ray(ray.origin + hit.t * ray.dir, ray.dir, spawned_from(hit.kind, hit.prim, entering));
         return max3((*path).throughput) > 0.0;
     }
 #endif
@@ -142,7 +145,7 @@ fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
             albedo = texture_sample(m.texture, surf.uv);
         }
 #endif
-        (*path).radiance += (*path).throughput * albedo * INV_PI * direct_irradiance(p, n, ns);
+        (*path).radiance += (*path).throughput * albedo * INV_PI * direct_irradiance(p, n, ns, surf.offset_scale, spawned_from(hit.kind, hit.prim, dot(n, surf.ng) < 0.0));
         if !INDIRECT {
             return false;
         }
@@ -183,7 +186,10 @@ fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
         throughput /= q;
     }
     (*path).throughput = throughput;
-    (*path).ray = Ray(offset_ray_origin(p, s.side), s.dir);
+    // Spawned on the side s.side points to; into the primitive when that is
+    // against the outward normal.
+    let inward = dot(s.side, surf.ng) < 0.0;
+    (*path).ray = Ray(offset_ray_origin(p, s.side, surf.offset_scale), s.dir, spawned_from(hit.kind, hit.prim, inward));
     return true;
 }
 

@@ -134,11 +134,7 @@ pub fn render_budget(
     loop {
         let done = renderer.samples();
         if done >= spp_limit {
-            let stop = if budget.spp.is_some() {
-                Stop::Spp
-            } else {
-                Stop::Cap
-            };
+            let stop = if budget.spp.is_some() { Stop::Spp } else { Stop::Cap };
             return Ok((renderer.read_back()?, start.elapsed(), stop));
         }
         if done > 0 && budget.seconds.is_some_and(|t| start.elapsed().as_secs_f64() >= t) {

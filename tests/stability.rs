@@ -3,7 +3,8 @@
 
 mod common;
 
-use common::{gpu, render, scene};
+use caustica::metrics::rel_mse;
+use common::{direct, gpu, icosphere, render, scene, transformed, Dir};
 
 fn furnace(material: &str, extra_render: &str, spp: u32) -> String {
     format!(
@@ -126,5 +127,201 @@ fn extreme_light_powers_stay_finite_and_linear() {
                 b[0]
             );
         }
+    }
+}
+
+/// Case 2: clear glass of ior 1 (or with equal inside and outside indices)
+/// is invisible: paths cross it unchanged without a bounce or a random
+/// number, shadow rays pass it. With the same seed the image equals the
+/// image without it, up to paths whose origin moved by a spawn offset at a
+/// crossing (measured relMSE 0 on lavapipe); a sphere and a mesh of it,
+/// in view and between the light and the lit surfaces.
+#[test]
+fn index_matched_glass_is_invisible() {
+    let Some((device, queue)) = gpu() else { return };
+    let d = Dir::new("matched");
+    d.write("ico.obj", icosphere(2));
+    let base = "[camera]\nposition = [0, 1, 5]\nlook_at = [0, 0.5, 0]\nvfov = 45\n[film]\nwidth = 48\nheight = 36\n\
+                [render]\nspp = 16\nbackground = [0.3, 0.4, 0.5]\n\
+                [[material]]\nname = \"floor\"\ntype = \"diffuse\"\nalbedo = [0.6, 0.6, 0.6]\n\
+                [[material]]\nname = \"red\"\ntype = \"diffuse\"\nalbedo = [0.8, 0.2, 0.2]\n\
+                [[material]]\nname = \"vacuum\"\ntype = \"glass\"\nior = 1.0\n\
+                [[material]]\nname = \"water\"\ntype = \"glass\"\nior = 1.33\nexterior_ior = 1.33\n\
+                [[sphere]]\ncenter = [0, -1000, 0]\nradius = 1000\nmaterial = \"floor\"\n\
+                [[sphere]]\ncenter = [0.8, 0.5, 0]\nradius = 0.5\nmaterial = \"red\"\n\
+                [[light]]\ntype = \"point\"\nposition = [-2, 4, 3]\npower = 300\n";
+    let load = |t: &str| caustica::scene::parse_in(t, "matched.toml", &d.0).unwrap();
+    let without = render(&device, &queue, &load(base)).image();
+    let objects = "[[sphere]]\ncenter = [-0.4, 0.8, 1]\nradius = 0.7\nmaterial = \"vacuum\"\n\
+                   [[mesh]]\nfile = \"ico.obj\"\nmaterial = \"water\"\nscale = 0.5\ntranslate = [0.6, 0.6, 1.2]\n";
+    let with = render(&device, &queue, &load(&format!("{base}{objects}"))).image();
+    let e = rel_mse(&with, &without);
+    assert!(
+        e < 1e-6,
+        "relMSE {e} between the images with and without index-matched glass"
+    );
+    // Tinted index-matched glass scales what crosses it by its tint per
+    // crossing, camera and shadow rays alike: every pixel is the clear
+    // image times 1, 0.5² or 0.5⁴ (a camera ray and a shadow ray both
+    // through it). Within 1e-3: a ray continued from a crossing lies on the
+    // same line up to the rounding of the crossing point, which at grazing
+    // incidence on the distant floor moves its hit by up to ~2e-4 relative.
+    let tinted = objects.replace("material = \"vacuum\"", "material = \"tint\"");
+    let text = format!(
+        "{}{tinted}[[material]]\nname = \"tint\"\ntype = \"glass\"\nior = 1.0\nalbedo = [0.5, 0.5, 0.5]\n",
+        base.replace("spp = 16", "spp = 1\nfilter = \"point\"\nindirect = false")
+    );
+    let tinted = render(&device, &queue, &load(&text)).image();
+    let clear = render(
+        &device,
+        &queue,
+        &load(&base.replace("spp = 16", "spp = 1\nfilter = \"point\"\nindirect = false")),
+    )
+    .image();
+    let mut seen = [0usize; 3];
+    for (t, c) in tinted.pixels.iter().zip(&clear.pixels) {
+        if c[1] == 0.0 {
+            assert_eq!(t[1], 0.0);
+            continue;
+        }
+        let ratio = t[1] / c[1];
+        let k = [1.0f32, 0.25, 0.0625].iter().position(|f| (ratio - f).abs() < 1e-3 * f);
+        let k = k.unwrap_or_else(|| panic!("tinted/clear ratio {ratio}: {t:?} vs {c:?}"));
+        seen[k] += 1;
+    }
+    assert!(seen.iter().all(|&n| n > 0), "ratios 1, 1/4, 1/16 seen {seen:?} times");
+}
+
+/// Case 3: total internal reflection. The camera sits inside glass (below a
+/// plane whose normal points up, out of the glass) and looks up: rays beyond
+/// the critical angle asin(1/1.5) reflect with weight exactly 1 and escape to
+/// the background 1; rays inside it reflect with probability F or leave with
+/// radiance scaled by η² = 2.25 (radiance in a medium of index n is n² times
+/// larger), so their mean is F + 2.25(1 − F), checked by a chi-square over
+/// pixels against the exact Fresnel equations.
+#[test]
+fn total_internal_reflection_has_weight_one() {
+    let Some((device, queue)) = gpu() else { return };
+    let d = Dir::new("tir");
+    d.write(
+        "plane.obj",
+        "v -1000 0 1000\nv 1000 0 1000\nv 1000 0 -1000\nv -1000 0 -1000\nf 1 2 3\nf 1 3 4\n",
+    );
+    let spp = 256u32;
+    let text = format!(
+        "[camera]\nposition = [0, -1, 0]\nlook_at = [0, 0, 0]\nup = [0, 0, -1]\nvfov = 120\n\
+         [film]\nwidth = 24\nheight = 24\n[render]\nspp = {spp}\nfilter = \"point\"\nmax_bounces = 1\nbackground = [1, 1, 1]\n\
+         [[material]]\nname = \"g\"\ntype = \"glass\"\nior = 1.5\n[[mesh]]\nfile = \"plane.obj\"\nmaterial = \"g\"\n"
+    );
+    let s = caustica::scene::parse_in(&text, "tir.toml", &d.0).unwrap();
+    let img = render(&device, &queue, &s).image();
+    let tan_half = 60f64.to_radians().tan();
+    let (mut tir, mut chi2, mut dof) = (0, 0.0, 0);
+    for y in 0..24 {
+        for x in 0..24 {
+            let sx = (2.0 * (x as f64 + 0.5) / 24.0 - 1.0) * tan_half;
+            let sy = (1.0 - 2.0 * (y as f64 + 0.5) / 24.0) * tan_half;
+            let cos_i = 1.0 / (1.0 + sx * sx + sy * sy).sqrt();
+            let v = f64::from(img.get(x, y)[1]);
+            let sin2_t = (1.0 - cos_i * cos_i) * 1.5 * 1.5;
+            if sin2_t >= 1.0 {
+                if sin2_t > 1.0 + 1e-4 {
+                    assert_eq!(v, 1.0, "pixel ({x}, {y}) beyond the critical angle");
+                    tir += 1;
+                }
+                continue;
+            }
+            let cos_t = (1.0 - sin2_t).sqrt();
+            let eta = 1.0 / 1.5;
+            let rs = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+            let rp = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+            let f = 0.5 * (rs * rs + rp * rp);
+            let mean = f + 2.25 * (1.0 - f);
+            let var = f * (1.0 - f) * 1.25 * 1.25 / f64::from(spp);
+            if var > 1e-6 {
+                chi2 += (v - mean).powi(2) / var;
+                dof += 1;
+            }
+        }
+    }
+    assert!(tir > 100 && dof > 100, "{tir} TIR pixels, {dof} refracting pixels");
+    // chi²/dof of independent pixels has std √(2/dof) ≈ 0.1 here: 1.5 is
+    // about five standard deviations above its mean 1.
+    assert!(chi2 / f64::from(dof) < 1.5, "chi²/dof = {}", chi2 / f64::from(dof));
+}
+
+/// Case 13: long paths through nested glass (a bead of ior 1.5 inside a
+/// ball of water, its exterior_ior 1.33) at max_bounces 64 in a furnace:
+/// every sample finite, and energy conserved within 1e-3 (interfaces are
+/// lossless; paths cut at 64 bounces carry next to nothing).
+#[test]
+fn nested_glass_at_64_bounces() {
+    let Some((device, queue)) = gpu() else { return };
+    let text = "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nvfov = 40\n[film]\nwidth = 32\nheight = 32\n\
+                [render]\nspp = 64\nmax_bounces = 64\nbackground = [1, 1, 1]\n\
+                [[material]]\nname = \"water\"\ntype = \"glass\"\nior = 1.33\n\
+                [[material]]\nname = \"bead\"\ntype = \"glass\"\nior = 1.5\nexterior_ior = 1.33\n\
+                [[sphere]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"water\"\n\
+                [[sphere]]\ncenter = [0.2, 0.1, 0]\nradius = 0.5\nmaterial = \"bead\"\n";
+    let acc = render(&device, &queue, &scene(text));
+    let img = acc.image();
+    assert!(img.pixels.iter().flatten().all(|c| c.is_finite()));
+    let mean = mean_green(&img);
+    assert!((mean - 1.0).abs() < 1e-3, "nested glass furnace: mean {mean}");
+}
+
+/// A small scene with every primitive kind, for the translation and scale
+/// cases: fig7's spheres and room, and an icosphere mesh.
+fn moved_scene(d: &Dir, s: f64, offset: [f64; 3]) -> caustica::Scene {
+    let fig7 = caustica::scene::DEFAULT_SCENE
+        .replace("width = 512", "width = 48")
+        .replace("height = 512", "height = 48")
+        .replace("spp = 256", "spp = 8");
+    let text =
+        format!("{fig7}[[mesh]]\nfile = \"ico.obj\"\nmaterial = \"white\"\nscale = 6\ntranslate = [0, 20, -20]\n");
+    caustica::scene::parse_in(&transformed(&text, s, offset), "moved.toml", &d.0).unwrap()
+}
+
+/// Case 4: translation invariance. The scene (camera included) moved by
+/// 1e3 ... 1e7 renders the same image as at the origin. The loader stores
+/// positions relative to the camera, subtracting in f64, so the f32 values
+/// the GPU sees are the same (here, where the offsets are exact in f64:
+/// relMSE 0 measured at every offset); without that, f32 world coordinates
+/// at 1e5 have a spacing of 0.008 and spawn offsets of ~2 units.
+#[test]
+fn translation_leaves_the_image_unchanged() {
+    let Some((device, queue)) = gpu() else { return };
+    let d = Dir::new("moved");
+    d.write("ico.obj", icosphere(2));
+    let origin = render(&device, &queue, &moved_scene(&d, 1.0, [0.0; 3])).image();
+    for offset in [1e3, 1e4, 1e5, 1e7] {
+        let moved = render(
+            &device,
+            &queue,
+            &moved_scene(&d, 1.0, [offset, -0.7 * offset, 0.3 * offset]),
+        )
+        .image();
+        let e = rel_mse(&moved, &origin);
+        eprintln!("translation by {offset:e}: relMSE {e:e}");
+        assert!(e < 1e-9, "moved by {offset:e}: relMSE {e}");
+    }
+}
+
+/// Case 5: scale. The scene at scale 1e-3 and 1e3 (light power × s²)
+/// renders the same image with the same seed: only the rounding of the
+/// scaled positions differs (1e±3 is not a power of two), which moves a
+/// few paths at silhouettes; measured relMSE ≲ 1e-5, bounded at 1e-4 (the
+/// noise of the image itself is ~1e-1 at 8 spp).
+#[test]
+fn scaling_leaves_the_image_unchanged() {
+    let Some((device, queue)) = gpu() else { return };
+    let d = Dir::new("scaled");
+    d.write("ico.obj", icosphere(2));
+    let unit = render(&device, &queue, &moved_scene(&d, 1.0, [0.0; 3])).image();
+    for s in [1e-3, 1e3] {
+        let scaled = render(&device, &queue, &moved_scene(&d, s, [0.0; 3])).image();
+        let e = rel_mse(&scaled, &unit);
+        eprintln!("scale {s:e}: relMSE {e:e}");
+        assert!(e < 1e-4, "scale {s:e}: relMSE {e}");
     }
 }

@@ -40,16 +40,24 @@ fn slab(node: BvhNode, origin: vec3<f32>, inv_dir: vec3<f32>, t_max: f32) -> f32
 // shrinking hit.t; with `any_hit`, returns true at the first hit.
 fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: ptr<function, Hit>, any_hit: bool) -> bool {
     var found = false;
+    // Self-exclusion: the primitive the ray was spawned from (Ray.source).
+    let source_kind = select(PRIM_SPHERE, PRIM_TRIANGLE, (ray.source & 1u) != 0u);
+    let self_index = select(NONE, ray.source >> 2u, ray.source != NONE && source_kind == kind);
     for (var i = first; i < first + count; i++) {
         var t = T_INFINITY;
         var bary = vec2<f32>(0.0);
 #ifdef SPHERES
         if kind == PRIM_SPHERE {
-            t = intersect_sphere(ray, spheres[i], (*hit).t);
+            // Leaving a sphere outward: it cannot be met again; entering it:
+            // only its far side.
+            let inward = (ray.source & 2u) != 0u;
+            if i != self_index || inward {
+                t = intersect_sphere(ray, spheres[i], (*hit).t, i == self_index);
+            }
         }
 #endif
 #ifdef TRIANGLES
-        if kind == PRIM_TRIANGLE {
+        if kind == PRIM_TRIANGLE && i != self_index {
             let r = intersect_triangle(frame, triangles[i], (*hit).t);
             t = r.x;
             bary = r.yz;
@@ -64,6 +72,12 @@ fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: 
                 let m = materials[prim_material(kind, i)];
                 if index_matched(m) {
                     shadow_tint *= m.albedo;
+#ifdef SPHERES
+                    // A sphere is crossed twice when its exit is in range too.
+                    if kind == PRIM_SPHERE && sphere_roots(ray, spheres[i], i == self_index).y < (*hit).t {
+                        shadow_tint *= m.albedo;
+                    }
+#endif
                     continue;
                 }
             }

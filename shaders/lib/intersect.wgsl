@@ -3,41 +3,56 @@
 // so a scene without spheres carries neither the sphere code nor its buffer.
 
 #ifdef SPHERES
-// Distance to the nearest intersection of `ray` with sphere `s` in (0, t_max),
-// or T_INFINITY. The precision-improved quadratic of Haines et al.,
-// "Precision Improvements for Ray/Sphere Intersection", Ray Tracing Gems
-// ch. 7, 2019: the discriminant is r² − |l|², l the closest-approach vector
-// (no cancellation of b² against c), the constant term is factored as
-// (|f| − r)(|f| + r) for huge radii, and the near root comes from c/q (no
-// cancellation of b against the root). Misses cost no square root.
-fn intersect_sphere(ray: Ray, s: Sphere, t_max: f32) -> f32 {
+// The roots ahead of the ray's origin of its intersections with sphere `s`,
+// nearer first, each T_INFINITY when absent. The precision-improved
+// quadratic of Haines et al., "Precision Improvements for Ray/Sphere
+// Intersection", Ray Tracing Gems ch. 7, 2019: the discriminant is
+// r² − |l|², l the closest-approach vector (no cancellation of b² against
+// c), the constant term is factored as (|f| − r)(|f| + r) for huge radii,
+// and the near root comes from c/q (no cancellation of b against the root).
+// Misses cost no square root. With `far_only` (a ray spawned into this
+// sphere from its surface) the near root, the spawn point itself up to
+// rounding, is skipped.
+fn sphere_roots(ray: Ray, s: Sphere, far_only: bool) -> vec2<f32> {
+    let none = vec2<f32>(T_INFINITY);
     let f = ray.origin - s.center;
     let b = -dot(f, ray.dir);
     let l = f + b * ray.dir;
     let disc = s.radius * s.radius - dot(l, l);
     if disc < 0.0 {
-        return T_INFINITY;
+        return none;
     }
     let len_f = length(f);
     let c = (len_f - s.radius) * (len_f + s.radius);
     // Origin outside (c > 0) and the sphere behind it (b < 0): no hit ahead.
     if c > 0.0 && b < 0.0 {
-        return T_INFINITY;
+        return none;
     }
     let q = b + select(-1.0, 1.0, b >= 0.0) * sqrt(disc);
     if q == 0.0 {
-        return T_INFINITY;
+        return none;
     }
     let r0 = c / q;
     let t0 = min(r0, q);
     let t1 = max(r0, q);
-    if t0 > 0.0 && t0 < t_max {
-        return t0;
-    }
-    if t1 > 0.0 && t1 < t_max {
-        return t1;
-    }
-    return T_INFINITY;
+    // Conservative roots: a root below the rounding error of c/q (c is off
+    // by up to ~3ε(|f| + r)² through |f|) may lie behind the origin; such a
+    // root is the spawn point itself or a coincident sphere's.
+    let sum = len_f + s.radius;
+    let t_min = GAMMA5 * sum * (sum / abs(q));
+    let near = select(T_INFINITY, t0, t0 > t_min && !far_only);
+    // Entering from the surface, the far root is the exit however short the
+    // chord (a grazing one is shorter than t_min; skipping it would count
+    // one crossing of two).
+    let far = select(T_INFINITY, t1, t1 > select(t_min, 0.0, far_only));
+    return select(vec2<f32>(far, T_INFINITY), vec2<f32>(near, far), near != T_INFINITY);
+}
+
+// Distance to the nearest intersection with sphere `s` in (0, t_max), or
+// T_INFINITY.
+fn intersect_sphere(ray: Ray, s: Sphere, t_max: f32, far_only: bool) -> f32 {
+    let t = sphere_roots(ray, s, far_only);
+    return select(T_INFINITY, t.x, t.x < t_max);
 }
 
 #endif
@@ -132,11 +147,14 @@ fn transmittance(ray: Ray, t_max: f32) -> vec3<f32> {
 // to the triangle's own rounding, not the ray's), as Wächter & Binder's
 // offset assumes.
 fn surface(ray: Ray, hit: Hit) -> Surface {
-    var s = Surface(ray.origin + hit.t * ray.dir, vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0, 0.0, 1.0), vec2<f32>(0.0), 0u);
+    var s = Surface(ray.origin + hit.t * ray.dir, vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0, 0.0, 1.0), vec2<f32>(0.0), 0u, 0.0);
 #ifdef SPHERES
     if hit.kind == PRIM_SPHERE {
         let sphere = spheres[hit.prim];
         s.ng = normalize(s.p - sphere.center);
+        // Back onto the sphere: the point's error is then that of the
+        // sphere's own parameters, not of t along a long ray.
+        s.p = sphere.center + sphere.radius * s.ng;
         s.ns = s.ng;
         s.material = sphere.material;
     }
@@ -149,6 +167,8 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
         s.ng = normalize(cross(tri.v1 - tri.v0, tri.v2 - tri.v0));
         s.ns = s.ng;
         s.material = tri.material;
+        let m = max(abs(tri.v0), max(abs(tri.v1), abs(tri.v2)));
+        s.offset_scale = max(m.x, max(m.y, m.z));
 #ifdef SHADING
         if tri.shading != NONE {
             let sh = shading[tri.shading];

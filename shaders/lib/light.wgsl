@@ -4,11 +4,12 @@
 // shading normal ns: I·max(ns·ω, 0)/d², with a shadow ray per light unless
 // SHADOWS is off. A diffuse BRDF albedo/π times this is the seed's
 // P·albedo·max(N·ω, 0)/(4π²d²). n is the geometric normal on the lit side:
-// shadow rays leave from there, and lights behind it are not seen.
-fn direct_irradiance(p: vec3<f32>, n: vec3<f32>, ns: vec3<f32>) -> vec3<f32> {
+// shadow rays leave from there (and skip the primitive `source` they leave,
+// see spawned_from), and lights behind it are not seen.
+fn direct_irradiance(p: vec3<f32>, n: vec3<f32>, ns: vec3<f32>, offset_scale: f32, source: u32) -> vec3<f32> {
     var e = vec3<f32>(0.0);
 #ifdef LIGHTS
-    let origin = offset_ray_origin(p, n);
+    let origin = offset_ray_origin(p, n, offset_scale);
     for (var i = 0u; i < arrayLength(&lights); i++) {
         let light = lights[i];
         let to_light = light.position - p;
@@ -22,7 +23,7 @@ fn direct_irradiance(p: vec3<f32>, n: vec3<f32>, ns: vec3<f32>) -> vec3<f32> {
             // itself does not shadow it.
             let to_light_o = light.position - origin;
             let dist = length(to_light_o);
-            let tr = transmittance(Ray(origin, to_light_o / dist), dist * (1.0 - 1e-5));
+            let tr = transmittance(Ray(origin, to_light_o / dist, source), dist * (1.0 - 1e-5));
             if all(tr == vec3<f32>(0.0)) {
                 continue;
             }

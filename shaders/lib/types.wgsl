@@ -4,6 +4,11 @@
 
 const PI: f32 = 3.14159265358979;
 const INV_PI: f32 = 0.318309886183791;
+// γ_n = nε/(1 − nε), ε = 2^-24: relative error bounds of n rounded
+// operations (Higham; pbrt's gamma()), rounded up.
+const GAMMA2: f32 = 1.1920931e-7;
+const GAMMA3: f32 = 1.7881398e-7;
+const GAMMA5: f32 = 2.9802333e-7;
 // Largest finite f32: the "no hit yet" distance.
 const T_INFINITY: f32 = 3.40282347e38;
 
@@ -131,6 +136,18 @@ struct Ray {
     origin: vec3<f32>,
     // Unit length.
     dir: vec3<f32>,
+    // The primitive the ray leaves (spawned_from), or NONE for camera and
+    // probe rays.
+    source: u32,
+}
+
+// `Ray.source` of a ray spawned at primitive `prim` of `kind`; `inward` when
+// it enters the (closed) primitive. Self-exclusion (see test_leaf) needs no
+// epsilon: a ray leaving a plane never meets it again, and one leaving a
+// sphere meets it again only at the far root when entering, never when
+// leaving outward. The index keeps 30 bits.
+fn spawned_from(kind: u32, prim: u32, inward: bool) -> u32 {
+    return (prim << 2u) | select(0u, 1u, kind == PRIM_TRIANGLE) | select(0u, 2u, inward);
 }
 
 const PRIM_NONE: u32 = 0u;
@@ -157,4 +174,8 @@ struct Surface {
     ns: vec3<f32>,
     uv: vec2<f32>,
     material: u32,
+    // Scale of the spawn offset (offset_ray_origin): the largest vertex
+    // coordinate of a triangle; 0 for spheres, whose self-exclusion and
+    // conservative roots need none.
+    offset_scale: f32,
 }

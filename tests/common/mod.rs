@@ -136,3 +136,48 @@ pub fn icosphere(subdivisions: u32) -> String {
     }
     s
 }
+
+pub mod direct;
+
+/// Scene text moved and scaled as a whole: every position p becomes
+/// s·p + offset (camera, spheres, lights, mesh placements), radii and mesh
+/// scales are multiplied by s and light powers by s² (irradiance falls with
+/// distance squared), so the image is unchanged in exact arithmetic.
+pub fn transformed(text: &str, s: f64, offset: [f64; 3]) -> String {
+    use toml::Value;
+    let mut t: toml::Table = text.parse().expect("test scene is TOML");
+    let point = |v: &mut Value| {
+        let a = v.as_array_mut().expect("a position is an array");
+        for (c, o) in a.iter_mut().zip(offset) {
+            *c = Value::Float(number(c) * s + o);
+        }
+    };
+    let scaled = |v: &mut Value, f: f64| match v {
+        Value::Array(a) => a.iter_mut().for_each(|c| *c = Value::Float(number(c) * f)),
+        c => *c = Value::Float(number(c) * f),
+    };
+    let camera = t["camera"].as_table_mut().unwrap();
+    point(camera.get_mut("position").unwrap());
+    point(camera.get_mut("look_at").unwrap());
+    for sphere in t.get_mut("sphere").and_then(Value::as_array_mut).into_iter().flatten() {
+        point(sphere.get_mut("center").unwrap());
+        scaled(sphere.get_mut("radius").unwrap(), s);
+    }
+    for light in t.get_mut("light").and_then(Value::as_array_mut).into_iter().flatten() {
+        point(light.get_mut("position").unwrap());
+        scaled(light.get_mut("power").unwrap(), s * s);
+    }
+    for mesh in t.get_mut("mesh").and_then(Value::as_array_mut).into_iter().flatten() {
+        let m = mesh.as_table_mut().unwrap();
+        let translate = m.entry("translate").or_insert(Value::Array(vec![Value::Float(0.0); 3]));
+        point(translate);
+        scaled(m.entry("scale").or_insert(Value::Float(1.0)), s);
+    }
+    toml::to_string(&t).unwrap()
+}
+
+fn number(v: &toml::Value) -> f64 {
+    v.as_float()
+        .or_else(|| v.as_integer().map(|i| i as f64))
+        .expect("a number")
+}
