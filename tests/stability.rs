@@ -325,3 +325,170 @@ fn scaling_leaves_the_image_unchanged() {
         assert!(e < 1e-4, "scale {s:e}: relMSE {e}");
     }
 }
+
+/// fig7's room with walls of radius `r` (their near caps at the same planes
+/// x = ±60, y = −10 and 60, z = ±60), direct light only, pixel centres.
+fn room(r: f64, size: u32) -> caustica::Scene {
+    let mut text = caustica::scene::DEFAULT_SCENE
+        .replace("width = 512", &format!("width = {size}"))
+        .replace("height = 512", &format!("height = {size}"))
+        .replace("spp = 256", "spp = 1\nfilter = \"point\"\nindirect = false");
+    for (old_c, old_r, new_c) in [
+        ("[0, 1000, 0]", "940", format!("[0, {}, 0]", 60.0 + r)),
+        ("[0, -1000, 0]", "990", format!("[0, {}, 0]", -10.0 - r)),
+        ("[0, 0, -1000]", "940", format!("[0, 0, {}]", -60.0 - r)),
+        ("[0, 0, 1000]", "940", format!("[0, 0, {}]", 60.0 + r)),
+        ("[-1000, 0, 0]", "940", format!("[{}, 0, 0]", -60.0 - r)),
+        ("[1000, 0, 0]", "940", format!("[{}, 0, 0]", 60.0 + r)),
+    ] {
+        text = text.replace(
+            &format!("center = {old_c}\nradius = {old_r}"),
+            &format!("center = {new_c}\nradius = {r}"),
+        );
+    }
+    assert_eq!(text.matches(&format!("radius = {r}\n")).count(), 6);
+    scene(&text)
+}
+
+/// Case 6 (walls): walls of radius 1e5 (smallpt style) and 1e6 render like
+/// the radius-940 ones: every diffuse pixel matches the f64 closed form of
+/// direct light, no black speckle (acne) and no hole (background).
+/// Tolerance 1e-3 relative: the f32 hit point on a sphere of radius R has
+/// an error of ~ε·R along the normal (c − ‖f‖² rounds at R²), moving a
+/// wall 50 units away by up to ~1e-4 of its distance at R = 1e6.
+#[test]
+fn huge_spheres_render_flat_walls() {
+    let Some((device, queue)) = gpu() else { return };
+    for r in [940.0, 1e5, 1e6] {
+        let s = room(r, 64);
+        let img = render(&device, &queue, &s).image();
+        let want = direct::reference(&s);
+        let c = direct::compare(&img, &want, 1e-3);
+        eprintln!("walls of radius {r:e}: {c:?}");
+        assert!(
+            c.compared > 2500 && c.off == 0 && c.black == 0 && c.max_rel < 1e-3,
+            "walls of radius {r:e}: {c:?}"
+        );
+    }
+}
+
+/// Case 6 (tiny): a sphere of radius 1e-3 seen from 1e3 away through a
+/// camera of vfov 1.9e-4° (it fills 60% of the frame height) is round: each
+/// pixel-centre ray hits it exactly when its f64 impact parameter is below
+/// the radius, except within 1e-3 of the silhouette (where the f32 inputs,
+/// ~16 ulps of the distance across, cannot decide).
+#[test]
+fn tiny_far_sphere_is_round() {
+    let Some((device, queue)) = gpu() else { return };
+    let n = 64u32;
+    let tan_half = 1e-6f64 / 0.6;
+    let vfov = 2.0 * tan_half.atan().to_degrees();
+    let text = format!(
+        "[camera]\nposition = [0, 0, 1000]\nlook_at = [0, 0, 0]\nvfov = {vfov:e}\n[film]\nwidth = {n}\nheight = {n}\n\
+         [render]\nspp = 1\nfilter = \"point\"\nindirect = false\n\
+         [[material]]\nname = \"m\"\ntype = \"diffuse\"\n[[sphere]]\ncenter = [0, 0, 0]\nradius = 1e-3\nmaterial = \"m\"\n\
+         [[light]]\ntype = \"point\"\nposition = [0, 0, 1000]\npower = 1e7\n"
+    );
+    let s = scene(&text);
+    let img = render(&device, &queue, &s).image();
+    let (mut hits, mut decided) = (0, 0);
+    for y in 0..n {
+        for x in 0..n {
+            let sx = (2.0 * (f64::from(x) + 0.5) / f64::from(n) - 1.0) * tan_half;
+            let sy = (1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(n)) * tan_half;
+            // Impact parameter of the ray from (0, 0, 1000) along (sx, sy, −1).
+            let rho = 1000.0 * (sx * sx + sy * sy).sqrt() / (1.0 + sx * sx + sy * sy).sqrt() / 1e-3;
+            if (rho - 1.0).abs() < 1e-3 {
+                continue;
+            }
+            decided += 1;
+            let hit = img.get(x, y)[0] > 0.0;
+            assert_eq!(hit, rho < 1.0, "pixel ({x}, {y}), impact parameter {rho} radii");
+            hits += usize::from(hit);
+        }
+    }
+    // The disk covers π·0.3² of the frame: ~1160 of 4096 pixels.
+    assert!(
+        decided > 4000 && (1100..1220).contains(&hits),
+        "{hits} hits of {decided}"
+    );
+}
+
+/// Case 7: camera rays at 89.9° (± 0.025°) to a plane 1 unit below the
+/// camera, meeting it 460-760 units away: every pixel matches the f64
+/// closed form within 1e-3 (no acne stripes, no black speckles).
+#[test]
+fn grazing_rays_show_no_acne() {
+    let Some((device, queue)) = gpu() else { return };
+    let d = Dir::new("grazing");
+    d.write(
+        "plane.obj",
+        "v -10000 0 10000\nv 10000 0 10000\nv 10000 0 -10000\nv -10000 0 -10000\nf 1 2 3\nf 1 3 4\n",
+    );
+    let far = 1.0 / 0.1f64.to_radians().tan();
+    let text = format!(
+        "[camera]\nposition = [0, 1, 0]\nlook_at = [0, 0, {}]\nvfov = 0.05\n[film]\nwidth = 64\nheight = 32\n\
+         [render]\nspp = 1\nfilter = \"point\"\nindirect = false\n\
+         [[material]]\nname = \"m\"\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]\n\
+         [[mesh]]\nfile = \"plane.obj\"\nmaterial = \"m\"\n\
+         [[light]]\ntype = \"point\"\nposition = [0.5, 100, {}]\npower = 1e6\n",
+        -far, -far
+    );
+    let s = caustica::scene::parse_in(&text, "grazing.toml", &d.0).unwrap();
+    let img = render(&device, &queue, &s).image();
+    let c = direct::compare(&img, &direct::reference(&s), 1e-3);
+    eprintln!("grazing plane: {c:?}");
+    assert!(
+        c.compared > 1900 && c.off == 0 && c.black == 0 && c.max_rel < 1e-3,
+        "{c:?}"
+    );
+}
+
+/// Case 8: a diffuse sphere lit by a point light 1e-4 above its surface
+/// (a lit cap of radius 0.014, radiance up to ~1e8 times that at distance
+/// 1) and by one exactly on it (which lights nothing: every chord from a
+/// point of a sphere runs below its tangent plane): finite, and every
+/// pixel as the f64 closed form says, so no black speckles in the cap. The
+/// tolerance per pixel is 1e-3 or the f32 rounding bound of cos θ where
+/// larger (L − p cancels near the light; measured at most 1e-2).
+#[test]
+fn lights_next_to_a_surface() {
+    let Some((device, queue)) = gpu() else { return };
+    for (height, lit) in [(1e-4, true), (0.0, false)] {
+        let text = format!(
+            "[camera]\nposition = [0, 1.02, 0.02]\nlook_at = [0, 1, 0]\nvfov = 60\n[film]\nwidth = 48\nheight = 48\n\
+             [render]\nspp = 1\nfilter = \"point\"\nindirect = false\n\
+             [[material]]\nname = \"m\"\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]\n\
+             [[sphere]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n\
+             [[light]]\ntype = \"point\"\nposition = [0, {}, 0]\npower = 1\n",
+            1.0 + height
+        );
+        let s = scene(&text);
+        let img = render(&device, &queue, &s).image();
+        assert!(img.pixels.iter().flatten().all(|v| v.is_finite()));
+        let c = direct::compare(&img, &direct::reference(&s), 1e-3);
+        eprintln!("light {height:e} above the surface: {c:?}");
+        let lit_pixels = img.pixels.iter().filter(|p| p[0] > 0.0).count();
+        assert!(c.compared > 2000 && c.off == 0 && c.black == 0, "{c:?}");
+        assert_eq!(lit_pixels > 200, lit, "{lit_pixels} lit pixels");
+    }
+}
+
+/// Case 8 (acne): the seed's figure 2 (a sphere in the room, one light,
+/// shadows): every unambiguous pixel matches the f64 closed form within
+/// 1e-3, so no lit pixel is shadowed by its own surface (acne count 0).
+#[test]
+fn no_shadow_acne_on_fig2() {
+    let Some((device, queue)) = gpu() else { return };
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig2.toml")).unwrap();
+    let mut s = scene(&text);
+    s.film.width = 128;
+    s.film.height = 128;
+    let img = render(&device, &queue, &s).image();
+    let c = direct::compare(&img, &direct::reference(&s), 1e-3);
+    eprintln!("fig2: {c:?}");
+    assert!(
+        c.compared > 15000 && c.off == 0 && c.black == 0 && c.max_rel < 1e-3,
+        "{c:?}"
+    );
+}

@@ -11,6 +11,8 @@ use glam::DVec3;
 
 /// Relative margin below which a geometric decision counts as ambiguous.
 const MARGIN: f64 = 1e-5;
+/// Unit roundoff of f32.
+const F32_EPS: f64 = 5.96e-8;
 
 struct Hit {
     t: f64,
@@ -18,6 +20,10 @@ struct Hit {
     n: DVec3,
     material: u32,
     ambiguous: bool,
+    /// Magnitude of the coordinates the f32 hit point is computed from (a
+    /// sphere's |centre| + radius, a triangle's largest vertex coordinate):
+    /// its rounding error is ~ε times this.
+    scale: f64,
 }
 
 /// Nearest root in (t_min, t_max) of a ray with a sphere, in f64 with the
@@ -64,11 +70,24 @@ fn triangle(o: DVec3, d: DVec3, v: [DVec3; 3], t_min: f64, t_max: f64) -> Option
     (t > t_min && t < t_max).then_some(t)
 }
 
+/// The nearest hit; ambiguous when another surface is hit within the margin
+/// of it (a corner where two walls meet, coincident surfaces).
 fn nearest(scene: &Scene, o: DVec3, d: DVec3, t_max: f64) -> Option<Hit> {
+    let mut ts = Vec::new();
+    let mut best = nearest_of(scene, o, d, t_max, &mut ts);
+    if let Some(b) = best.as_mut() {
+        let close = ts.iter().filter(|&&t| (t - b.t).abs() <= MARGIN * b.t).count();
+        b.ambiguous |= close > 1;
+    }
+    best
+}
+
+fn nearest_of(scene: &Scene, o: DVec3, d: DVec3, t_max: f64, ts: &mut Vec<f64>) -> Option<Hit> {
     let mut best: Option<Hit> = None;
     for s in &scene.spheres {
         let c = s.center.as_dvec3();
         if let Some((t, ambiguous)) = sphere(o, d, c, f64::from(s.radius), 0.0, t_max) {
+            ts.push(t);
             if best.as_ref().is_none_or(|b| t < b.t) {
                 let n = if t.is_finite() {
                     (o + t * d - c).normalize()
@@ -80,6 +99,7 @@ fn nearest(scene: &Scene, o: DVec3, d: DVec3, t_max: f64) -> Option<Hit> {
                     n: if n.dot(d) < 0.0 { n } else { -n },
                     material: s.material,
                     ambiguous,
+                    scale: c.length() + f64::from(s.radius),
                 });
             }
         }
@@ -88,6 +108,7 @@ fn nearest(scene: &Scene, o: DVec3, d: DVec3, t_max: f64) -> Option<Hit> {
         for (i, tri) in m.triangles.iter().enumerate() {
             let v = tri.map(|k| m.positions[k as usize].as_dvec3());
             if let Some(t) = triangle(o, d, v, 0.0, t_max) {
+                ts.push(t);
                 if best.as_ref().is_none_or(|b| t < b.t) {
                     let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
                     best = Some(Hit {
@@ -95,6 +116,7 @@ fn nearest(scene: &Scene, o: DVec3, d: DVec3, t_max: f64) -> Option<Hit> {
                         n: if n.dot(d) < 0.0 { n } else { -n },
                         material: m.materials[i],
                         ambiguous: false,
+                        scale: v.iter().map(|p| p.abs().max_element()).fold(0.0, f64::max),
                     });
                 }
             }
@@ -127,9 +149,10 @@ fn blocked(scene: &Scene, p: DVec3, dir: DVec3, dist: f64) -> Option<bool> {
     Some(any)
 }
 
-/// The expected radiance of every pixel (row-major), `None` where ambiguous
-/// or where the nearest surface is not diffuse. Misses read the background.
-pub fn reference(scene: &Scene) -> Vec<Option<[f64; 3]>> {
+/// The expected radiance of every pixel (row-major) and the relative error
+/// f32 rounding alone may cause there; `None` where ambiguous or where the
+/// nearest surface is not diffuse. Misses read the background.
+pub fn reference(scene: &Scene) -> Vec<Option<([f64; 3], f64)>> {
     let cam = &scene.camera;
     let eye = cam.position.as_dvec3();
     let fwd = (cam.look_at.as_dvec3() - eye).normalize();
@@ -150,9 +173,9 @@ pub fn reference(scene: &Scene) -> Vec<Option<[f64; 3]>> {
     out
 }
 
-fn shade(scene: &Scene, eye: DVec3, d: DVec3) -> Option<[f64; 3]> {
+fn shade(scene: &Scene, eye: DVec3, d: DVec3) -> Option<([f64; 3], f64)> {
     let Some(hit) = nearest(scene, eye, d, f64::INFINITY) else {
-        return Some(scene.render.background.as_dvec3().to_array());
+        return Some((scene.render.background.as_dvec3().to_array(), 0.0));
     };
     if hit.ambiguous {
         return None;
@@ -163,6 +186,7 @@ fn shade(scene: &Scene, eye: DVec3, d: DVec3) -> Option<[f64; 3]> {
     }
     let p = eye + hit.t * d;
     let mut e = DVec3::ZERO;
+    let mut rounding = 0.0f64;
     for light in &scene.lights {
         let to = light.position.as_dvec3() - p;
         let dist = to.length();
@@ -178,21 +202,59 @@ fn shade(scene: &Scene, eye: DVec3, d: DVec3) -> Option<[f64; 3]> {
             continue;
         }
         e += light.intensity().as_dvec3() * cos / (dist * dist);
+        // In f32, L − p cancels to an absolute error of a few ε(scale + |L|),
+        // so cos θ carries a relative error of ~ that / (d cos θ): large for
+        // a light almost grazing the surface or very close to it.
+        let err = 8.0 * F32_EPS * (hit.scale + light.position.as_dvec3().length()) / (dist * cos);
+        if err > 0.1 {
+            return None;
+        }
+        rounding = rounding.max(err);
     }
-    Some((m.albedo.as_dvec3() * std::f64::consts::FRAC_1_PI * e).to_array())
+    Some((
+        (m.albedo.as_dvec3() * std::f64::consts::FRAC_1_PI * e).to_array(),
+        rounding,
+    ))
 }
 
-/// Compares a render with the reference: returns (pixels compared, pixels
-/// off by more than `rel` relative, black speckles: pixels expected > 0
-/// that read exactly 0).
-pub fn compare(image: &caustica::Image, want: &[Option<[f64; 3]>], rel: f64) -> (usize, usize, usize) {
-    let (mut n, mut off, mut black) = (0, 0, 0);
-    for (p, e) in image.pixels.iter().zip(want) {
-        let Some(e) = e else { continue };
+/// A render against the reference.
+#[derive(Debug)]
+pub struct Comparison {
+    /// Pixels compared (the reference's unambiguous ones).
+    pub compared: usize,
+    /// Pixels off by more than the tolerance.
+    pub off: usize,
+    /// Black speckles: pixels expected > 0 that read exactly 0.
+    pub black: usize,
+    /// Largest relative error over compared pixels with a nonzero answer.
+    pub max_rel: f64,
+}
+
+/// Compares a render with the reference at relative tolerance `rel` (or
+/// the rounding bound of the pixel where larger).
+pub fn compare(image: &caustica::Image, want: &[Option<([f64; 3], f64)>], rel: f64) -> Comparison {
+    let (mut n, mut off, mut black, mut max_rel) = (0, 0, 0, 0.0f64);
+    for (i, (p, e)) in image.pixels.iter().zip(want).enumerate() {
+        let Some((e, rounding)) = e else { continue };
+        let tol = rel.max(*rounding);
         n += 1;
-        let bad = (0..3).any(|c| (f64::from(p[c]) - e[c]).abs() > rel * e[c].abs().max(1e-30));
+        let bad = (0..3).any(|c| (f64::from(p[c]) - e[c]).abs() > tol * e[c].abs().max(1e-30));
+        for c in 0..3 {
+            if e[c] > 0.0 {
+                max_rel = max_rel.max((f64::from(p[c]) - e[c]).abs() / e[c]);
+            }
+        }
+        if bad && off < 5 {
+            let (x, y) = (i as u32 % image.width, i as u32 / image.width);
+            eprintln!("pixel ({x}, {y}): {p:?}, expected {e:?}");
+        }
         off += usize::from(bad);
         black += usize::from(e.iter().any(|&v| v > 0.0) && p.iter().all(|&v| v == 0.0));
     }
-    (n, off, black)
+    Comparison {
+        compared: n,
+        off,
+        black,
+        max_rel,
+    }
 }
