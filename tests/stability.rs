@@ -445,8 +445,8 @@ fn grazing_rays_show_no_acne() {
 }
 
 /// Case 8: a diffuse sphere lit by a point light 1e-4 above its surface
-/// (a lit cap of radius 0.014, radiance up to ~1e8 times that at distance
-/// 1) and by one exactly on it (which lights nothing: every chord from a
+/// (a lit cap of radius 0.014, radiance up to ~1e8 times that at unit
+/// distance) and by one exactly on it (which lights nothing: every chord from a
 /// point of a sphere runs below its tangent plane): finite, and every
 /// pixel as the f64 closed form says, so no black speckles in the cap. The
 /// tolerance per pixel is 1e-3 or the f32 rounding bound of cos θ where
