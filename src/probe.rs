@@ -54,7 +54,7 @@ pub fn probe(
         contents: bytemuck::cast_slice(rays),
         usage: wgpu::BufferUsages::STORAGE,
     });
-    let size = std::mem::size_of_val(rays) as u64;
+    let size = (rays.len() * std::mem::size_of::<GpuProbeHit>()) as u64;
     let hit_buffer = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("probe hits"),
         size,

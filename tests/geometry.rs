@@ -3,32 +3,12 @@
 
 mod common;
 
+use common::Rand;
+
 use caustica::accel::bvh::{self, Aabb, Bvh, CpuRay};
 use caustica::accel::triangle::{intersect, RayFrame};
 use caustica::scene::mesh::{self, Placement};
 use glam::Vec3;
-
-/// A small deterministic generator (xorshift64*), so failures reproduce.
-struct Rand(u64);
-impl Rand {
-    fn f(&mut self) -> f32 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        ((self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 40) as f32) / (1u64 << 24) as f32
-    }
-    fn v(&mut self, lo: f32, hi: f32) -> Vec3 {
-        Vec3::new(self.f(), self.f(), self.f()) * (hi - lo) + Vec3::splat(lo)
-    }
-    fn dir(&mut self) -> Vec3 {
-        loop {
-            let d = self.v(-1.0, 1.0);
-            if d.length_squared() > 1e-4 && d.length_squared() <= 1.0 {
-                return d.normalize();
-            }
-        }
-    }
-}
 
 type Tri = [Vec3; 3];
 

@@ -4,7 +4,9 @@
 mod common;
 
 use caustica::metrics::rel_mse;
-use common::{direct, gpu, icosphere, render, scene, transformed, Dir};
+use caustica::probe::{probe, GpuProbeRay};
+use common::{direct, gpu, icosphere, render, scene, transformed, Dir, Rand};
+use glam::Vec3;
 
 fn furnace(material: &str, extra_render: &str, spp: u32) -> String {
     format!(
@@ -491,4 +493,103 @@ fn no_shadow_acne_on_fig2() {
         c.compared > 15000 && c.off == 0 && c.black == 0 && c.max_rel < 1e-3,
         "{c:?}"
     );
+}
+
+/// Case 9: watertightness. Rays from inside a closed icosphere (5,120
+/// triangles) aimed exactly at its vertices and at points of its edges
+/// (the f32 values the GPU holds): none of 1e5 escapes, at the origin, at
+/// (0.3, 100.7, −5.1), and scaled ×10 at (1e3, −2e3, 5e2) (world
+/// coordinates: the camera stays at the origin). Axis-parallel rays (two
+/// zero direction components) hit the triangle that rays jittered by 1e-6
+/// hit, or one at the same distance (a shared edge).
+#[test]
+fn icosphere_is_watertight_at_every_placement() {
+    let Some((device, queue)) = gpu() else { return };
+    let d = Dir::new("watertight");
+    d.write("ico.obj", icosphere(4));
+    let mut rand = Rand(0x1234_5678_9abc_def1);
+    for (translate, scale) in [
+        ([0.0, 0.0, 0.0], 1.0),
+        ([0.3, 100.7, -5.1], 1.0),
+        ([1e3, -2e3, 5e2], 10.0),
+    ] {
+        let text = format!(
+            "[camera]\nposition = [0, 0, 0]\nlook_at = [0, 0, -1]\n[[material]]\nname = \"m\"\ntype = \"diffuse\"\n\
+             [[mesh]]\nfile = \"ico.obj\"\nmaterial = \"m\"\ntranslate = {translate:?}\nscale = {scale}\n"
+        );
+        let s = caustica::scene::parse_in(&text, "watertight.toml", &d.0).unwrap();
+        let m = &s.meshes[0];
+        assert_eq!(m.triangles.len(), 5120);
+        let center = Vec3::from(translate.map(|c| c as f32));
+        let ray = |origin: Vec3, target: Vec3| GpuProbeRay {
+            origin: origin.to_array(),
+            t_max: f32::MAX,
+            dir: (target - origin).normalize().to_array(),
+            _pad0: 0,
+        };
+        let mut rays = Vec::with_capacity(100_000);
+        while rays.len() < 100_000 {
+            // An origin well inside (within half the radius of the centre).
+            let origin = center + rand.v(-0.28, 0.28) * scale as f32;
+            let t = m.triangles[(rand.f() * m.triangles.len() as f32) as usize % m.triangles.len()];
+            let (a, b) = (m.positions[t[0] as usize], m.positions[t[1] as usize]);
+            // Half the rays at a vertex, half at a point of an edge.
+            let target = if rays.len() % 2 == 0 { a } else { a.lerp(b, rand.f()) };
+            rays.push(ray(origin, target));
+        }
+        let flat = caustica::flatten::flatten(&s);
+        let hits = probe(&device, &queue, &s, &flat, &rays).unwrap();
+        let escapes = hits.iter().filter(|h| h.kind == 0).count();
+        assert_eq!(escapes, 0, "at {translate:?} ×{scale}: {escapes} of 1e5 rays escaped");
+
+        // Axis-parallel rays against jittered ones.
+        let mut axis = Vec::new();
+        let mut jittered = Vec::new();
+        for k in 0..6000 {
+            let origin = center + rand.v(-0.28, 0.28) * scale as f32;
+            let mut dir = Vec3::ZERO;
+            dir[k % 3] = if k % 2 == 0 { 1.0 } else { -1.0 };
+            axis.push(ray(origin, origin + dir));
+            let jitter = dir + Vec3::splat(1e-6) - Vec3::splat(1e-6) * dir.abs();
+            jittered.push(ray(origin, origin + jitter));
+        }
+        let a = probe(&device, &queue, &s, &flat, &axis).unwrap();
+        let j = probe(&device, &queue, &s, &flat, &jittered).unwrap();
+        for (k, (a, j)) in a.iter().zip(&j).enumerate() {
+            assert!(a.kind == 2 && j.kind == 2, "axis ray {k} escaped: {a:?} {j:?}");
+            // 1e-6 of jitter moves the hit by ~1e-6 of its distance.
+            assert!(
+                a.prim == j.prim || (a.t - j.t).abs() <= 1e-5 * a.t,
+                "axis ray {k}: triangle {} at {} vs {} at {}",
+                a.prim,
+                a.t,
+                j.prim,
+                j.t
+            );
+        }
+    }
+}
+
+/// Case 9 (box): a closed box (12 triangles) around the camera with the
+/// only light outside, just past one of its edges, and a black background:
+/// every path and shadow ray stays inside, so the image is exactly 0.
+#[test]
+fn closed_box_with_light_outside_is_black() {
+    let Some((device, queue)) = gpu() else { return };
+    let d = Dir::new("box");
+    d.write(
+        "box.obj",
+        "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n\
+         f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 4 8 7 3\nf 1 5 8 4\nf 2 3 7 6\n",
+    );
+    let text =
+        "[camera]\nposition = [0.2, -0.3, 0.5]\nlook_at = [1, 1, 0]\nvfov = 100\n[film]\nwidth = 48\nheight = 48\n\
+                [render]\nspp = 16\n[[material]]\nname = \"m\"\ntype = \"diffuse\"\nalbedo = [0.9, 0.9, 0.9]\n\
+                [[mesh]]\nfile = \"box.obj\"\nmaterial = \"m\"\n\
+                [[light]]\ntype = \"point\"\nposition = [1.0001, 1.0001, 0.3]\npower = 1e6\n\
+                [[light]]\ntype = \"point\"\nposition = [-1.00001, 0, 0]\npower = 1e6\n";
+    let s = caustica::scene::parse_in(text, "box.toml", &d.0).unwrap();
+    let img = render(&device, &queue, &s).image();
+    let lit = img.pixels.iter().filter(|p| p.iter().any(|&c| c != 0.0)).count();
+    assert_eq!(lit, 0, "{lit} pixels received light from outside the box");
 }

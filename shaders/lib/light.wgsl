@@ -1,5 +1,8 @@
 // Next-event estimation for point lights.
 
+// Shadow rays end at this fraction of the distance to the light.
+const SHADOW_END: f32 = 0.99999952;
+
 // Sum over the lights of the irradiance each delivers at p on a surface of
 // shading normal ns: I·max(ns·ω, 0)/d², with a shadow ray per light unless
 // SHADOWS is off. A diffuse BRDF albedo/π times this is the seed's
@@ -19,11 +22,13 @@ fn direct_irradiance(p: vec3<f32>, n: vec3<f32>, ns: vec3<f32>, offset_scale: f3
             continue;
         }
         if SHADOWS {
-            // Stop just short of the light so a surface through the light
-            // itself does not shadow it.
+            // Stop short of the light by a few ulps of the distance (1 −
+            // 2^-21), so the rounding of a surface through the light itself
+            // does not shadow it, while a wall 1e-5 in front of a light still
+            // does (a fixed 1e-5 of the distance let light leak through it).
             let to_light_o = light.position - origin;
             let dist = length(to_light_o);
-            let tr = transmittance(Ray(origin, to_light_o / dist, source), dist * (1.0 - 1e-5));
+            let tr = transmittance(Ray(origin, to_light_o / dist, source), dist * SHADOW_END);
             if all(tr == vec3<f32>(0.0)) {
                 continue;
             }

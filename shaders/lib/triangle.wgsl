@@ -72,22 +72,6 @@ fn intersect_triangle(r: RayFrame, tri: Triangle, t_max: f32) -> vec3<f32> {
     }
     let inv = 1.0 / det;
     let t_hit = t * inv;
-    // Conservative t > 0: a hit closer than the rounding error of t itself
-    // may lie behind the origin (a ray spawned off a large triangle's plane
-    // meeting a coplanar neighbour). Error bound of Pharr, Jakob & Humphreys,
-    // "Physically Based Rendering" (3rd ed. §3.9.6, pbrt-v4 IntersectTriangle).
-    let max_zt = max(abs(az), max(abs(bz), abs(cz)));
-    let max_xt = max(abs(ax), max(abs(bx), abs(cx)));
-    let max_yt = max(abs(ay), max(abs(by), abs(cy)));
-    let delta_z = GAMMA3 * max_zt;
-    let delta_x = GAMMA5 * (max_xt + max_zt);
-    let delta_y = GAMMA5 * (max_yt + max_zt);
-    let delta_e = 2.0 * (GAMMA2 * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
-    let max_e = max(abs(u), max(abs(v), abs(w)));
-    let delta_t = 3.0 * (GAMMA3 * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * abs(inv);
-    if t_hit <= delta_t {
-        return miss;
-    }
     return vec3<f32>(t_hit, v * inv, w * inv);
 }
 #endif

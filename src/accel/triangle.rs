@@ -69,24 +69,5 @@ pub fn intersect(r: &RayFrame, v0: Vec3, v1: Vec3, v2: Vec3, t_max: f32) -> Opti
     }
     let inv = 1.0 / det;
     let t_hit = t * inv;
-    // Conservative t > 0 (pbrt-v4's IntersectTriangle error bound).
-    let max3 = |a: f32, b: f32, c: f32| a.abs().max(b.abs()).max(c.abs());
-    let (max_xt, max_yt, max_zt) = (max3(ax, bx, cx), max3(ay, by, cy), max3(az, bz, cz));
-    let delta_z = gamma(3) * max_zt;
-    let delta_x = gamma(5) * (max_xt + max_zt);
-    let delta_y = gamma(5) * (max_yt + max_zt);
-    let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
-    let max_e = max3(u, v, w);
-    let delta_t = 3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv.abs();
-    if t_hit <= delta_t {
-        return None;
-    }
     Some((t_hit, v * inv, w * inv))
-}
-
-/// γ_n = nε/(1 − nε) with ε = 2^-24: the relative error bound of n rounded
-/// operations (the WGSL GAMMA* constants).
-fn gamma(n: u32) -> f32 {
-    let e = n as f32 * f32::EPSILON * 0.5;
-    e / (1.0 - e)
 }

@@ -4,6 +4,8 @@
 
 use std::path::PathBuf;
 
+use glam::Vec3;
+
 use caustica::{Accumulation, Renderer, Scene};
 
 /// Set to 1 to skip GPU tests on a machine without a Vulkan driver; without
@@ -180,4 +182,26 @@ fn number(v: &toml::Value) -> f64 {
     v.as_float()
         .or_else(|| v.as_integer().map(|i| i as f64))
         .expect("a number")
+}
+
+/// A small deterministic generator (xorshift64*), so failures reproduce.
+pub struct Rand(pub u64);
+impl Rand {
+    pub fn f(&mut self) -> f32 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        ((self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 40) as f32) / (1u64 << 24) as f32
+    }
+    pub fn v(&mut self, lo: f32, hi: f32) -> Vec3 {
+        Vec3::new(self.f(), self.f(), self.f()) * (hi - lo) + Vec3::splat(lo)
+    }
+    pub fn dir(&mut self) -> Vec3 {
+        loop {
+            let d = self.v(-1.0, 1.0);
+            if d.length_squared() > 1e-4 && d.length_squared() <= 1.0 {
+                return d.normalize();
+            }
+        }
+    }
 }
