@@ -593,3 +593,158 @@ fn closed_box_with_light_outside_is_black() {
     let lit = img.pixels.iter().filter(|p| p.iter().any(|&c| c != 0.0)).count();
     assert_eq!(lit, 0, "{lit} pixels received light from outside the box");
 }
+
+/// Case 10 (coincident spheres): two identical spheres, of different
+/// materials, render as the first alone: their hits tie bit for bit (the
+/// first tested wins), and a ray leaving one never hits the other at its
+/// own surface (self-exclusion, conservative roots).
+#[test]
+fn coincident_spheres_render_as_one() {
+    let Some((device, queue)) = gpu() else { return };
+    let base = "[camera]\nposition = [0, 1, 4]\nlook_at = [0, 0, 0]\n[film]\nwidth = 32\nheight = 32\n\
+                [render]\nspp = 16\nbackground = [0.2, 0.2, 0.2]\n\
+                [[material]]\nname = \"a\"\ntype = \"diffuse\"\nalbedo = [0.7, 0.5, 0.3]\n\
+                [[material]]\nname = \"b\"\ntype = \"diffuse\"\nalbedo = [0.1, 0.9, 0.1]\n\
+                [[sphere]]\ncenter = [0, -1000, 0]\nradius = 999\nmaterial = \"b\"\n\
+                [[light]]\ntype = \"point\"\nposition = [2, 3, 2]\npower = 100\n\
+                [[sphere]]\ncenter = [0.1, 0.2, 0.3]\nradius = 0.9\nmaterial = \"a\"\n";
+    let one = render(&device, &queue, &scene(base)).image();
+    let two = render(
+        &device,
+        &queue,
+        &scene(&format!(
+            "{base}[[sphere]]\ncenter = [0.1, 0.2, 0.3]\nradius = 0.9\nmaterial = \"b\"\n"
+        )),
+    )
+    .image();
+    // Same paths: equal up to the rounding of merging dispatch means (the
+    // dispatch sizes follow timing), ~1e-7.
+    let differ: Vec<_> = (0..one.pixels.len())
+        .filter(|&i| (0..3).any(|c| (one.pixels[i][c] - two.pixels[i][c]).abs() > 1e-6 * one.pixels[i][c]))
+        .collect();
+    assert!(
+        differ.is_empty(),
+        "a coincident second sphere changed {} pixels, e.g. {:?}: {:?} vs {:?}",
+        differ.len(),
+        differ.first(),
+        differ.first().map(|&i| one.pixels[i]),
+        differ.first().map(|&i| two.pixels[i])
+    );
+}
+
+/// Case 10 (camera inside a sphere): inside a closed diffuse sphere of
+/// albedo ρ with a point light at its centre, every wall point gets direct
+/// irradiance E₀ = I/R², and interreflection inside a sphere is uniform, so
+/// every pixel reads L = ρE₀/(π(1 − ρ)) (direct only: ρE₀/π exactly).
+#[test]
+fn camera_inside_a_sphere_sees_the_closed_form() {
+    let Some((device, queue)) = gpu() else { return };
+    let (rho, r, power) = (0.5f64, 2.0f64, 100.0f64);
+    let text = |indirect: bool, spp: u32| {
+        format!(
+            "[camera]\nposition = [0.3, 0.2, 0.1]\nlook_at = [1, 0, -1]\nvfov = 90\n[film]\nwidth = 32\nheight = 32\n\
+             [render]\nspp = {spp}\nfilter = \"point\"\nindirect = {indirect}\n\
+             [[material]]\nname = \"m\"\ntype = \"diffuse\"\nalbedo = [{rho}, {rho}, {rho}]\n\
+             [[sphere]]\ncenter = [0, 0, 0]\nradius = {r}\nmaterial = \"m\"\n\
+             [[light]]\ntype = \"point\"\nposition = [0, 0, 0]\npower = {power}\n"
+        )
+    };
+    let e0 = power / (4.0 * std::f64::consts::PI) / (r * r);
+    let direct = render(&device, &queue, &scene(&text(false, 1))).image();
+    let want = rho * e0 / std::f64::consts::PI;
+    for p in &direct.pixels {
+        // f32 rounding of I, of the normal and of 1/d².
+        assert!(
+            (f64::from(p[1]) - want).abs() < 1e-5 * want,
+            "direct {} vs {want}",
+            p[1]
+        );
+    }
+    let full = render(&device, &queue, &scene(&text(true, 64))).image();
+    let want = rho * e0 / (std::f64::consts::PI * (1.0 - rho));
+    let mean = mean_green(&full);
+    // Paths of mean length 2 with Russian roulette: per-sample std ≲ L, so
+    // the mean over 65,536 samples has std ≲ 0.4% of L; 2% is 5σ.
+    assert!((mean - want).abs() < 2e-2 * want, "mean {mean} vs {want}");
+}
+
+/// Case 12: accumulation past 2^24 samples. A pixel of constant radiance
+/// (background 0.7, not a dyadic number) resumed at 2^24 + 5 samples per
+/// half stream, then given 64 more, stays exactly at its value: the
+/// running mean moves by (x − mean)·k/n = 0. (A running f32 sum stops
+/// growing at 2^24·0.7·2: adding 0.7 to it rounds away.)
+#[test]
+fn constant_pixel_stays_exact_past_2_pow_24() {
+    let Some((device, queue)) = gpu() else { return };
+    let s = scene(
+        "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\n[film]\nwidth = 2\nheight = 2\n\
+         [render]\nspp = 4\nbackground = [0.7, 0.7, 0.7]\n",
+    );
+    let mut r = caustica::Renderer::new(&device, &queue, &s).unwrap();
+    r.accumulate(4).unwrap();
+    let mut acc = r.read_back().unwrap();
+    let value = 0.7f32;
+    assert!(acc.image().pixels.iter().all(|p| *p == [value; 3]));
+    let base = (1u32 << 24) + 5;
+    for rec in acc.even.iter_mut().chain(acc.odd.iter_mut()) {
+        rec.count = base;
+    }
+    acc.samples = 2 * base;
+    r.resume(&acc).unwrap();
+    for _ in 0..2 {
+        r.accumulate(32).unwrap();
+    }
+    let after = r.read_back().unwrap();
+    assert_eq!(after.samples, 2 * base + 64);
+    for i in 0..4 {
+        assert_eq!((after.even[i].count, after.odd[i].count), (base + 32, base + 32));
+        assert_eq!(after.even[i].mean, [value; 3]);
+        assert_eq!(after.odd[i].mean, [value; 3]);
+    }
+    assert!(after.image().pixels.iter().all(|p| *p == [value; 3]));
+    // What a sum would do: 2^25·0.7 + 0.7 in f32 is 2^25·0.7 again.
+    let sum = (2.0f32 * (1u32 << 24) as f32) * value;
+    assert_eq!(sum + value, sum);
+}
+
+/// Case 12 (error over 1e6 samples): the shader's accumulation arithmetic
+/// (per-dispatch running mean of k samples in registers, merged into the
+/// stored mean with weight k/(n + k); trace.wgsl `accumulate_record`),
+/// replayed in f32 on 1e6 samples of a heavy-tailed positive distribution
+/// in dispatches of 32, split into half streams by sample parity: the
+/// final mean is within 1e-5 relative of the f64 mean (measured ~1e-6).
+/// A plain f32 running sum of the same samples is printed for contrast.
+#[test]
+fn running_means_keep_1e6_samples_accurate() {
+    let mut rand = Rand(0x2545_f491_4f6c_dd1d);
+    let (mut exact, mut naive) = (0.0f64, 0.0f32);
+    let mut stored = [(0.0f32, 0u32); 2];
+    let n = 1_000_000u32;
+    let k = 32u32;
+    for dispatch in 0..n / k {
+        let mut local = [(0.0f32, 0u32); 2];
+        for j in 0..k {
+            // 1/u² for u in (0, 1]: mean-heavy with rare large samples.
+            let u = 1.0 - rand.f() * 0.999;
+            let x = 0.3 / (u * u);
+            exact += f64::from(x);
+            naive += x;
+            let h = ((dispatch * k + j) & 1) as usize;
+            local[h].1 += 1;
+            local[h].0 += (x - local[h].0) / local[h].1 as f32;
+        }
+        for h in 0..2 {
+            let (m, c) = local[h];
+            let total = stored[h].1 + c;
+            stored[h].0 += (m - stored[h].0) * (c as f32 / total as f32);
+            stored[h].1 = total;
+        }
+    }
+    let exact = exact / f64::from(n);
+    let mean = (f64::from(stored[0].0) * f64::from(stored[0].1) + f64::from(stored[1].0) * f64::from(stored[1].1))
+        / f64::from(n);
+    let err = (mean / exact - 1.0).abs();
+    let naive_err = (f64::from(naive) / f64::from(n) / exact - 1.0).abs();
+    eprintln!("1e6 samples: running means off by {err:e}, an f32 running sum by {naive_err:e}");
+    assert!(err < 1e-5, "running means off by {err:e}");
+}

@@ -63,7 +63,8 @@ pub struct RenderSettings {
     /// Maximum number of surface interactions on a path; `None` is unbounded
     /// (Russian roulette ends paths). Mitsuba's `max_depth` is this plus one.
     pub max_bounces: Option<u32>,
-    /// Seed of the per-pixel random streams; same seed, same image.
+    /// Seed of the per-pixel random streams; same seed, same image (to the
+    /// f32 rounding of merging dispatches, whose sizes follow timing).
     pub seed: u32,
     /// Uniform radiance of everything a ray escapes to.
     pub background: Vec3,
