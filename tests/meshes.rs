@@ -235,6 +235,7 @@ fn icosphere_furnaces() {
         // within the Wächter-Binder offset (256 ulps) of an edge can start
         // outside the neighbouring facet's plane and leave the convex mesh.
         // 3e-3 bounds that loss plus the Russian-roulette noise.
+        eprintln!("glass icosphere, smooth {smooth}: mean {mean}");
         assert!((mean - 1.0).abs() < 3e-3, "smooth {smooth}: mean {mean}");
     }
 }

@@ -748,3 +748,56 @@ fn running_means_keep_1e6_samples_accurate() {
     eprintln!("1e6 samples: running means off by {err:e}, an f32 running sum by {naive_err:e}");
     assert!(err < 1e-5, "running means off by {err:e}");
 }
+
+/// Case 10 (10k coincident triangles): a mesh of 10,000 copies of one
+/// triangle traverses on the device without overflowing the fixed stack
+/// (the build keeps depth logarithmic; tests/geometry.rs checks ≤ 12): rays
+/// at it all hit at the same distance, rays beside it all miss, and a
+/// render of it is finite and lit.
+#[test]
+fn ten_thousand_coincident_triangles() {
+    let Some((device, queue)) = gpu() else { return };
+    let d = Dir::new("coincident");
+    let mut obj = String::from("v -1 -1 0\nv 1 -1 0\nv 0 1 0\n");
+    for _ in 0..10_000 {
+        obj += "f 1 2 3\n";
+    }
+    d.write("stack.obj", obj);
+    let text = "[camera]\nposition = [0, 0, 3]\nlook_at = [0, 0, 0]\n[film]\nwidth = 16\nheight = 16\n\
+                [render]\nspp = 4\n[[material]]\nname = \"m\"\ntype = \"diffuse\"\n\
+                [[mesh]]\nfile = \"stack.obj\"\nmaterial = \"m\"\n\
+                [[light]]\ntype = \"point\"\nposition = [0, 0, 2]\npower = 10\n";
+    let s = caustica::scene::parse_in(text, "stack.toml", &d.0).unwrap();
+    assert_eq!(s.meshes[0].triangles.len(), 10_000);
+    let mut rand = Rand(7);
+    let rays: Vec<_> = (0..2000)
+        .map(|k| {
+            // Camera-relative: the camera at (0, 0, 3) is the origin.
+            let target = if k % 2 == 0 {
+                Vec3::new(rand.f() * 0.5 - 0.25, rand.f() * 0.5 - 0.5, -3.0)
+            } else {
+                Vec3::new(2.0 + rand.f(), rand.f(), -3.0)
+            };
+            GpuProbeRay {
+                origin: [0.0; 3],
+                t_max: f32::MAX,
+                dir: target.normalize().to_array(),
+                _pad0: 0,
+            }
+        })
+        .collect();
+    let hits = probe(&device, &queue, &s, &caustica::flatten::flatten(&s), &rays).unwrap();
+    for (k, (r, h)) in rays.iter().zip(&hits).enumerate() {
+        if k % 2 == 0 {
+            let want = 3.0 / -r.dir[2];
+            assert!(
+                h.kind == 2 && (h.t - want).abs() < 1e-5 * want,
+                "ray {k}: {h:?}, want t {want}"
+            );
+        } else {
+            assert_eq!(h.kind, 0, "ray {k} beside the triangle hit {h:?}");
+        }
+    }
+    let img = render(&device, &queue, &s).image();
+    assert!(img.get(8, 9)[0] > 0.0, "the stack is lit");
+}
