@@ -108,7 +108,7 @@ fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
     if (*path).segments > PATH_BOUNCE_CAP {
         return false;
     }
-#ifdef GLASS
+#ifdef INDEX_MATCHED
     // Index-matched glass: carry straight on, tinted, without a bounce or a
     // random number, so a clear one changes nothing in the image.
     let crossed = materials[prim_material(hit.kind, hit.prim)];

@@ -72,9 +72,9 @@ pub fn probe(
         },
     ];
     // Geometry (spheres, triangles, nodes), and materials where the scene
-    // has glass: any-hit queries pass index-matched glass.
+    // has index-matched glass (any-hit queries pass it).
     let mut bindings = vec![4, 6, 7];
-    if specialise::Features::of(scene).glass {
+    if specialise::Features::of(scene).index_matched {
         bindings.push(3);
     }
     entries.extend(buffers.entries(&bindings));

@@ -44,6 +44,11 @@ pub struct Features {
     pub diffuse: bool,
     pub mirror: bool,
     pub glass: bool,
+    /// Some glass has equal inside and outside indices (it only tints:
+    /// paths cross it without a bounce, shadow rays pass it). A feature of
+    /// its own: the material lookup it needs on every shadow-ray hit cost
+    /// 26% of fig7's speed on lavapipe when compiled into every glass scene.
+    pub index_matched: bool,
 }
 
 impl Features {
@@ -69,6 +74,7 @@ impl Features {
             diffuse: used(|k| matches!(k, MaterialKind::Diffuse)),
             mirror: used(|k| matches!(k, MaterialKind::Mirror)),
             glass: used(|k| matches!(k, MaterialKind::Glass { .. })),
+            index_matched: used(|k| k.index_matched()),
         }
     }
 
@@ -83,13 +89,14 @@ impl Features {
             diffuse: true,
             mirror: true,
             glass: true,
+            index_matched: true,
         }
     }
 
     /// Every consistent combination (shading and textures need triangles),
     /// for validating every variant in tests.
     pub fn every_combination() -> impl Iterator<Item = Features> {
-        (0u32..256)
+        (0u32..512)
             .map(|bits| Features {
                 spheres: bits & 1 != 0,
                 triangles: bits & 2 != 0,
@@ -99,8 +106,9 @@ impl Features {
                 diffuse: bits & 32 != 0,
                 mirror: bits & 64 != 0,
                 glass: bits & 128 != 0,
+                index_matched: bits & 256 != 0,
             })
-            .filter(|f| f.triangles || !(f.shading || f.textures))
+            .filter(|f| (f.triangles || !(f.shading || f.textures)) && (f.glass || !f.index_matched))
     }
 
     fn is_set(&self, name: &str) -> Option<bool> {
@@ -114,6 +122,7 @@ impl Features {
             "DIFFUSE" => self.diffuse,
             "MIRROR" => self.mirror,
             "GLASS" => self.glass,
+            "INDEX_MATCHED" => self.index_matched,
             _ => return None,
         })
     }

@@ -49,22 +49,23 @@ fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: 
 #ifdef SPHERES
         if kind == PRIM_SPHERE {
             // Leaving a sphere outward: it cannot be met again; entering it:
-            // only its far side.
-            let inward = (ray.source & 2u) != 0u;
-            if i != self_index || inward {
-                t = intersect_sphere(ray, spheres[i], (*hit).t, i == self_index);
-            }
+            // only its far side. Branch-free: a branch around the test costs
+            // more than the test on SIMD hardware (measured on lavapipe).
+            let is_self = i == self_index;
+            let r = intersect_sphere(ray, spheres[i], (*hit).t, is_self);
+            t = select(r, T_INFINITY, is_self && (ray.source & 2u) == 0u);
         }
 #endif
 #ifdef TRIANGLES
-        if kind == PRIM_TRIANGLE && i != self_index {
+        if kind == PRIM_TRIANGLE {
+            // A ray leaving a triangle's plane never meets it again.
             let r = intersect_triangle(frame, triangles[i], (*hit).t);
-            t = r.x;
+            t = select(r.x, T_INFINITY, i == self_index);
             bary = r.yz;
         }
 #endif
         if t < (*hit).t {
-#ifdef GLASS
+#ifdef INDEX_MATCHED
             // Shadow rays pass index-matched glass, taking on its tint
             // (each primitive is tested at most once per query, so the
             // product counts every crossing once).
@@ -73,9 +74,13 @@ fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: 
                 if index_matched(m) {
                     shadow_tint *= m.albedo;
 #ifdef SPHERES
-                    // A sphere is crossed twice when its exit is in range too.
-                    if kind == PRIM_SPHERE && sphere_roots(ray, spheres[i], i == self_index).y < (*hit).t {
-                        shadow_tint *= m.albedo;
+                    // A sphere is crossed twice when its far root, another
+                    // than the one found, is in range too.
+                    if kind == PRIM_SPHERE {
+                        let far = intersect_sphere(ray, spheres[i], (*hit).t, true);
+                        if far < (*hit).t && far != t {
+                            shadow_tint *= m.albedo;
+                        }
                     }
 #endif
                     continue;
