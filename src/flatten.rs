@@ -1,7 +1,7 @@
 //! Flatten: the scene model packed into `#[repr(C)]` Pod records, the byte
 //! images of the WGSL structs in `shaders/lib/types.wgsl`. Each `Gpu*` type
 //! mirrors the WGSL struct of the same name without the prefix, with the same
-//! member names; `tests/layout.rs` checks sizes and offsets against naga.
+//! member names; `tests/shaders.rs` checks sizes and offsets against naga.
 //!
 //! Binding plan (group 0; shaders/lib/scene.wgsl declares 3 and up):
 //! 0 `Frame` (uniform), 1 accumulation, 2 `Stats`, 3 materials,

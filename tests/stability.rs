@@ -158,6 +158,7 @@ fn index_matched_glass_is_invisible() {
                    [[mesh]]\nfile = \"ico.obj\"\nmaterial = \"water\"\nscale = 0.5\ntranslate = [0.6, 0.6, 1.2]\n";
     let with = render(&device, &queue, &load(&format!("{base}{objects}"))).image();
     let e = rel_mse(&with, &without);
+    eprintln!("index-matched glass: relMSE {e:e} against the image without it");
     assert!(
         e < 1e-6,
         "relMSE {e} between the images with and without index-matched glass"
@@ -247,6 +248,10 @@ fn total_internal_reflection_has_weight_one() {
         }
     }
     assert!(tir > 100 && dof > 100, "{tir} TIR pixels, {dof} refracting pixels");
+    eprintln!(
+        "TIR: {tir} pixels exactly 1; refraction chi²/dof = {:.3} over {dof}",
+        chi2 / f64::from(dof)
+    );
     // chi²/dof of independent pixels has std √(2/dof) ≈ 0.1 here: 1.5 is
     // about five standard deviations above its mean 1.
     assert!(chi2 / f64::from(dof) < 1.5, "chi²/dof = {}", chi2 / f64::from(dof));
@@ -269,6 +274,7 @@ fn nested_glass_at_64_bounces() {
     let img = acc.image();
     assert!(img.pixels.iter().flatten().all(|c| c.is_finite()));
     let mean = mean_green(&img);
+    eprintln!("nested glass furnace: mean {mean}");
     assert!((mean - 1.0).abs() < 1e-3, "nested glass furnace: mean {mean}");
 }
 
@@ -409,6 +415,7 @@ fn tiny_far_sphere_is_round() {
             hits += usize::from(hit);
         }
     }
+    eprintln!("tiny far sphere: {hits} hits of {decided} decided pixels, all as the f64 answer");
     // The disk covers π·0.3² of the frame: ~1160 of 4096 pixels.
     assert!(
         decided > 4000 && (1100..1220).contains(&hits),
@@ -663,6 +670,7 @@ fn camera_inside_a_sphere_sees_the_closed_form() {
     let full = render(&device, &queue, &scene(&text(true, 64))).image();
     let want = rho * e0 / (std::f64::consts::PI * (1.0 - rho));
     let mean = mean_green(&full);
+    eprintln!("camera inside a sphere: mean {mean}, closed form {want}");
     // Paths of mean length 2 with Russian roulette: per-sample std ≲ L, so
     // the mean over 65,536 samples has std ≲ 0.4% of L; 2% is 5σ.
     assert!((mean - want).abs() < 2e-2 * want, "mean {mean} vs {want}");

@@ -1,6 +1,6 @@
 // Types shared by every module. Each struct bound from the host has a `Gpu*`
-// mirror in src/gpu/layout.rs with the same size and member offsets
-// (tests/layout.rs checks them against naga's reflection of this file).
+// mirror in src/flatten.rs with the same size and member offsets
+// (tests/shaders.rs checks them against naga's reflection of this file).
 
 const PI: f32 = 3.14159265358979;
 const INV_PI: f32 = 0.318309886183791;
