@@ -6,7 +6,7 @@ mod common;
 use caustica::metrics::rel_mse;
 use caustica::probe::{probe, GpuProbeRay};
 use common::{direct, gpu, icosphere, render, scene, transformed, Dir, Rand};
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 fn furnace(material: &str, extra_render: &str, spp: u32) -> String {
     format!(
@@ -808,4 +808,57 @@ fn ten_thousand_coincident_triangles() {
     }
     let img = render(&device, &queue, &s).image();
     assert!(img.get(8, 9)[0] > 0.0, "the stack is lit");
+}
+
+/// Case 12 (1e6 samples on the device): one pixel (box filter, 0.5° wide)
+/// on a plane lit by a point light, 1e6 samples in 31,250 dispatches of 32,
+/// against the f64 integral of the closed form over the pixel (a 1000²
+/// midpoint grid): within 1e-4 relative. The radiance varies ~1% across the
+/// pixel, so Monte Carlo noise is ~5e-6; what is left is accumulation error.
+#[test]
+fn million_samples_on_the_device_match_the_integral() {
+    let Some((device, queue)) = gpu() else { return };
+    let d = Dir::new("million");
+    d.write(
+        "plane.obj",
+        "v -100 -100 0\nv 100 -100 0\nv 100 100 0\nv -100 100 0\nf 1 2 3\nf 1 3 4\n",
+    );
+    let (eye, light, power, albedo) = (DVec3::new(0.0, -2.0, 5.0), DVec3::new(1.0, 1.0, 3.0), 100.0, 0.5);
+    let text = format!(
+        "[camera]\nposition = {:?}\nlook_at = [0, 0, 0]\nvfov = 0.5\n[film]\nwidth = 1\nheight = 1\n\
+         [render]\nspp = 1\nindirect = false\n[[material]]\nname = \"m\"\ntype = \"diffuse\"\nalbedo = [{albedo}, {albedo}, {albedo}]\n\
+         [[mesh]]\nfile = \"plane.obj\"\nmaterial = \"m\"\n\
+         [[light]]\ntype = \"point\"\nposition = {:?}\npower = {power}\n",
+        eye.to_array(),
+        light.to_array()
+    );
+    let s = caustica::scene::parse_in(&text, "million.toml", &d.0).unwrap();
+    let mut r = caustica::Renderer::new(&device, &queue, &s).unwrap();
+    for _ in 0..31_250 {
+        r.accumulate(32).unwrap();
+    }
+    let acc = r.read_back().unwrap();
+    assert_eq!((acc.count(0), acc.nonfinite), (1_000_000, 0));
+    let got = f64::from(acc.image().pixels[0][0]);
+    // The closed form over the pixel: camera basis as documented.
+    let fwd = (-eye).normalize();
+    let right = fwd.cross(DVec3::Y).normalize();
+    let up = right.cross(fwd);
+    let tan_half = (0.25f64).to_radians().tan();
+    let n = 1000;
+    let mut sum = 0.0;
+    for i in 0..n {
+        for j in 0..n {
+            let sx = (2.0 * (i as f64 + 0.5) / n as f64 - 1.0) * tan_half;
+            let sy = (2.0 * (j as f64 + 0.5) / n as f64 - 1.0) * tan_half;
+            let dir = (fwd + sx * right + sy * up).normalize();
+            let p = eye + dir * (-eye.z / dir.z);
+            let to = light - p;
+            sum += albedo / std::f64::consts::PI * power / (4.0 * std::f64::consts::PI) * to.z / to.length().powi(3);
+        }
+    }
+    let want = sum / (n * n) as f64;
+    let err = (got / want - 1.0).abs();
+    eprintln!("1e6 samples on the device: {got} vs the integral {want}: relative error {err:e}");
+    assert!(err < 1e-4, "relative error {err:e}");
 }
