@@ -228,13 +228,13 @@ fn icosphere_furnaces() {
         assert_eq!(acc.nonfinite, 0, "smooth {smooth}");
         let img = acc.image();
         let mean = img.pixels.iter().map(|p| f64::from(p[1])).sum::<f64>() / img.pixels.len() as f64;
-        // As for the analytic sphere: only Russian roulette past 5 bounces
-        // adds noise; the mean over 1024 pixels x 32 spp is within 2e-3.
-        // Unlike the analytic sphere (within 1e-3), the faceted one loses
-        // ~1.7e-3 (measured, independent of spp): a refracted ray spawned
-        // within the Wächter-Binder offset (256 ulps) of an edge can start
-        // outside the neighbouring facet's plane and leave the convex mesh.
-        // 3e-3 bounds that loss plus the Russian-roulette noise.
+        // Unlike the analytic sphere (within 1e-3), the faceted one reads
+        // ~0.998 here: light that total internal reflection traps between
+        // facets (a sphere traps none: every internal ray keeps its angle)
+        // survives Russian roulette rarely and with large weights, so the
+        // estimate is right-skewed and approaches 1 slowly (measured 0.9980
+        // at 512 spp, 0.9995 at 16384 spp, any dispatch size). 3e-3 bounds
+        // that at 32 spp.
         eprintln!("glass icosphere, smooth {smooth}: mean {mean}");
         assert!((mean - 1.0).abs() < 3e-3, "smooth {smooth}: mean {mean}");
     }
