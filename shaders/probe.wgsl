@@ -35,7 +35,7 @@ fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let r = probe_rays[i];
-    let ray = Ray(r.origin, r.dir, NONE);
+    let ray = Ray(r.origin, r.dir, NONE, 0.0);
     let hit = closest_hit(ray);
     probe_hits[i] = ProbeHit(hit.t, hit.prim, hit.kind, u32(occluded(ray, r.t_max)));
 }

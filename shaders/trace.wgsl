@@ -119,7 +119,7 @@ fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
         let surf = surface(ray, hit);
         (*path).throughput *= crossed.albedo;
         let entering = dot(ray.dir, surf.ng) < 0.0;
-        (*path).ray = Ray(ray.origin + hit.t * ray.dir, ray.dir, spawned_from(hit.kind, hit.prim, entering));
+        (*path).ray = Ray(ray.origin + hit.t * ray.dir, ray.dir, spawned_from(hit.kind, hit.prim, entering), surf.error);
         return max3((*path).throughput) > 0.0;
     }
 #endif
@@ -145,7 +145,7 @@ fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
             albedo = texture_sample(m.texture, surf.uv);
         }
 #endif
-        (*path).radiance += (*path).throughput * albedo * INV_PI * direct_irradiance(p, n, ns, surf.offset_scale, spawned_from(hit.kind, hit.prim, dot(n, surf.ng) < 0.0));
+        (*path).radiance += (*path).throughput * albedo * INV_PI * direct_irradiance(p, n, ns, surf.offset_scale, surf.error, spawned_from(hit.kind, hit.prim, dot(n, surf.ng) < 0.0));
         if !INDIRECT {
             return false;
         }
@@ -189,7 +189,7 @@ fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
     // Spawned on the side s.side points to; into the primitive when that is
     // against the outward normal.
     let inward = dot(s.side, surf.ng) < 0.0;
-    (*path).ray = Ray(offset_ray_origin(p, s.side, surf.offset_scale), s.dir, spawned_from(hit.kind, hit.prim, inward));
+    (*path).ray = Ray(offset_ray_origin(p, s.side, surf.offset_scale), s.dir, spawned_from(hit.kind, hit.prim, inward), surf.error);
     return true;
 }
 

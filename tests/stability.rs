@@ -862,3 +862,30 @@ fn million_samples_on_the_device_match_the_integral() {
     eprintln!("1e6 samples on the device: {got} vs the integral {want}: relative error {err:e}");
     assert!(err < 1e-4, "relative error {err:e}");
 }
+
+/// Case 6 (close to a huge sphere): a camera 0.05 above a floor sphere of
+/// radius 1e5 (and 1e6), looking down at 30°, sees the floor as the f64
+/// closed form says within 1e-3: hits a few units away on a sphere a
+/// million times larger are resolved, not mistaken for rounding.
+#[test]
+fn camera_close_to_a_huge_sphere() {
+    let Some((device, queue)) = gpu() else { return };
+    for r in [1e5, 1e6] {
+        let text = format!(
+            "[camera]\nposition = [0.3, 0.05, 0.2]\nlook_at = [0.3, -0.45, -0.666]\nvfov = 40\n[film]\nwidth = 48\nheight = 32\n\
+             [render]\nspp = 1\nfilter = \"point\"\nindirect = false\n\
+             [[material]]\nname = \"m\"\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]\n\
+             [[sphere]]\ncenter = [0, {}, 0]\nradius = {r}\nmaterial = \"m\"\n\
+             [[light]]\ntype = \"point\"\nposition = [1, 2, -1]\npower = 50\n",
+            -r
+        );
+        let s = scene(&text);
+        let img = render(&device, &queue, &s).image();
+        let c = direct::compare(&img, &direct::reference(&s), 1e-3);
+        eprintln!("camera 0.05 above a sphere of radius {r:e}: {c:?}");
+        assert!(
+            c.compared > 1000 && c.off == 0 && c.black == 0 && c.max_rel < 1e-3,
+            "radius {r:e}: {c:?}"
+        );
+    }
+}

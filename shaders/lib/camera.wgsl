@@ -14,7 +14,7 @@ fn camera_ray(pixel: vec2<u32>, rng: ptr<function, Rng>) -> Ray {
     let sx = 2.0 * film.x / size.x - 1.0;
     let sy = 1.0 - 2.0 * film.y / size.y;
     let dir = normalize(frame.forward + sx * frame.right + sy * frame.up);
-    return Ray(frame.origin, dir, NONE);
+    return Ray(frame.origin, dir, NONE, 0.0);
 }
 
 // Pixel filters: Filter in src/scene/mod.rs, tags from src/specialise.rs.

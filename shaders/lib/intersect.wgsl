@@ -22,8 +22,21 @@ fn intersect_sphere(ray: Ray, s: Sphere, t_max: f32, far_only: bool) -> f32 {
     if disc < 0.0 {
         return T_INFINITY;
     }
-    let len_f = length(f);
-    let c = (len_f - s.radius) * (len_f + s.radius);
+    // c = ‖o − centre‖² − r², accurate where it cancels (an origin near a
+    // huge sphere's surface). The largest component m of |f| is taken out as
+    // (m − r)(m + r), exact in m − r when m is near r (smallpt's walls), where
+    // Haines' (‖f‖ − r)(‖f‖ + r) loses the rounding of ‖f‖; and f itself is
+    // corrected to first order by the rounding error e of o − centre,
+    // recovered exactly by Knuth's TwoSum: c += 2 f·e.
+    let v = f - ray.origin;
+    let e = (ray.origin - (f - v)) + (-s.center - v);
+    let af = abs(f);
+    let sq = f * f;
+    let m = max(af.x, max(af.y, af.z));
+    let rest = select(select(sq.x + sq.y, sq.x + sq.z, af.y == m), sq.y + sq.z, af.x == m);
+    let d2 = (m - s.radius) * (m + s.radius);
+    let correction = 2.0 * dot(f, e);
+    let c = d2 + rest + correction;
     // Origin outside (c > 0) and the sphere behind it (b < 0): no hit ahead.
     if c > 0.0 && b < 0.0 {
         return T_INFINITY;
@@ -35,12 +48,15 @@ fn intersect_sphere(ray: Ray, s: Sphere, t_max: f32, far_only: bool) -> f32 {
     let r0 = c / q;
     let t0 = min(r0, q);
     let t1 = max(r0, q);
-    // Conservative roots: a root below the rounding error of c/q (c is off
-    // by up to ~3ε(|f| + r)² through |f|), t_min = γ₅(|f| + r)²/|q|, may lie
-    // behind the origin; such a root is the spawn point itself or a
-    // coincident sphere's. Tested as t·|q| > γ₅(|f| + r)² (no division).
-    let sum = len_f + s.radius;
-    let bound = GAMMA5 * sum * sum;
+    // Conservative roots: a root below the error of c/q, t_min = (the
+    // rounding of the terms c sums, γ₅(|d2| + rest + |correction|), plus
+    // what the origin's own error δ moves c by, 2‖f‖δ ≤ 2√3·m·δ)/|q|, may
+    // lie behind the origin; such a root is a coincident sphere's surface
+    // through the spawn point. Tested as t·|q| > ... (no division). Camera
+    // rays have exact origins, so a camera 0.05 above a sphere of radius 1e5
+    // sees it (bounding by γ₅(‖f‖ + r)², as if c were no better than ‖f‖,
+    // hid hits closer than 0.06).
+    let bound = GAMMA5 * (abs(d2) + rest + abs(correction)) + 3.4641016 * m * ray.origin_error;
     let aq = abs(q);
     if t0 * aq > bound && t0 < t_max && !far_only {
         return t0;
@@ -145,14 +161,24 @@ fn transmittance(ray: Ray, t_max: f32) -> vec3<f32> {
 // to the triangle's own rounding, not the ray's), as Wächter & Binder's
 // offset assumes.
 fn surface(ray: Ray, hit: Hit) -> Surface {
-    var s = Surface(ray.origin + hit.t * ray.dir, vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0, 0.0, 1.0), vec2<f32>(0.0), 0u, 0.0);
+    var s = Surface(ray.origin + hit.t * ray.dir, vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0, 0.0, 1.0), vec2<f32>(0.0), 0u, 0.0, 0.0);
 #ifdef SPHERES
     if hit.kind == PRIM_SPHERE {
         let sphere = spheres[hit.prim];
         s.ng = normalize(s.p - sphere.center);
-        // Back onto the sphere: the point's error is then that of the
-        // sphere's own parameters, not of t along a long ray.
-        s.p = sphere.center + sphere.radius * s.ng;
+        // Back onto the sphere where that is the more accurate point: its
+        // error is ~ε(|c| + r) against ~ε(|o| + t) for o + t·d (t itself is
+        // good to a few ulps, see intersect_sphere). For a huge sphere next
+        // to the camera the ray's point wins (walls of radius 1e5: 3e-5
+        // against 5e-4 relative error in their lighting, tests/stability.rs).
+        let a = abs(ray.origin);
+        let cc = abs(sphere.center);
+        let projected = max(cc.x, max(cc.y, cc.z)) + sphere.radius;
+        let along = max(a.x, max(a.y, a.z)) + hit.t;
+        if projected < along {
+            s.p = sphere.center + sphere.radius * s.ng;
+        }
+        s.error = GAMMA5 * min(projected, along) + ray.origin_error;
         s.ns = s.ng;
         s.material = sphere.material;
     }
@@ -167,6 +193,8 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
         s.material = tri.material;
         let m = max(abs(tri.v0), max(abs(tri.v1), abs(tri.v2)));
         s.offset_scale = max(m.x, max(m.y, m.z));
+        // Barycentric interpolation of the corners (pbrt's γ₇ bound).
+        s.error = 2.0 * GAMMA5 * s.offset_scale;
 #ifdef SHADING
         if tri.shading != NONE {
             let sh = shading[tri.shading];

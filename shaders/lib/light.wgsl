@@ -9,7 +9,7 @@ const SHADOW_END: f32 = 0.99999952;
 // P·albedo·max(N·ω, 0)/(4π²d²). n is the geometric normal on the lit side:
 // shadow rays leave from there (and skip the primitive `source` they leave,
 // see spawned_from), and lights behind it are not seen.
-fn direct_irradiance(p: vec3<f32>, n: vec3<f32>, ns: vec3<f32>, offset_scale: f32, source: u32) -> vec3<f32> {
+fn direct_irradiance(p: vec3<f32>, n: vec3<f32>, ns: vec3<f32>, offset_scale: f32, error: f32, source: u32) -> vec3<f32> {
     var e = vec3<f32>(0.0);
 #ifdef LIGHTS
     let origin = offset_ray_origin(p, n, offset_scale);
@@ -28,7 +28,7 @@ fn direct_irradiance(p: vec3<f32>, n: vec3<f32>, ns: vec3<f32>, offset_scale: f3
             // does (a fixed 1e-5 of the distance let light leak through it).
             let to_light_o = light.position - origin;
             let dist = length(to_light_o);
-            let tr = transmittance(Ray(origin, to_light_o / dist, source), dist * SHADOW_END);
+            let tr = transmittance(Ray(origin, to_light_o / dist, source, error), dist * SHADOW_END);
             if all(tr == vec3<f32>(0.0)) {
                 continue;
             }

@@ -139,6 +139,10 @@ struct Ray {
     // The primitive the ray leaves (spawned_from), or NONE for camera and
     // probe rays.
     source: u32,
+    // Bound on the absolute error of `origin` (0 for camera and probe rays:
+    // their origins are exact), so intersection tests can tell a surface
+    // through the spawn point from one truly ahead.
+    origin_error: f32,
 }
 
 // `Ray.source` of a ray spawned at primitive `prim` of `kind`; `inward` when
@@ -178,4 +182,7 @@ struct Surface {
     // coordinate of a triangle; 0 for spheres, whose self-exclusion and
     // conservative roots need none.
     offset_scale: f32,
+    // Bound on the absolute error of p (Ray.origin_error of rays spawned
+    // here).
+    error: f32,
 }

@@ -21,8 +21,8 @@ struct Hit {
     material: u32,
     ambiguous: bool,
     /// Magnitude of the coordinates the f32 hit point is computed from (a
-    /// sphere's |centre| + radius, a triangle's largest vertex coordinate):
-    /// its rounding error is ~ε times this.
+    /// sphere's |centre| + radius or the ray's |o| + t, a triangle's largest
+    /// vertex coordinate): its rounding error is ~ε times this.
     scale: f64,
 }
 
@@ -99,7 +99,9 @@ fn nearest_of(scene: &Scene, o: DVec3, d: DVec3, t_max: f64, ts: &mut Vec<f64>) 
                     n: if n.dot(d) < 0.0 { n } else { -n },
                     material: s.material,
                     ambiguous,
-                    scale: c.length() + f64::from(s.radius),
+                    // The renderer keeps o + t·d or projects onto the
+                    // sphere, whichever is the more accurate.
+                    scale: (c.length() + f64::from(s.radius)).min(o.length() + t),
                 });
             }
         }
