@@ -608,35 +608,43 @@ fn closed_box_with_light_outside_is_black() {
 #[test]
 fn coincident_spheres_render_as_one() {
     let Some((device, queue)) = gpu() else { return };
-    let base = "[camera]\nposition = [0, 1, 4]\nlook_at = [0, 0, 0]\n[film]\nwidth = 32\nheight = 32\n\
-                [render]\nspp = 16\nbackground = [0.2, 0.2, 0.2]\n\
-                [[material]]\nname = \"a\"\ntype = \"diffuse\"\nalbedo = [0.7, 0.5, 0.3]\n\
-                [[material]]\nname = \"b\"\ntype = \"diffuse\"\nalbedo = [0.1, 0.9, 0.1]\n\
-                [[sphere]]\ncenter = [0, -1000, 0]\nradius = 999\nmaterial = \"b\"\n\
-                [[light]]\ntype = \"point\"\nposition = [2, 3, 2]\npower = 100\n\
-                [[sphere]]\ncenter = [0.1, 0.2, 0.3]\nradius = 0.9\nmaterial = \"a\"\n";
-    let one = render(&device, &queue, &scene(base)).image();
-    let two = render(
-        &device,
-        &queue,
-        &scene(&format!(
-            "{base}[[sphere]]\ncenter = [0.1, 0.2, 0.3]\nradius = 0.9\nmaterial = \"b\"\n"
-        )),
-    )
-    .image();
-    // Same paths: equal up to the rounding of merging dispatch means (the
-    // dispatch sizes follow timing), ~1e-7.
-    let differ: Vec<_> = (0..one.pixels.len())
-        .filter(|&i| (0..3).any(|c| (one.pixels[i][c] - two.pixels[i][c]).abs() > 1e-6 * one.pixels[i][c]))
-        .collect();
-    assert!(
-        differ.is_empty(),
-        "a coincident second sphere changed {} pixels, e.g. {:?}: {:?} vs {:?}",
-        differ.len(),
-        differ.first(),
-        differ.first().map(|&i| one.pixels[i]),
-        differ.first().map(|&i| two.pixels[i])
-    );
+    // Seen from 4 and from 1000 units away (vfov narrowed to keep the view):
+    // far from the camera, spawn points carry larger rounding errors.
+    for dist in [4.0f64, 1000.0] {
+        let base = format!(
+            "[camera]\nposition = [0, {}, {dist}]\nlook_at = [0, 0, 0]\nvfov = {}\n[film]\nwidth = 32\nheight = 32\n\
+             [render]\nspp = 16\nbackground = [0.2, 0.2, 0.2]\n\
+             [[material]]\nname = \"a\"\ntype = \"diffuse\"\nalbedo = [0.7, 0.5, 0.3]\n\
+             [[material]]\nname = \"b\"\ntype = \"diffuse\"\nalbedo = [0.1, 0.9, 0.1]\n\
+             [[sphere]]\ncenter = [0, -1000, 0]\nradius = 999\nmaterial = \"b\"\n\
+             [[light]]\ntype = \"point\"\nposition = [2, 3, 2]\npower = 100\n\
+             [[sphere]]\ncenter = [0.1, 0.2, 0.3]\nradius = 0.9\nmaterial = \"a\"\n",
+            dist / 4.0,
+            240.0 / dist
+        );
+        let one = render(&device, &queue, &scene(&base)).image();
+        let two = render(
+            &device,
+            &queue,
+            &scene(&format!(
+                "{base}[[sphere]]\ncenter = [0.1, 0.2, 0.3]\nradius = 0.9\nmaterial = \"b\"\n"
+            )),
+        )
+        .image();
+        // Same paths: equal up to the rounding of merging dispatch means (the
+        // dispatch sizes follow timing), ~1e-7.
+        let differ: Vec<_> = (0..one.pixels.len())
+            .filter(|&i| (0..3).any(|c| (one.pixels[i][c] - two.pixels[i][c]).abs() > 1e-6 * one.pixels[i][c]))
+            .collect();
+        assert!(
+            differ.is_empty(),
+            "seen from {dist}: a coincident second sphere changed {} pixels, e.g. {:?}: {:?} vs {:?}",
+            differ.len(),
+            differ.first(),
+            differ.first().map(|&i| one.pixels[i]),
+            differ.first().map(|&i| two.pixels[i])
+        );
+    }
 }
 
 /// Case 10 (camera inside a sphere): inside a closed diffuse sphere of
