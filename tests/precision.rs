@@ -9,26 +9,17 @@
 mod common;
 
 use caustica::probe::{probe, GpuProbeHit, GpuProbeRay};
-use common::{gpu, Dir, Rand};
+use common::{direct, gpu, Dir, Rand};
 use glam::{DVec3, Vec3};
 
 const RAYS: usize = 20_000;
 const DISTANCES: [f64; 7] = [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6];
 
-/// Nearest positive root of |o + t d − c| = r in f64 (stable form), or None.
+/// Nearest positive root of |o + t d − c| = r in f64, or None.
 fn sphere_f64(o: DVec3, d: DVec3, c: DVec3, r: f64) -> Option<f64> {
-    let f = o - c;
-    let b = -f.dot(d);
-    let l = f + b * d;
-    let disc = r * r - l.length_squared();
-    if disc < 0.0 {
-        return None;
-    }
-    let lf = f.length();
-    let cc = (lf - r) * (lf + r);
-    let q = b + b.signum() * disc.sqrt();
-    let (t0, t1) = ((cc / q).min(q), (cc / q).max(q));
-    [t0, t1].into_iter().find(|&t| t > 0.0)
+    direct::sphere(o, d, c, r, 0.0, f64::INFINITY)
+        .map(|(t, _)| t)
+        .filter(|t| t.is_finite())
 }
 
 /// The textbook quadratic in f32: δ = b² − (|f|² − r²), t = −b − √δ.
@@ -63,21 +54,6 @@ fn triangle_mt(o: Vec3, d: Vec3, v: [Vec3; 3]) -> Option<f32> {
     }
     let t = e2.dot(q) * inv;
     (t > 0.0).then_some(t)
-}
-
-fn triangle_f64(o: DVec3, d: DVec3, v: [DVec3; 3]) -> Option<f64> {
-    let e1 = v[1] - v[0];
-    let e2 = v[2] - v[0];
-    let p = d.cross(e2);
-    let det = e1.dot(p);
-    let s = o - v[0];
-    let u = s.dot(p) / det;
-    let q = s.cross(e1);
-    let w = d.dot(q) / det;
-    if u < 0.0 || w < 0.0 || u + w > 1.0 {
-        return None;
-    }
-    Some(e2.dot(q) / det)
 }
 
 /// Decisions that differ from the truth (fraction) and the median and
@@ -219,7 +195,7 @@ fn precision_table_naive_vs_robust() {
             let dd = d.as_dvec3();
             let truth = tris
                 .iter()
-                .filter_map(|t| triangle_f64(DVec3::ZERO, dd, t.map(|v| v.as_dvec3())))
+                .filter_map(|t| direct::triangle(DVec3::ZERO, dd, t.map(|v| v.as_dvec3()), 0.0, f64::INFINITY))
                 .fold(None, |a: Option<f64>, t| Some(a.map_or(t, |a| a.min(t))));
             let mt = tris
                 .iter()

@@ -28,7 +28,7 @@ struct Hit {
 
 /// Nearest root in (t_min, t_max) of a ray with a sphere, in f64 with the
 /// factored constant term; `ambiguous` when the ray grazes its silhouette.
-fn sphere(o: DVec3, d: DVec3, c: DVec3, r: f64, t_min: f64, t_max: f64) -> Option<(f64, bool)> {
+pub fn sphere(o: DVec3, d: DVec3, c: DVec3, r: f64, t_min: f64, t_max: f64) -> Option<(f64, bool)> {
     let f = o - c;
     let b = -f.dot(d);
     let l = f + b * d;
@@ -51,7 +51,7 @@ fn sphere(o: DVec3, d: DVec3, c: DVec3, r: f64, t_min: f64, t_max: f64) -> Optio
 /// Möller–Trumbore in f64 (exact enough here: no f32 edges to be watertight
 /// about); `ambiguous` near an edge of an open mesh is not needed by the
 /// tests (their meshes are closed or extend past the view).
-fn triangle(o: DVec3, d: DVec3, v: [DVec3; 3], t_min: f64, t_max: f64) -> Option<f64> {
+pub fn triangle(o: DVec3, d: DVec3, v: [DVec3; 3], t_min: f64, t_max: f64) -> Option<f64> {
     let e1 = v[1] - v[0];
     let e2 = v[2] - v[0];
     let p = d.cross(e2);
