@@ -256,8 +256,7 @@ fn furnace_glass_with_schlick_and_bounce_limit() {
 #[test]
 fn same_seed_same_image_regardless_of_dispatch_split() {
     let Some((device, queue)) = gpu() else { return };
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig7.toml")).unwrap();
-    let mut s = scene(&text);
+    let mut s = common::repo_scene("fig7");
     s.film.width = 32;
     s.film.height = 32;
     let once = {

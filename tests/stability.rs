@@ -5,7 +5,7 @@ mod common;
 
 use caustica::metrics::rel_mse;
 use caustica::probe::{probe, GpuProbeRay};
-use common::{direct, gpu, icosphere, render, scene, transformed, Dir, Rand};
+use common::{direct, gpu, icosphere, render, repo_scene, scene, transformed, Dir, Rand};
 use glam::{DVec3, Vec3};
 
 fn furnace(material: &str, extra_render: &str, spp: u32) -> String {
@@ -136,7 +136,7 @@ fn extreme_light_powers_stay_finite_and_linear() {
 /// is invisible: paths cross it unchanged without a bounce or a random
 /// number, shadow rays pass it. With the same seed the image equals the
 /// image without it, up to paths whose origin moved by a spawn offset at a
-/// crossing (measured relMSE 0 on lavapipe); a sphere and a mesh of it,
+/// crossing (measured relMSE 1.7e-11 on lavapipe); a sphere and a mesh of it,
 /// in view and between the light and the lit surfaces.
 #[test]
 fn index_matched_glass_is_invisible() {
@@ -318,8 +318,9 @@ fn translation_leaves_the_image_unchanged() {
 /// Case 5: scale. The scene at scale 1e-3 and 1e3 (light power × s²)
 /// renders the same image with the same seed: only the rounding of the
 /// scaled positions differs (1e±3 is not a power of two), which moves a
-/// few paths at silhouettes; measured relMSE ≲ 1e-5, bounded at 1e-4 (the
-/// noise of the image itself is ~1e-1 at 8 spp).
+/// few paths at silhouettes; measured relMSE 7e-9 and 3e-9, bounded at 1e-4
+/// (far below the noise of the image itself, ~1e-1 at 8 spp, which a change
+/// in the paths' random numbers would show).
 #[test]
 fn scaling_leaves_the_image_unchanged() {
     let Some((device, queue)) = gpu() else { return };
@@ -360,23 +361,18 @@ fn room(r: f64, size: u32) -> caustica::Scene {
 
 /// Case 6 (walls): walls of radius 1e5 (smallpt style) and 1e6 render like
 /// the radius-940 ones: every diffuse pixel matches the f64 closed form of
-/// direct light, no black speckle (acne) and no hole (background).
-/// Tolerance 1e-3 relative: the f32 hit point on a sphere of radius R has
-/// an error of ~ε·R along the normal (c − ‖f‖² rounds at R²), moving a
-/// wall 50 units away by up to ~1e-4 of its distance at R = 1e6.
+/// direct light, no black speckle (acne) and no hole (background), within
+/// direct::TOLERANCE (what bounds it is said there; measured 3e-5 at every
+/// radius, since the sphere test's constant term is accurate for walls and
+/// hit points next to the camera are taken along the ray).
 #[test]
 fn huge_spheres_render_flat_walls() {
     let Some((device, queue)) = gpu() else { return };
     for r in [940.0, 1e5, 1e6] {
         let s = room(r, 64);
         let img = render(&device, &queue, &s).image();
-        let want = direct::reference(&s);
-        let c = direct::compare(&img, &want, 1e-3);
-        eprintln!("walls of radius {r:e}: {c:?}");
-        assert!(
-            c.compared > 2500 && c.off == 0 && c.black == 0 && c.max_rel < 1e-3,
-            "walls of radius {r:e}: {c:?}"
-        );
+        let c = direct::assert_matches(&format!("walls of radius {r:e}"), &s, &img, 2500);
+        assert!(c.max_rel < direct::TOLERANCE, "walls of radius {r:e}: {c:?}");
     }
 }
 
@@ -416,7 +412,8 @@ fn tiny_far_sphere_is_round() {
         }
     }
     eprintln!("tiny far sphere: {hits} hits of {decided} decided pixels, all as the f64 answer");
-    // The disk covers π·0.3² of the frame: ~1160 of 4096 pixels.
+    // The disk covers π·0.3² of the frame: ~1160 of 4096 pixels; ±60 allows
+    // for the ~120 pixels of the silhouette band the check above skips.
     assert!(
         decided > 4000 && (1100..1220).contains(&hits),
         "{hits} hits of {decided}"
@@ -445,12 +442,8 @@ fn grazing_rays_show_no_acne() {
     );
     let s = caustica::scene::parse_in(&text, "grazing.toml", &d.0).unwrap();
     let img = render(&device, &queue, &s).image();
-    let c = direct::compare(&img, &direct::reference(&s), 1e-3);
-    eprintln!("grazing plane: {c:?}");
-    assert!(
-        c.compared > 1900 && c.off == 0 && c.black == 0 && c.max_rel < 1e-3,
-        "{c:?}"
-    );
+    let c = direct::assert_matches("grazing plane", &s, &img, 1900);
+    assert!(c.max_rel < direct::TOLERANCE, "{c:?}");
 }
 
 /// Case 8: a diffuse sphere lit by a point light 1e-4 above its surface
@@ -459,7 +452,7 @@ fn grazing_rays_show_no_acne() {
 /// point of a sphere runs below its tangent plane): finite, and every
 /// pixel as the f64 closed form says, so no black speckles in the cap. The
 /// tolerance per pixel is 1e-3 or the f32 rounding bound of cos θ where
-/// larger (L − p cancels near the light; measured at most 1e-2).
+/// larger (L − p cancels near the light; measured at most 1.7e-3).
 #[test]
 fn lights_next_to_a_surface() {
     let Some((device, queue)) = gpu() else { return };
@@ -475,10 +468,8 @@ fn lights_next_to_a_surface() {
         let s = scene(&text);
         let img = render(&device, &queue, &s).image();
         assert!(img.pixels.iter().flatten().all(|v| v.is_finite()));
-        let c = direct::compare(&img, &direct::reference(&s), 1e-3);
-        eprintln!("light {height:e} above the surface: {c:?}");
+        direct::assert_matches(&format!("light {height:e} above the surface"), &s, &img, 2000);
         let lit_pixels = img.pixels.iter().filter(|p| p[0] > 0.0).count();
-        assert!(c.compared > 2000 && c.off == 0 && c.black == 0, "{c:?}");
         assert_eq!(lit_pixels > 200, lit, "{lit_pixels} lit pixels");
     }
 }
@@ -489,17 +480,12 @@ fn lights_next_to_a_surface() {
 #[test]
 fn no_shadow_acne_on_fig2() {
     let Some((device, queue)) = gpu() else { return };
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig2.toml")).unwrap();
-    let mut s = scene(&text);
+    let mut s = repo_scene("fig2");
     s.film.width = 128;
     s.film.height = 128;
     let img = render(&device, &queue, &s).image();
-    let c = direct::compare(&img, &direct::reference(&s), 1e-3);
-    eprintln!("fig2: {c:?}");
-    assert!(
-        c.compared > 15000 && c.off == 0 && c.black == 0 && c.max_rel < 1e-3,
-        "{c:?}"
-    );
+    let c = direct::assert_matches("fig2", &s, &img, 15000);
+    assert!(c.max_rel < direct::TOLERANCE, "{c:?}");
 }
 
 /// Case 9: watertightness. Rays from inside a closed icosphere (5,120
@@ -728,7 +714,8 @@ fn constant_pixel_stays_exact_past_2_pow_24() {
 /// stored mean with weight k/(n + k); trace.wgsl `accumulate_record`),
 /// replayed in f32 on 1e6 samples of a heavy-tailed positive distribution
 /// in dispatches of 32, split into half streams by sample parity: the
-/// final mean is within 1e-5 relative of the f64 mean (measured ~1e-6).
+/// final mean is within 1e-5 relative of the f64 mean (measured 1.3e-6;
+/// 1e-5 is the random walk of one rounding per merge, √31,250·ε ≈ 1e-5).
 /// A plain f32 running sum of the same samples is printed for contrast.
 #[test]
 fn running_means_keep_1e6_samples_accurate() {
@@ -806,6 +793,7 @@ fn ten_thousand_coincident_triangles() {
     for (k, (r, h)) in rays.iter().zip(&hits).enumerate() {
         if k % 2 == 0 {
             let want = 3.0 / -r.dir[2];
+            // f32 rounding of t at distance ~3 and of the direction: ~1e-7.
             assert!(
                 h.kind == 2 && (h.t - want).abs() < 1e-5 * want,
                 "ray {k}: {h:?}, want t {want}"
@@ -873,8 +861,9 @@ fn million_samples_on_the_device_match_the_integral() {
 
 /// Case 6 (close to a huge sphere): a camera 0.05 above a floor sphere of
 /// radius 1e5 (and 1e6), looking down at 30°, sees the floor as the f64
-/// closed form says within 1e-3: hits a few units away on a sphere a
-/// million times larger are resolved, not mistaken for rounding.
+/// closed form says within direct::TOLERANCE (measured 4e-7): hits a few
+/// units away on a sphere a million times larger are resolved, not
+/// mistaken for rounding.
 #[test]
 fn camera_close_to_a_huge_sphere() {
     let Some((device, queue)) = gpu() else { return };
@@ -889,11 +878,7 @@ fn camera_close_to_a_huge_sphere() {
         );
         let s = scene(&text);
         let img = render(&device, &queue, &s).image();
-        let c = direct::compare(&img, &direct::reference(&s), 1e-3);
-        eprintln!("camera 0.05 above a sphere of radius {r:e}: {c:?}");
-        assert!(
-            c.compared > 1000 && c.off == 0 && c.black == 0 && c.max_rel < 1e-3,
-            "radius {r:e}: {c:?}"
-        );
+        let c = direct::assert_matches(&format!("camera 0.05 above a sphere of radius {r:e}"), &s, &img, 1000);
+        assert!(c.max_rel < direct::TOLERANCE, "radius {r:e}: {c:?}");
     }
 }

@@ -193,7 +193,8 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
         s.material = tri.material;
         let m = max(abs(tri.v0), max(abs(tri.v1), abs(tri.v2)));
         s.offset_scale = max(m.x, max(m.y, m.z));
-        // Barycentric interpolation of the corners (pbrt's γ₇ bound).
+        // Barycentric interpolation of the corners: pbrt's γ₇ bound, taken
+        // as 2γ₅ ≥ γ₇.
         s.error = 2.0 * GAMMA5 * s.offset_scale;
 #ifdef SHADING
         if tri.shading != NONE {

@@ -4,10 +4,8 @@
 
 const PI: f32 = 3.14159265358979;
 const INV_PI: f32 = 0.318309886183791;
-// γ_n = nε/(1 − nε), ε = 2^-24: relative error bounds of n rounded
-// operations (Higham; pbrt's gamma()), rounded up.
-const GAMMA2: f32 = 1.1920931e-7;
-const GAMMA3: f32 = 1.7881398e-7;
+// γ₅ = 5ε/(1 − 5ε), ε = 2^-24: the relative error bound of five rounded
+// operations (Higham; pbrt's gamma(5)), rounded up.
 const GAMMA5: f32 = 2.9802333e-7;
 // Largest finite f32: the "no hit yet" distance.
 const T_INFINITY: f32 = 3.40282347e38;

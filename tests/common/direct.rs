@@ -232,9 +232,26 @@ pub struct Comparison {
     pub max_rel: f64,
 }
 
+/// The tolerance renders are held to: far above the f32 rounding of the
+/// closed form's inputs (~1e-6 relative; pixels where cancellation makes it
+/// larger get their own bound) and far below what acne, a hole or a leak
+/// does to a pixel (all of its value).
+pub const TOLERANCE: f64 = 1e-3;
+
+/// Checks `image`, a render of `scene`, against the reference at
+/// [`TOLERANCE`], prints the comparison under `what`, and asserts that more
+/// than `min_compared` pixels were compared, none off, none a black speckle.
+/// Returns the comparison for further checks.
+pub fn assert_matches(what: &str, scene: &Scene, image: &caustica::Image, min_compared: usize) -> Comparison {
+    let c = compare(image, &reference(scene), TOLERANCE);
+    eprintln!("{what}: {c:?}");
+    assert!(c.compared > min_compared && c.off == 0 && c.black == 0, "{what}: {c:?}");
+    c
+}
+
 /// Compares a render with the reference at relative tolerance `rel` (or
 /// the rounding bound of the pixel where larger).
-pub fn compare(image: &caustica::Image, want: &[Option<([f64; 3], f64)>], rel: f64) -> Comparison {
+fn compare(image: &caustica::Image, want: &[Option<([f64; 3], f64)>], rel: f64) -> Comparison {
     let (mut n, mut off, mut black, mut max_rel) = (0, 0, 0, 0.0f64);
     for (i, (p, e)) in image.pixels.iter().zip(want).enumerate() {
         let Some((e, rounding)) = e else { continue };

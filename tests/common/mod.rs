@@ -24,6 +24,12 @@ pub fn gpu() -> Option<(wgpu::Device, wgpu::Queue)> {
     }
 }
 
+/// The repository's `scenes/<name>.toml`.
+pub fn repo_scene(name: &str) -> Scene {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.toml"));
+    caustica::scene::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// Parses scene text (panics with the loader's message if invalid).
 pub fn scene(text: &str) -> Scene {
     caustica::scene::parse(text, "<test scene>").unwrap_or_else(|e| panic!("{e}"))
