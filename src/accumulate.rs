@@ -150,12 +150,9 @@ impl Renderer {
         let stats = GpuStats {
             nonfinite: u32::try_from(acc.nonfinite).unwrap_or(u32::MAX),
         };
+        // Queued writes land before the next submission, the next dispatch.
         self.queue
             .write_buffer(&self.stats_buffer, 0, bytemuck::bytes_of(&stats));
-        self.queue.submit([]);
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| Error::Gpu(e.to_string()))?;
         self.samples = acc.samples;
         Ok(())
     }

@@ -129,7 +129,8 @@ mod tests {
 
     #[test]
     fn estimate_from_known_half_streams() {
-        // One pixel, 4 samples: odd ones of mean 1, even ones of mean 3: (A − B)²/4 = 1, A·B = 3, ε = 1e-2·2² → 1/(3 + 0.04).
+        // One pixel, 4 samples: odd ones of mean 1, even ones of mean 3:
+        // (A − B)²/4 = 1, A·B = 3, ε = 1e-2·2² → 1/(3 + 0.04).
         let acc = Accumulation {
             width: 1,
             height: 1,

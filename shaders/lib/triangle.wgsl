@@ -62,16 +62,12 @@ fn intersect_triangle(r: RayFrame, tri: Triangle, t_max: f32) -> vec3<f32> {
     if det == 0.0 {
         return miss;
     }
-    let az = s.z * a[r.kz];
-    let bz = s.z * b[r.kz];
-    let cz = s.z * c[r.kz];
-    let t = u * az + v * bz + w * cz;
+    let t = u * (s.z * a[r.kz]) + v * (s.z * b[r.kz]) + w * (s.z * c[r.kz]);
     // t/det in (0, t_max) without dividing: signs follow det.
     if (det < 0.0 && (t >= 0.0 || t <= t_max * det)) || (det > 0.0 && (t <= 0.0 || t >= t_max * det)) {
         return miss;
     }
     let inv = 1.0 / det;
-    let t_hit = t * inv;
-    return vec3<f32>(t_hit, v * inv, w * inv);
+    return vec3<f32>(t * inv, v * inv, w * inv);
 }
 #endif

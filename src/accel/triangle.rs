@@ -68,6 +68,5 @@ pub fn intersect(r: &RayFrame, v0: Vec3, v1: Vec3, v2: Vec3, t_max: f32) -> Opti
         return None;
     }
     let inv = 1.0 / det;
-    let t_hit = t * inv;
-    Some((t_hit, v * inv, w * inv))
+    Some((t * inv, v * inv, w * inv))
 }
