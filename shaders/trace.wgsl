@@ -63,8 +63,8 @@ fn is_finite3(v: vec3<f32>) -> bool {
 // Method for Calculating Corrected Sums of Squares and Products",
 // Technometrics 4(3), 1962). Each dispatch averages its own samples in
 // registers, then merges that mean into the stored one with weight
-// k/(n + k), so rounding enters once per dispatch, not per sample: measured
-// over 1e6 samples below 1e-5 relative (tests/stability.rs).
+// k/(n + k), so rounding enters once per dispatch, not per sample: 1e6
+// samples of one pixel end 2.4e-6 from its integral (tests/stability.rs).
 fn accumulate_record(index: u32, mean: vec3<f32>, k: u32) {
     if k == 0u {
         return;
@@ -115,7 +115,8 @@ fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
     if index_matched(crossed) {
         // The ray goes on along the same line (no offset off the line, which
         // would shift what is seen through it): self-exclusion skips the
-        // surface crossed, conservative roots and t bounds its neighbours.
+        // surface crossed, and the conservative sphere roots a coincident
+        // surface; a triangle's neighbours at the crossing lie behind it.
         let surf = surface(ray, hit);
         (*path).throughput *= crossed.albedo;
         let entering = dot(ray.dir, surf.ng) < 0.0;
