@@ -3,9 +3,7 @@
 // compare it with the CPU twin (src/probe.rs).
 
 #import types
-#import scene
-#import triangle
-#import bvh
+#import bindings
 #import intersect
 
 struct ProbeRay {
@@ -25,10 +23,10 @@ struct ProbeHit {
     occluded: u32,
 }
 
-@group(0) @binding(0) var<storage, read> probe_rays: array<ProbeRay>;
-@group(0) @binding(1) var<storage, read_write> probe_hits: array<ProbeHit>;
+// Bindings (src/gpu/bindings.rs): `probe_rays` in, `probe_hits` out, and
+// the scene's geometry.
 
-@compute @workgroup_size(64, 1, 1)
+@compute @workgroup_size(PROBE_WORKGROUP, 1, 1)
 fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if i >= arrayLength(&probe_rays) {

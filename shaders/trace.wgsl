@@ -5,16 +5,17 @@
 // scene uses the feature (spheres, lights, each material kind).
 
 #import types
-#import scene
+#import bindings
 #import rng
-#import sampling
 #import camera
 #import offset
-#import triangle
-#import bvh
 #import intersect
+#import surface
 #import light
 #import material
+#ifdef INDEX_MATCHED
+#import matched
+#endif
 #ifdef TEXTURES
 #import texture
 #endif
@@ -38,12 +39,11 @@ const RR_MAX_SURVIVAL: f32 = 0.95;
 // caught between index-matched surfaces (which a valid scene cannot make).
 const PATH_BOUNCE_CAP: u32 = 1024u;
 
-@group(0) @binding(0) var<uniform> frame: Frame;
-// Per pixel two records: [2i] the even-indexed samples, [2i + 1] the
-// odd-indexed ones. The two half streams are independent estimates, so
-// their difference measures the noise without a reference (src/metrics.rs).
-@group(0) @binding(1) var<storage, read_write> accum: array<AccumRecord>;
-@group(0) @binding(2) var<storage, read_write> stats: Stats;
+// Bindings (src/gpu/bindings.rs): `frame`, the per-dispatch uniform;
+// `accum`, per pixel two records: [2i] the even-indexed samples, [2i + 1]
+// the odd-indexed ones (the two half streams are independent estimates, so
+// their difference measures the noise without a reference, src/metrics.rs);
+// `stats`, counters; and the scene's buffers.
 
 fn max3(v: vec3<f32>) -> f32 {
     return max(v.x, max(v.y, v.z));
@@ -199,7 +199,7 @@ fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
 // path ends starts its next sample at once instead of idling until the
 // longest path of its SIMD group ends, so lanes stay busy. Each sample keeps
 // its own random stream, so the image is the same as one loop per sample.
-@compute @workgroup_size(8, 8, 1)
+@compute @workgroup_size(WORKGROUP_X, WORKGROUP_Y, 1)
 fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
     if gid.x >= frame.width || gid.y >= frame.height {
         return;

@@ -10,7 +10,10 @@ use wgpu::util::DeviceExt;
 
 use crate::error::{Error, Result};
 use crate::film::Accumulation;
-use crate::flatten::{self, Flattened, GpuAccumRecord, GpuStats};
+use crate::flatten::{self, Flattened};
+use crate::gpu::bindings::{self, Binding, Kernel};
+use crate::gpu::constants::{WORKGROUP_X, WORKGROUP_Y};
+use crate::gpu::{GpuAccumRecord, GpuFrame, GpuMaterial, GpuStats};
 use crate::scene::{CameraBasis, Scene};
 use crate::specialise::{self, Features};
 
@@ -52,52 +55,33 @@ impl Renderer {
         )?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let buffers = SceneBuffers::new(device, flat)?;
-        let pipeline = specialised_pipeline(
-            device,
-            specialise::ENTRY_POINT,
-            scene,
-            &specialise::overrides(scene, flat),
-        )?;
+        let features = Features::of(scene);
+        let kernel = specialised_pipeline(device, Kernel::Trace, &features, &specialise::overrides(scene, flat))?;
 
         // Buffers: the frame uniform is rewritten before every dispatch.
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("frame"),
-            size: std::mem::size_of::<flatten::GpuFrame>() as u64,
+            label: Some(bindings::FRAME.name),
+            size: std::mem::size_of::<GpuFrame>() as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         let accum_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("accumulation"),
+            label: Some(bindings::ACCUM.name),
             size: accum_size,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         let stats_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("stats"),
+            label: Some(bindings::STATS.name),
             contents: bytemuck::bytes_of(&GpuStats::default()),
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
         });
-        let mut entries = vec![
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: frame_buffer.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: accum_buffer.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 2,
-                resource: stats_buffer.as_entire_binding(),
-            },
-        ];
-        // The trace shader declares every scene buffer the scene has.
-        entries.extend(buffers.entries(&[3, 4, 5, 6, 7, 8, 9, 10]));
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("trace"),
-            layout: &pipeline.get_bind_group_layout(0),
-            entries: &entries,
-        });
+        let bind_group = kernel.bind_group(device, |b| match b.number {
+            n if n == bindings::FRAME.number => Some(&frame_buffer),
+            n if n == bindings::ACCUM.number => Some(&accum_buffer),
+            n if n == bindings::STATS.number => Some(&stats_buffer),
+            _ => buffers.get(b),
+        })?;
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(e.to_string()));
         }
@@ -106,7 +90,7 @@ impl Renderer {
         Ok(Renderer {
             device: device.clone(),
             queue: queue.clone(),
-            pipeline,
+            pipeline: kernel.pipeline,
             bind_group,
             frame_buffer,
             accum_buffer,
@@ -190,10 +174,9 @@ impl Renderer {
             });
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &self.bind_group, &[]);
-            let (wx, wy) = specialise::WORKGROUP_SIZE;
             pass.dispatch_workgroups(
-                self.scene.film.width.div_ceil(wx),
-                self.scene.film.height.div_ceil(wy),
+                self.scene.film.width.div_ceil(WORKGROUP_X),
+                self.scene.film.height.div_ceil(WORKGROUP_Y),
                 1,
             );
         }
@@ -221,34 +204,84 @@ impl Renderer {
     }
 }
 
-/// The compute pipeline of entry module `entry` (and its entry point of the
-/// same name) specialised for `scene`: modules joined for its features,
-/// validated by naga on the host first (its message is far clearer than a
-/// device error, and bad WGSL never reaches the driver), then compiled with
-/// the override constants. Call inside an error scope.
+/// A kernel's pipeline specialised for a scene, with its explicit bind
+/// group layout (from the binding table).
+pub(crate) struct SpecialisedKernel {
+    pub pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    kernel: Kernel,
+    features: Features,
+}
+
+impl SpecialisedKernel {
+    /// The bind group of every binding the kernel declares, each buffer
+    /// found by `buffer`.
+    pub fn bind_group<'a>(
+        &self,
+        device: &wgpu::Device,
+        buffer: impl Fn(&Binding) -> Option<&'a wgpu::Buffer>,
+    ) -> Result<wgpu::BindGroup> {
+        let entries = self
+            .features
+            .bindings(self.kernel)
+            .map(|b| {
+                let resource = buffer(b)
+                    .ok_or_else(|| Error::Gpu(format!("no buffer for binding {} `{}`", b.number, b.name)))?
+                    .as_entire_binding();
+                Ok(wgpu::BindGroupEntry {
+                    binding: b.number,
+                    resource,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(self.kernel.entry()),
+            layout: &self.layout,
+            entries: &entries,
+        }))
+    }
+}
+
+/// The compute pipeline of `kernel` specialised for a scene of `features`:
+/// modules joined for its features, validated by naga on the host first
+/// (its message is far clearer than a device error, and bad WGSL never
+/// reaches the driver), then compiled with the override constants, against
+/// the explicit layout of the kernel's bindings. Call inside an error scope.
 pub(crate) fn specialised_pipeline(
     device: &wgpu::Device,
-    entry: &'static str,
-    scene: &Scene,
+    kernel: Kernel,
+    features: &Features,
     constants: &[(&str, f64)],
-) -> Result<wgpu::ComputePipeline> {
-    let source = specialise::compose_entry(entry, &Features::of(scene)).map_err(Error::Gpu)?;
+) -> Result<SpecialisedKernel> {
+    let source = specialise::compose_kernel(kernel, features).map_err(Error::Gpu)?;
     specialise::validate(&source).map_err(Error::Gpu)?;
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(entry),
+        label: Some(kernel.entry()),
         source: wgpu::ShaderSource::Wgsl(source.into()),
     });
-    Ok(device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some(entry),
-        layout: None,
+    let layout = bindings::layout(device, kernel, features.bindings(kernel));
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(kernel.entry()),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(kernel.entry()),
+        layout: Some(&pipeline_layout),
         module: &module,
-        entry_point: Some(entry),
+        entry_point: Some(kernel.entry()),
         compilation_options: wgpu::PipelineCompilationOptions {
             constants,
             zero_initialize_workgroup_memory: false,
         },
         cache: None,
-    }))
+    });
+    Ok(SpecialisedKernel {
+        pipeline,
+        layout,
+        kernel,
+        features: *features,
+    })
 }
 
 /// Copies a whole buffer (with COPY_SRC usage) back to the host.
@@ -287,8 +320,8 @@ pub(crate) fn read_buffer<T: bytemuck::Pod>(
     Ok(data)
 }
 
-/// The flattened scene's storage buffers, one per binding of
-/// shaders/lib/scene.wgsl (3 and up); absent when the scene has none of it.
+/// The flattened scene's storage buffers, one per scene binding of the
+/// binding table; absent when the scene has none of it.
 pub struct SceneBuffers {
     buffers: Vec<(u32, wgpu::Buffer)>,
 }
@@ -297,66 +330,42 @@ impl SceneBuffers {
     /// Uploads the buffers, first checking each against the device's storage
     /// binding limit (a clear error instead of a wgpu panic).
     pub fn new(device: &wgpu::Device, flat: &Flattened) -> Result<Self> {
-        // The shader always declares the material array; a scene without
-        // objects still binds one (unused) record since bindings can't be empty.
-        let fallback = [flatten::GpuMaterial::default()];
-        let materials = if flat.materials.is_empty() {
-            &fallback[..]
-        } else {
-            &flat.materials[..]
-        };
-        let parts: [(u32, &str, &[u8], usize); 8] = [
-            (3, "material", bytemuck::cast_slice(materials), materials.len()),
-            (4, "sphere", bytemuck::cast_slice(&flat.spheres), flat.spheres.len()),
-            (5, "light", bytemuck::cast_slice(&flat.lights), flat.lights.len()),
-            (
-                6,
-                "triangle",
-                bytemuck::cast_slice(&flat.triangles),
-                flat.triangles.len(),
-            ),
-            (7, "BVH node", bytemuck::cast_slice(&flat.nodes), flat.nodes.len()),
-            (
-                8,
-                "triangle shading",
-                bytemuck::cast_slice(&flat.shading),
-                flat.shading.len(),
-            ),
-            (9, "texture", bytemuck::cast_slice(&flat.textures), flat.textures.len()),
-            (10, "texel", bytemuck::cast_slice(&flat.texels), flat.texels.len()),
-        ];
+        // The trace kernel always declares the material array; a scene
+        // without objects still binds one (unused) record since bindings
+        // can't be empty.
+        let fallback = [GpuMaterial::default()];
         let limits = device.limits();
         let mut buffers = Vec::new();
-        for (binding, what, bytes, count) in parts {
+        for binding in bindings::ALL {
+            let Some((mut bytes, mut count)) = flat.contents(binding) else {
+                continue;
+            };
+            if bytes.is_empty() && binding.number == bindings::MATERIALS.number {
+                (bytes, count) = (bytemuck::cast_slice(&fallback), 1);
+            }
             if bytes.is_empty() {
                 continue;
             }
+            let what = binding.name;
             check_binding(
-                &format!("{what} buffer"),
+                &format!("`{what}` buffer"),
                 bytes.len() as u64,
                 &limits,
-                &format!("{count} {what}s"),
+                &format!("{count} records"),
             )?;
             let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(what),
                 contents: bytes,
                 usage: wgpu::BufferUsages::STORAGE,
             });
-            buffers.push((binding, buffer));
+            buffers.push((binding.number, buffer));
         }
         Ok(SceneBuffers { buffers })
     }
 
-    /// Bind group entries for those of `bindings` the scene has.
-    pub fn entries(&self, bindings: &[u32]) -> Vec<wgpu::BindGroupEntry<'_>> {
-        self.buffers
-            .iter()
-            .filter(|(b, _)| bindings.contains(b))
-            .map(|(binding, buffer)| wgpu::BindGroupEntry {
-                binding: *binding,
-                resource: buffer.as_entire_binding(),
-            })
-            .collect()
+    /// The buffer of `binding`, if the scene has one.
+    pub fn get(&self, binding: &Binding) -> Option<&wgpu::Buffer> {
+        self.buffers.iter().find(|(n, _)| *n == binding.number).map(|(_, b)| b)
     }
 }
 
@@ -383,7 +392,7 @@ mod tests {
             ..Default::default()
         };
         // 3M triangles of 48 bytes: 144 MB, over lavapipe's 128 MiB.
-        let size = 3_000_000 * std::mem::size_of::<flatten::GpuTriangle>() as u64;
+        let size = 3_000_000 * std::mem::size_of::<crate::gpu::GpuTriangle>() as u64;
         let e = check_binding("triangle buffer", size, &limits, "3000000 triangles").unwrap_err();
         let msg = e.to_string();
         assert!(matches!(e, Error::DeviceLimit(_)));

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::flatten::GpuAccumRecord;
+use crate::gpu::GpuAccumRecord;
 
 /// The raw accumulation read back from the device.
 #[derive(Clone, Debug)]

@@ -1,22 +1,22 @@
-//! Flatten: the scene model packed into `#[repr(C)]` Pod records, the byte
-//! images of the WGSL structs in `shaders/lib/types.wgsl`. Each `Gpu*` type
-//! mirrors the WGSL struct of the same name without the prefix, with the same
-//! member names; `tests/shaders.rs` checks sizes and offsets against naga.
-//!
-//! Binding plan (group 0; shaders/lib/scene.wgsl declares 3 and up):
-//! 0 `Frame` (uniform), 1 accumulation, 2 `Stats`, 3 materials,
-//! 4 spheres, 5 point lights, 6 triangles, 7 BVH nodes, 8 triangle shading
-//! (normals, uvs), 9 textures, 10 texels. A binding exists only when the
-//! scene uses what it holds.
+//! Flatten: the scene model packed into the `Gpu*` Pod records of
+//! [`crate::gpu`], one storage buffer's contents per binding of
+//! [`crate::gpu::bindings`]; a buffer exists only when the scene uses what
+//! it holds.
 //!
 //! Triangles and spheres each get a BVH; both live in one node array
 //! (triangles' first, root 0; spheres' root at `sphere_root`), and each
 //! primitive array is reordered to its BVH's leaf order.
 
-use bytemuck::{Pod, Zeroable};
-
 use crate::accel::bvh::{self, Aabb, Bvh};
-use crate::scene::{CameraBasis, MaterialKind, Scene};
+use crate::gpu::bindings::{self, Binding};
+use crate::gpu::constants::{
+    FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK, MATERIAL_DIFFUSE, MATERIAL_GLASS, MATERIAL_MIRROR, NONE,
+    SHADING_SMOOTH, SHADING_UV,
+};
+use crate::gpu::{
+    GpuBvhNode, GpuFrame, GpuMaterial, GpuPointLight, GpuSphere, GpuTexture, GpuTriangle, GpuTriangleShading,
+};
+use crate::scene::{CameraBasis, Fresnel, MaterialKind, Scene};
 
 /// Up to this many spheres form a single leaf: a sphere test is cheap next to
 /// a traversal step, so a root box test and a plain loop beat a tree.
@@ -26,188 +26,6 @@ pub const SPHERE_MAX_LEAF: usize = 16;
 /// triangles render 17% faster on lavapipe as one list than as a 13-node SAH
 /// tree (measured: 0.68 vs 0.58 Msamples/s at 256x256).
 pub const TRIANGLE_LIST_MAX: usize = 32;
-
-/// "No index" in u32 fields (no texture, no shading record).
-pub const NONE: u32 = u32::MAX;
-
-/// Mirror of WGSL `Frame`: camera basis, image size, sample range, background.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuFrame {
-    pub origin: [f32; 3],
-    pub width: u32,
-    pub forward: [f32; 3],
-    pub height: u32,
-    pub right: [f32; 3],
-    pub sample_offset: u32,
-    pub up: [f32; 3],
-    pub samples_per_dispatch: u32,
-    pub background: [f32; 3],
-    pub seed: u32,
-}
-
-/// Mirror of WGSL `Material`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuMaterial {
-    pub albedo: [f32; 3],
-    pub kind: u32,
-    /// Glass: the relative index inside / outside ([`MaterialKind::relative_ior`]).
-    pub ior: f32,
-    pub fresnel: u32,
-    /// Index into the textures, or [`NONE`].
-    pub texture: u32,
-    pub _pad0: u32,
-}
-
-/// Mirror of WGSL `Sphere`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuSphere {
-    pub center: [f32; 3],
-    pub radius: f32,
-    pub material: u32,
-    pub _pad0: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
-}
-
-/// Mirror of WGSL `PointLight`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuPointLight {
-    pub position: [f32; 3],
-    pub _pad0: f32,
-    pub intensity: [f32; 3],
-    pub _pad1: f32,
-}
-
-/// Mirror of WGSL `Triangle`: world-space vertices, in BVH leaf order.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuTriangle {
-    pub v0: [f32; 3],
-    pub material: u32,
-    pub v1: [f32; 3],
-    /// Index of its `TriangleShading` record, or [`NONE`] (flat, untextured).
-    pub shading: u32,
-    pub v2: [f32; 3],
-    pub _pad0: u32,
-}
-
-/// Mirror of WGSL `TriangleShading`: vertex normals and texture coordinates.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuTriangleShading {
-    pub n0: [f32; 3],
-    pub _pad0: u32,
-    pub n1: [f32; 3],
-    pub _pad1: u32,
-    pub n2: [f32; 3],
-    /// Bit 0: interpolate the normals (smooth); bit 1: has uvs.
-    pub flags: u32,
-    pub uv0: [f32; 2],
-    pub uv1: [f32; 2],
-    pub uv2: [f32; 2],
-    pub _pad2: u32,
-    pub _pad3: u32,
-}
-
-/// `GpuTriangleShading::flags` bits.
-pub const SHADING_SMOOTH: u32 = 1;
-pub const SHADING_UV: u32 = 2;
-
-/// Mirror of WGSL `BvhNode`: an interior node (`count == 0`) has its left
-/// child next in the array and its right child at `left_or_first`; a leaf
-/// holds primitives `left_or_first .. left_or_first + count`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuBvhNode {
-    pub min: [f32; 3],
-    pub left_or_first: u32,
-    pub max: [f32; 3],
-    pub count: u32,
-}
-
-/// Mirror of WGSL `Texture`: where its RGBA8 texels start in the texel array.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuTexture {
-    pub offset: u32,
-    pub width: u32,
-    pub height: u32,
-    pub _pad0: u32,
-}
-
-/// Mirror of WGSL `AccumRecord`: one half stream of one pixel, the running
-/// mean of its accepted samples and their number.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuAccumRecord {
-    pub mean: [f32; 3],
-    pub count: u32,
-}
-
-/// Mirror of WGSL `Stats` (an `atomic<u32>` there).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuStats {
-    pub nonfinite: u32,
-}
-
-/// Size and member offsets of one `Gpu*` mirror, for the layout test.
-#[derive(Debug)]
-pub struct HostLayout {
-    /// The WGSL struct's name.
-    pub wgsl_name: &'static str,
-    pub size: usize,
-    pub members: Vec<(&'static str, usize)>,
-}
-
-macro_rules! host_layout {
-    ($ty:ty, $wgsl:literal, [$($field:ident),* $(,)?]) => {
-        HostLayout {
-            wgsl_name: $wgsl,
-            size: std::mem::size_of::<$ty>(),
-            members: vec![$((stringify!($field), std::mem::offset_of!($ty, $field))),*],
-        }
-    };
-}
-
-/// The layout of every host-shared struct, in declaration order.
-pub fn host_layouts() -> Vec<HostLayout> {
-    vec![
-        host_layout!(
-            GpuFrame,
-            "Frame",
-            [
-                origin,
-                width,
-                forward,
-                height,
-                right,
-                sample_offset,
-                up,
-                samples_per_dispatch,
-                background,
-                seed
-            ]
-        ),
-        host_layout!(GpuMaterial, "Material", [albedo, kind, ior, fresnel, texture, _pad0]),
-        host_layout!(GpuTriangle, "Triangle", [v0, material, v1, shading, v2, _pad0]),
-        host_layout!(
-            GpuTriangleShading,
-            "TriangleShading",
-            [n0, _pad0, n1, _pad1, n2, flags, uv0, uv1, uv2, _pad2, _pad3]
-        ),
-        host_layout!(GpuBvhNode, "BvhNode", [min, left_or_first, max, count]),
-        host_layout!(GpuTexture, "Texture", [offset, width, height, _pad0]),
-        host_layout!(GpuSphere, "Sphere", [center, radius, material, _pad0, _pad1, _pad2]),
-        host_layout!(GpuPointLight, "PointLight", [position, _pad0, intensity, _pad1]),
-        host_layout!(GpuStats, "Stats", [nonfinite]),
-        host_layout!(GpuAccumRecord, "AccumRecord", [mean, count]),
-    ]
-}
 
 /// The scene's storage buffers' contents. Empty vectors mean the scene does
 /// not use that kind of object: the shader is specialised without it and the
@@ -233,19 +51,49 @@ pub struct Flattened {
     pub sphere_order: Vec<u32>,
 }
 
+impl Flattened {
+    /// The contents of the scene buffer of `binding` and its record count
+    /// (for size errors); `None` for a binding that holds no scene data.
+    /// Empty when the scene has none of it.
+    pub fn contents(&self, binding: &Binding) -> Option<(&[u8], usize)> {
+        fn part<T: bytemuck::Pod>(v: &[T]) -> Option<(&[u8], usize)> {
+            Some((bytemuck::cast_slice(v), v.len()))
+        }
+        match binding.number {
+            n if n == bindings::MATERIALS.number => part(&self.materials),
+            n if n == bindings::SPHERES.number => part(&self.spheres),
+            n if n == bindings::LIGHTS.number => part(&self.lights),
+            n if n == bindings::TRIANGLES.number => part(&self.triangles),
+            n if n == bindings::NODES.number => part(&self.nodes),
+            n if n == bindings::SHADING.number => part(&self.shading),
+            n if n == bindings::TEXTURES.number => part(&self.textures),
+            n if n == bindings::TEXELS.number => part(&self.texels),
+            _ => None,
+        }
+    }
+}
+
 /// Packs a validated scene: builds the BVHs and reorders primitives.
 pub fn flatten(scene: &Scene) -> Flattened {
     let materials = scene
         .materials
         .iter()
         .map(|m| {
-            let fresnel = match m.kind {
-                MaterialKind::Glass { fresnel, .. } => fresnel.tag(),
-                _ => 0,
+            let (kind, fresnel) = match m.kind {
+                MaterialKind::Diffuse => (MATERIAL_DIFFUSE, FRESNEL_EXACT),
+                MaterialKind::Mirror => (MATERIAL_MIRROR, FRESNEL_EXACT),
+                MaterialKind::Glass { fresnel, .. } => (
+                    MATERIAL_GLASS,
+                    match fresnel {
+                        Fresnel::Exact => FRESNEL_EXACT,
+                        Fresnel::Schlick => FRESNEL_SCHLICK,
+                        Fresnel::None => FRESNEL_NONE,
+                    },
+                ),
             };
             GpuMaterial {
                 albedo: m.albedo.to_array(),
-                kind: m.kind.tag(),
+                kind,
                 ior: m.kind.relative_ior(),
                 fresnel,
                 texture: m.texture.unwrap_or(NONE),

@@ -2,7 +2,7 @@
 //! compute shaders through wgpu.
 //!
 //! The data flow, one module each:
-//! [`scene`] (load + validate) → [`flatten`] (Pod buffers) →
+//! [`scene`] (load + validate) → [`flatten`] (Pod buffers of [`gpu`]) →
 //! [`specialise`] (WGSL for this scene) → [`accumulate`] (progressive
 //! dispatches on a device) → [`film`] (tone map, PNG/EXR) and [`metrics`]
 //! (relMSE with or without a reference).
@@ -22,6 +22,7 @@ pub mod device;
 pub mod error;
 pub mod film;
 pub mod flatten;
+pub mod gpu;
 pub mod metrics;
 pub mod plot;
 pub mod probe;

@@ -109,7 +109,7 @@ pub fn estimated_rel_mse(acc: &Accumulation) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::flatten::GpuAccumRecord;
+    use crate::gpu::GpuAccumRecord;
 
     #[test]
     fn rel_mse_known_values() {

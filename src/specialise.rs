@@ -5,10 +5,16 @@
 //! constants carry the render settings. naga parses and validates the result
 //! on the host, so a WGSL error is reported without a GPU.
 
+use std::borrow::Cow;
+
 use crate::flatten::Flattened;
+use crate::gpu::bindings::{self, Kernel};
+use crate::gpu::constants::{self, FILTER_BOX, FILTER_GAUSSIAN, FILTER_POINT};
 use crate::scene::{Filter, MaterialKind, Scene};
 
 /// The shader sources, embedded so the binary runs from any directory.
+/// Two more modules are generated: `constants` (src/gpu/constants.rs) and
+/// `bindings`, the kernel's declarations (src/gpu/bindings.rs).
 const MODULES: &[(&str, &str)] = &[
     ("trace", include_str!("../shaders/trace.wgsl")),
     ("types", include_str!("../shaders/lib/types.wgsl")),
@@ -22,14 +28,15 @@ const MODULES: &[(&str, &str)] = &[
     ("camera", include_str!("../shaders/lib/camera.wgsl")),
     ("offset", include_str!("../shaders/lib/offset.wgsl")),
     ("intersect", include_str!("../shaders/lib/intersect.wgsl")),
+    ("sphere", include_str!("../shaders/lib/sphere.wgsl")),
+    ("surface", include_str!("../shaders/lib/surface.wgsl")),
+    ("matched", include_str!("../shaders/lib/matched.wgsl")),
     ("light", include_str!("../shaders/lib/light.wgsl")),
     ("material", include_str!("../shaders/lib/material.wgsl")),
 ];
 
 /// The entry point of the trace shader.
 pub const ENTRY_POINT: &str = "trace";
-/// Its workgroup size (`@workgroup_size(8, 8, 1)` in trace.wgsl).
-pub const WORKGROUP_SIZE: (u32, u32) = (8, 8);
 
 /// What a scene uses; each flag keeps one `#ifdef` block of WGSL (and, for
 /// geometry and lights, one storage binding).
@@ -111,7 +118,14 @@ impl Features {
             .filter(|f| (f.triangles || !(f.shading || f.textures)) && (f.glass || !f.index_matched))
     }
 
-    fn is_set(&self, name: &str) -> Option<bool> {
+    /// The bindings `kernel` declares for these features.
+    pub fn bindings(&self, kernel: Kernel) -> impl Iterator<Item = &'static bindings::Binding> + '_ {
+        bindings::used(kernel, |f| self.is_set(f) == Some(true))
+    }
+
+    /// Whether the feature `name` (as `#ifdef` spells it) is on; `None` for
+    /// an unknown name.
+    pub fn is_set(&self, name: &str) -> Option<bool> {
         Some(match name {
             "SPHERES" => self.spheres,
             "TRIANGLES" => self.triangles,
@@ -130,23 +144,39 @@ impl Features {
 
 /// Joins the modules for `features` into the trace shader's WGSL source.
 pub fn compose(features: &Features) -> Result<String, String> {
-    compose_entry("trace", features)
+    compose_kernel(Kernel::Trace, features)
 }
 
-/// Joins the modules starting from entry module `entry` (`trace`, or
-/// `probe`, the closest-hit query of src/probe.rs).
-pub fn compose_entry(entry: &'static str, features: &Features) -> Result<String, String> {
+/// Joins the modules of `kernel`, starting from its entry module
+/// (`trace`, or `probe`, the geometry queries of src/probe.rs).
+pub fn compose_kernel(kernel: Kernel, features: &Features) -> Result<String, String> {
     let mut out = String::new();
+    let entry = kernel.entry();
     let mut imported = vec![entry];
-    expand(entry, features, &mut imported, &mut out)?;
+    expand(entry, kernel, features, &mut imported, &mut out)?;
     Ok(out)
 }
 
-fn expand(name: &str, features: &Features, imported: &mut Vec<&'static str>, out: &mut String) -> Result<(), String> {
-    let source = MODULES
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, s)| *s)
+/// The source of module `name`: a file under shaders/, or generated.
+fn module_source(name: &str, kernel: Kernel, features: &Features) -> Option<(&'static str, Cow<'static, str>)> {
+    match name {
+        "constants" => Some(("constants", constants::wgsl().into())),
+        "bindings" => Some(("bindings", bindings::wgsl(features.bindings(kernel)).into())),
+        _ => MODULES
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(n, s)| (*n, Cow::Borrowed(*s))),
+    }
+}
+
+fn expand(
+    name: &str,
+    kernel: Kernel,
+    features: &Features,
+    imported: &mut Vec<&'static str>,
+    out: &mut String,
+) -> Result<(), String> {
+    let (_, source) = module_source(name, kernel, features)
         .ok_or_else(|| format!("#import {name}: no module shaders/lib/{name}.wgsl"))?;
     // One entry per open #ifdef: (this branch active, an enclosing one active).
     let mut stack: Vec<(bool, bool)> = Vec::new();
@@ -177,15 +207,12 @@ fn expand(name: &str, features: &Features, imported: &mut Vec<&'static str>, out
                 }
                 ("import", Some(module)) => {
                     if active(&stack) {
-                        let module = MODULES
-                            .iter()
-                            .map(|(n, _)| *n)
-                            .find(|n| *n == module)
+                        let (module, _) = module_source(module, kernel, features)
                             .ok_or_else(|| format!("{}: no module shaders/lib/{module}.wgsl", at()))?;
                         if !imported.contains(&module) {
                             imported.push(module);
                             out.push_str(&format!("// ---- {module}.wgsl ----\n"));
-                            expand(module, features, imported, out)?;
+                            expand(module, kernel, features, imported, out)?;
                         }
                     }
                 }
@@ -221,15 +248,15 @@ pub fn validate(source: &str) -> Result<(naga::Module, naga::valid::ModuleInfo),
 pub fn overrides(scene: &Scene, flat: &Flattened) -> Vec<(&'static str, f64)> {
     let r = &scene.render;
     let (filter, sigma) = match r.filter {
-        Filter::Point => (0.0, 0.5),
-        Filter::Box => (1.0, 0.5),
-        Filter::Gaussian { sigma } => (2.0, f64::from(sigma)),
+        Filter::Point => (FILTER_POINT, 0.5),
+        Filter::Box => (FILTER_BOX, 0.5),
+        Filter::Gaussian { sigma } => (FILTER_GAUSSIAN, f64::from(sigma)),
     };
     vec![
         ("MAX_BOUNCES", f64::from(r.max_bounces.unwrap_or(u32::MAX))),
         ("SHADOWS", if r.shadows { 1.0 } else { 0.0 }),
         ("INDIRECT", if r.indirect { 1.0 } else { 0.0 }),
-        ("FILTER", filter),
+        ("FILTER", f64::from(filter)),
         ("FILTER_SIGMA", sigma),
     ]
     .into_iter()

@@ -1,9 +1,9 @@
 //! Shader checks that need no GPU: every specialisation of the WGSL program
 //! parses and validates with naga, and every host-shared struct has the same
-//! size and member offsets as its `Gpu*` mirror in src/flatten.rs.
+//! size and member offsets as its `Gpu*` mirror in src/gpu/layout.rs.
 
-use caustica::flatten::host_layouts;
-use caustica::specialise::{compose, validate, Features};
+use caustica::gpu::{host_layouts, probe_layouts, Kernel};
+use caustica::specialise::{compose, compose_kernel, validate, Features};
 
 #[test]
 fn every_feature_combination_validates() {
@@ -80,10 +80,24 @@ fn unused_features_leave_no_code_or_binding() {
 
 #[test]
 fn gpu_mirrors_match_naga_layouts() {
-    let (module, _) = validate(&compose(&Features::all()).unwrap()).unwrap();
+    check_layouts(Kernel::Trace, host_layouts());
+    check_layouts(Kernel::Probe, probe_layouts());
+}
+
+/// Every probe specialisation validates too.
+#[test]
+fn every_probe_combination_validates() {
+    for features in Features::every_combination() {
+        let source = compose_kernel(Kernel::Probe, &features).unwrap_or_else(|e| panic!("{features:?}: {e}"));
+        validate(&source).unwrap_or_else(|e| panic!("{features:?}:\n{e}"));
+    }
+}
+
+fn check_layouts(kernel: Kernel, layouts: Vec<caustica::gpu::HostLayout>) {
+    let (module, _) = validate(&compose_kernel(kernel, &Features::all()).unwrap()).unwrap();
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();
-    for host in host_layouts() {
+    for host in layouts {
         let (handle, ty) = module
             .types
             .iter()

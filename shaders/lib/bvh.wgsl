@@ -3,6 +3,16 @@
 // early exit for shadow rays. One routine serves both BVHs; `kind` says
 // which primitive array the leaves index.
 
+#import types
+#import scene
+#import triangle
+#ifdef SPHERES
+#import sphere
+#endif
+#ifdef INDEX_MATCHED
+#import matched
+#endif
+
 #ifdef BVH
 // The build caps depth at 64 and a depth-first walk holds at most one
 // deferred node per level.

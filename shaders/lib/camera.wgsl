@@ -1,6 +1,11 @@
 // Primary rays of the pinhole camera, one sub-pixel position per sample drawn
 // from the pixel filter (FILTER, FILTER_SIGMA are override constants).
 
+#import types
+#import scene
+#import rng
+#import sampling
+
 fn camera_ray(pixel: vec2<u32>, rng: ptr<function, Rng>) -> Ray {
     var offset = vec2<f32>(0.5, 0.5);
     if FILTER == FILTER_BOX {
@@ -17,10 +22,8 @@ fn camera_ray(pixel: vec2<u32>, rng: ptr<function, Rng>) -> Ray {
     return Ray(frame.origin, dir, NONE, 0.0);
 }
 
-// Pixel filters: Filter in src/scene/mod.rs, tags from src/specialise.rs.
-const FILTER_POINT: u32 = 0u;
-const FILTER_BOX: u32 = 1u;
-const FILTER_GAUSSIAN: u32 = 2u;
+// Pixel filter (Filter in src/scene/mod.rs): FILTER_POINT, FILTER_BOX or
+// FILTER_GAUSSIAN (src/gpu/constants.rs).
 override FILTER: u32 = 1u;
 // Standard deviation of the Gaussian filter, in pixels.
 override FILTER_SIGMA: f32 = 0.5;

@@ -1,5 +1,9 @@
 // Next-event estimation for point lights.
 
+#import scene
+#import offset
+#import intersect
+
 // Shadow rays end at this fraction of the distance to the light.
 const SHADOW_END: f32 = 0.99999952;
 

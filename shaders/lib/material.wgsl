@@ -1,6 +1,9 @@
 // Scattering at a surface: the next direction and the weight
 // f·cos/pdf by which the path throughput is multiplied.
 
+#import types
+#import sampling
+
 struct Scatter {
     dir: vec3<f32>,
     weight: vec3<f32>,

@@ -8,6 +8,8 @@
 // from vertices of magnitude m carries an error of ~εm however small its own
 // coordinates (a scene of size 1e-3 then gets offsets 1e-3 as large).
 
+#import types
+
 const OFFSET_ORIGIN: f32 = 0.03125;
 const OFFSET_FLOAT_SCALE: f32 = 1.0 / 65536.0;
 const OFFSET_INT_SCALE: f32 = 256.0;

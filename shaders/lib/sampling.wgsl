@@ -1,5 +1,7 @@
 // Sampling routines: orthonormal bases, cosine-weighted directions, Gaussians.
 
+#import types
+
 // Orthonormal basis around a unit vector n without branches on n's direction:
 // Duff et al., "Building an Orthonormal Basis, Revisited", JCGT 6(1), 2017.
 fn basis_tangent(n: vec3<f32>) -> mat3x3<f32> {

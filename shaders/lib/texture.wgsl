@@ -2,6 +2,8 @@
 // bilinearly with repeat wrapping. OBJ texture coordinates start at the
 // bottom left; image rows start at the top.
 
+#import scene
+
 fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
     return select(pow((c + 0.055) / 1.055, vec3<f32>(2.4)), c / 12.92, c <= vec3<f32>(0.04045));
 }

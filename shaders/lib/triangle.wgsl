@@ -5,6 +5,8 @@
 // same edge value for both triangles, so no ray passes between them. The CPU
 // twin in src/accel/triangle.rs does the same arithmetic.
 
+#import types
+
 // Per-ray constants (declared even without triangles: BVH traversal
 // passes one along).
 struct RayFrame {

@@ -1,6 +1,10 @@
 // Types shared by every module. Each struct bound from the host has a `Gpu*`
-// mirror in src/flatten.rs with the same size and member offsets
+// mirror in src/gpu/layout.rs with the same size and member offsets
 // (tests/shaders.rs checks them against naga's reflection of this file).
+// Tags and flags (MATERIAL_*, FRESNEL_*, PRIM_*, SHADING_*, NONE) come from
+// the generated module `constants` (src/gpu/constants.rs).
+
+#import constants
 
 const PI: f32 = 3.14159265358979;
 const INV_PI: f32 = 0.318309886183791;
@@ -9,16 +13,6 @@ const INV_PI: f32 = 0.318309886183791;
 const GAMMA5: f32 = 2.9802333e-7;
 // Largest finite f32: the "no hit yet" distance.
 const T_INFINITY: f32 = 3.40282347e38;
-
-// Material tags: MaterialKind::tag() in src/scene/material.rs.
-const MATERIAL_DIFFUSE: u32 = 0u;
-const MATERIAL_MIRROR: u32 = 1u;
-const MATERIAL_GLASS: u32 = 2u;
-
-// Fresnel tags: Fresnel::tag() in src/scene/material.rs.
-const FRESNEL_EXACT: u32 = 0u;
-const FRESNEL_SCHLICK: u32 = 1u;
-const FRESNEL_NONE: u32 = 2u;
 
 // Per-dispatch constants: the camera basis (see src/scene/camera.rs), the
 // image size and which samples this dispatch adds.
@@ -35,9 +29,6 @@ struct Frame {
     background: vec3<f32>,
     seed: u32,
 }
-
-// "No index" in u32 fields (flatten::NONE).
-const NONE: u32 = 0xffffffffu;
 
 struct Material {
     albedo: vec3<f32>,
@@ -86,9 +77,6 @@ struct TriangleShading {
     _pad2: u32,
     _pad3: u32,
 }
-
-const SHADING_SMOOTH: u32 = 1u;
-const SHADING_UV: u32 = 2u;
 
 // Interior (count == 0): left child is the next node, right child at
 // left_or_first. Leaf: primitives left_or_first .. left_or_first + count.
@@ -151,10 +139,6 @@ struct Ray {
 fn spawned_from(kind: u32, prim: u32, inward: bool) -> u32 {
     return (prim << 2u) | select(0u, 1u, kind == PRIM_TRIANGLE) | select(0u, 2u, inward);
 }
-
-const PRIM_NONE: u32 = 0u;
-const PRIM_SPHERE: u32 = 1u;
-const PRIM_TRIANGLE: u32 = 2u;
 
 // What a ray hit, before shading: enough to rebuild the surface point.
 struct Hit {

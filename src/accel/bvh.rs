@@ -6,7 +6,7 @@
 
 use glam::Vec3;
 
-use crate::flatten::GpuBvhNode;
+use crate::gpu::GpuBvhNode;
 
 /// Axis-aligned box.
 #[derive(Clone, Copy, Debug, PartialEq)]

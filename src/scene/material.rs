@@ -46,17 +46,6 @@ pub enum Fresnel {
 }
 
 impl MaterialKind {
-    /// Stable tag shared with WGSL (`MATERIAL_*` constants in types.wgsl).
-    pub fn tag(self) -> u32 {
-        match self {
-            MaterialKind::Diffuse => 0,
-            MaterialKind::Mirror => 1,
-            MaterialKind::Glass { .. } => 2,
-        }
-    }
-}
-
-impl MaterialKind {
     /// The relative index η = inside / outside the shader works with (1 for
     /// other kinds).
     pub fn relative_ior(self) -> f32 {
@@ -69,16 +58,5 @@ impl MaterialKind {
     /// Glass whose two indices are equal: light crosses it unchanged.
     pub fn index_matched(self) -> bool {
         matches!(self, MaterialKind::Glass { ior, exterior_ior, .. } if ior == exterior_ior)
-    }
-}
-
-impl Fresnel {
-    /// Stable tag shared with WGSL (`FRESNEL_*` constants in types.wgsl).
-    pub fn tag(self) -> u32 {
-        match self {
-            Fresnel::Exact => 0,
-            Fresnel::Schlick => 1,
-            Fresnel::None => 2,
-        }
     }
 }

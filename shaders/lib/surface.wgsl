@@ -1,0 +1,65 @@
+// The local geometry at a hit: point, normals, uvs, material and the error
+// bounds spawned rays need.
+
+#import types
+#import scene
+
+// The surface at a hit. Triangle points are rebuilt from barycentrics (exact
+// to the triangle's own rounding, not the ray's), as Wächter & Binder's
+// offset assumes.
+fn surface(ray: Ray, hit: Hit) -> Surface {
+    var s = Surface(ray.origin + hit.t * ray.dir, vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0, 0.0, 1.0), vec2<f32>(0.0), 0u, 0.0, 0.0);
+#ifdef SPHERES
+    if hit.kind == PRIM_SPHERE {
+        let sphere = spheres[hit.prim];
+        s.ng = normalize(s.p - sphere.center);
+        // Back onto the sphere where that is the more accurate point: its
+        // error is ~ε(|c| + r) against ~ε(|o| + t) for o + t·d (t itself is
+        // good to a few ulps, see intersect_sphere). For a huge sphere next
+        // to the camera the ray's point wins (walls of radius 1e5: 3e-5
+        // against 5e-4 relative error in their lighting, tests/stability.rs).
+        let a = abs(ray.origin);
+        let cc = abs(sphere.center);
+        let projected = max(cc.x, max(cc.y, cc.z)) + sphere.radius;
+        let along = max(a.x, max(a.y, a.z)) + hit.t;
+        if projected < along {
+            s.p = sphere.center + sphere.radius * s.ng;
+        }
+        s.error = GAMMA5 * min(projected, along) + ray.origin_error;
+        s.ns = s.ng;
+        s.material = sphere.material;
+    }
+#endif
+#ifdef TRIANGLES
+    if hit.kind == PRIM_TRIANGLE {
+        let tri = triangles[hit.prim];
+        let b = vec3<f32>(1.0 - hit.bary.x - hit.bary.y, hit.bary.x, hit.bary.y);
+        s.p = b.x * tri.v0 + b.y * tri.v1 + b.z * tri.v2;
+        s.ng = normalize(cross(tri.v1 - tri.v0, tri.v2 - tri.v0));
+        s.ns = s.ng;
+        s.material = tri.material;
+        let m = max(abs(tri.v0), max(abs(tri.v1), abs(tri.v2)));
+        s.offset_scale = max(m.x, max(m.y, m.z));
+        // Barycentric interpolation of the corners: pbrt's γ₇ bound, taken
+        // as 2γ₅ ≥ γ₇.
+        s.error = 2.0 * GAMMA5 * s.offset_scale;
+#ifdef SHADING
+        if tri.shading != NONE {
+            let sh = shading[tri.shading];
+            if (sh.flags & SHADING_SMOOTH) != 0u {
+                let n = b.x * sh.n0 + b.y * sh.n1 + b.z * sh.n2;
+                // Files with mixed winding: keep ns on ng's side.
+                if dot(n, n) > 0.0 {
+                    let ns = normalize(n);
+                    s.ns = select(-ns, ns, dot(ns, s.ng) >= 0.0);
+                }
+            }
+            if (sh.flags & SHADING_UV) != 0u {
+                s.uv = b.x * sh.uv0 + b.y * sh.uv1 + b.z * sh.uv2;
+            }
+        }
+#endif
+    }
+#endif
+    return s;
+}

@@ -1,0 +1,237 @@
+//! The binding table: every resource a kernel binds, written once. From it
+//! come the WGSL declarations (the generated module `bindings`), the
+//! explicit bind group layouts and the bind groups, so no binding number
+//! appears anywhere else.
+//!
+//! All kernels share group 0 and one numbering; a kernel declares a binding
+//! only when the binding's entry for that kernel names a feature the scene
+//! has (or none), so a scene without spheres has no sphere buffer
+//! ([`crate::specialise::Features::bindings`] picks them).
+
+/// The kernels (WGSL entry points) that bind resources.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    /// `trace` in shaders/trace.wgsl: progressive accumulation.
+    Trace,
+    /// `probe` in shaders/probe.wgsl: closest/any-hit queries.
+    Probe,
+}
+
+impl Kernel {
+    /// Its WGSL module and entry point name.
+    pub fn entry(self) -> &'static str {
+        match self {
+            Kernel::Trace => "trace",
+            Kernel::Probe => "probe",
+        }
+    }
+}
+
+/// How a kernel sees a buffer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Access {
+    Uniform,
+    Read,
+    ReadWrite,
+}
+
+/// One resource of group 0.
+#[derive(Clone, Copy, Debug)]
+pub struct Binding {
+    pub number: u32,
+    /// The WGSL variable (and the buffer's label).
+    pub name: &'static str,
+    /// Its WGSL type.
+    pub ty: &'static str,
+    pub access: Access,
+    /// The kernels that declare it, each with the feature it needs there
+    /// (`""`: always).
+    pub used_by: &'static [(Kernel, &'static str)],
+}
+
+impl Binding {
+    /// Whether `kernel` declares this binding in a scene that `has` the
+    /// features named.
+    pub fn used(&self, kernel: Kernel, has: impl Fn(&str) -> bool) -> bool {
+        self.used_by
+            .iter()
+            .any(|&(k, feature)| k == kernel && (feature.is_empty() || has(feature)))
+    }
+
+    /// The WGSL declaration.
+    pub fn wgsl(&self) -> String {
+        let space = match self.access {
+            Access::Uniform => "uniform",
+            Access::Read => "storage, read",
+            Access::ReadWrite => "storage, read_write",
+        };
+        format!(
+            "@group(0) @binding({}) var<{space}> {}: {};\n",
+            self.number, self.name, self.ty
+        )
+    }
+}
+
+const TRACE: Kernel = Kernel::Trace;
+const PROBE: Kernel = Kernel::Probe;
+
+/// The per-dispatch uniform (`Frame`).
+pub const FRAME: Binding = Binding {
+    number: 0,
+    name: "frame",
+    ty: "Frame",
+    access: Access::Uniform,
+    used_by: &[(TRACE, "")],
+};
+/// Per pixel two `AccumRecord`s: even- and odd-indexed samples.
+pub const ACCUM: Binding = Binding {
+    number: 1,
+    name: "accum",
+    ty: "array<AccumRecord>",
+    access: Access::ReadWrite,
+    used_by: &[(TRACE, "")],
+};
+/// Counters read back after a render (`Stats`).
+pub const STATS: Binding = Binding {
+    number: 2,
+    name: "stats",
+    ty: "Stats",
+    access: Access::ReadWrite,
+    used_by: &[(TRACE, "")],
+};
+pub const MATERIALS: Binding = Binding {
+    number: 3,
+    name: "materials",
+    ty: "array<Material>",
+    access: Access::Read,
+    // Any-hit queries pass index-matched glass, so the probe needs
+    // materials only where the scene has it.
+    used_by: &[(TRACE, ""), (PROBE, "INDEX_MATCHED")],
+};
+pub const SPHERES: Binding = Binding {
+    number: 4,
+    name: "spheres",
+    ty: "array<Sphere>",
+    access: Access::Read,
+    used_by: &[(TRACE, "SPHERES"), (PROBE, "SPHERES")],
+};
+pub const LIGHTS: Binding = Binding {
+    number: 5,
+    name: "lights",
+    ty: "array<PointLight>",
+    access: Access::Read,
+    used_by: &[(TRACE, "LIGHTS")],
+};
+pub const TRIANGLES: Binding = Binding {
+    number: 6,
+    name: "triangles",
+    ty: "array<Triangle>",
+    access: Access::Read,
+    used_by: &[(TRACE, "TRIANGLES"), (PROBE, "TRIANGLES")],
+};
+/// Triangle BVH (root 0) then sphere BVH (root `SPHERE_ROOT`).
+pub const NODES: Binding = Binding {
+    number: 7,
+    name: "nodes",
+    ty: "array<BvhNode>",
+    access: Access::Read,
+    used_by: &[(TRACE, "BVH"), (PROBE, "BVH")],
+};
+/// Vertex normals and uvs of the triangles that have them.
+pub const SHADING: Binding = Binding {
+    number: 8,
+    name: "shading",
+    ty: "array<TriangleShading>",
+    access: Access::Read,
+    used_by: &[(TRACE, "SHADING")],
+};
+pub const TEXTURES: Binding = Binding {
+    number: 9,
+    name: "textures",
+    ty: "array<Texture>",
+    access: Access::Read,
+    used_by: &[(TRACE, "TEXTURES")],
+};
+/// RGBA8 sRGB texels of every texture.
+pub const TEXELS: Binding = Binding {
+    number: 10,
+    name: "texels",
+    ty: "array<u32>",
+    access: Access::Read,
+    used_by: &[(TRACE, "TEXTURES")],
+};
+pub const PROBE_RAYS: Binding = Binding {
+    number: 11,
+    name: "probe_rays",
+    ty: "array<ProbeRay>",
+    access: Access::Read,
+    used_by: &[(PROBE, "")],
+};
+pub const PROBE_HITS: Binding = Binding {
+    number: 12,
+    name: "probe_hits",
+    ty: "array<ProbeHit>",
+    access: Access::ReadWrite,
+    used_by: &[(PROBE, "")],
+};
+
+/// Every binding, by number.
+pub const ALL: &[Binding] = &[
+    FRAME, ACCUM, STATS, MATERIALS, SPHERES, LIGHTS, TRIANGLES, NODES, SHADING, TEXTURES, TEXELS, PROBE_RAYS,
+    PROBE_HITS,
+];
+
+/// The bindings `kernel` declares in a scene that `has` the features named.
+pub fn used(kernel: Kernel, has: impl Fn(&str) -> bool) -> impl Iterator<Item = &'static Binding> {
+    ALL.iter().filter(move |b| b.used(kernel, &has))
+}
+
+/// The WGSL module `bindings`: the declarations of `bindings`.
+pub fn wgsl<'a>(bindings: impl Iterator<Item = &'a Binding>) -> String {
+    let mut out = String::from("// Generated by src/gpu/bindings.rs: this kernel's bindings.\n");
+    for b in bindings {
+        out.push_str(&b.wgsl());
+    }
+    out
+}
+
+/// The explicit bind group layout of `kernel` with `bindings`: the
+/// kernel's signature, shared by its pipeline and bind group.
+pub fn layout<'a>(
+    device: &wgpu::Device,
+    kernel: Kernel,
+    bindings: impl Iterator<Item = &'a Binding>,
+) -> wgpu::BindGroupLayout {
+    let entries: Vec<wgpu::BindGroupLayoutEntry> = bindings
+        .map(|b| wgpu::BindGroupLayoutEntry {
+            binding: b.number,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: match b.access {
+                    Access::Uniform => wgpu::BufferBindingType::Uniform,
+                    Access::Read => wgpu::BufferBindingType::Storage { read_only: true },
+                    Access::ReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
+                },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        })
+        .collect();
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(kernel.entry()),
+        entries: &entries,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_unique_and_in_order() {
+        for (i, b) in ALL.iter().enumerate() {
+            assert_eq!(b.number as usize, i, "{}", b.name);
+        }
+    }
+}

@@ -1,0 +1,216 @@
+//! The `Gpu*` `#[repr(C)]` Pod mirrors of every WGSL struct the host
+//! shares with a kernel: each mirrors the WGSL struct of the same name
+//! without the prefix (shaders/lib/types.wgsl, shaders/probe.wgsl), with
+//! the same member names; `tests/shaders.rs` checks sizes and offsets
+//! against naga's reflection ([`host_layouts`], [`probe_layouts`]).
+
+use bytemuck::{Pod, Zeroable};
+
+/// Mirror of WGSL `Frame`: camera basis, image size, sample range, background.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuFrame {
+    pub origin: [f32; 3],
+    pub width: u32,
+    pub forward: [f32; 3],
+    pub height: u32,
+    pub right: [f32; 3],
+    pub sample_offset: u32,
+    pub up: [f32; 3],
+    pub samples_per_dispatch: u32,
+    pub background: [f32; 3],
+    pub seed: u32,
+}
+
+/// Mirror of WGSL `Material`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuMaterial {
+    pub albedo: [f32; 3],
+    pub kind: u32,
+    /// Glass: the relative index inside / outside ([`MaterialKind::relative_ior`]).
+    pub ior: f32,
+    pub fresnel: u32,
+    /// Index into the textures, or [`NONE`](super::constants::NONE).
+    pub texture: u32,
+    pub _pad0: u32,
+}
+
+/// Mirror of WGSL `Sphere`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuSphere {
+    pub center: [f32; 3],
+    pub radius: f32,
+    pub material: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+/// Mirror of WGSL `PointLight`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuPointLight {
+    pub position: [f32; 3],
+    pub _pad0: f32,
+    pub intensity: [f32; 3],
+    pub _pad1: f32,
+}
+
+/// Mirror of WGSL `Triangle`: world-space vertices, in BVH leaf order.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuTriangle {
+    pub v0: [f32; 3],
+    pub material: u32,
+    pub v1: [f32; 3],
+    /// Index of its `TriangleShading` record, or [`NONE`](super::constants::NONE) (flat, untextured).
+    pub shading: u32,
+    pub v2: [f32; 3],
+    pub _pad0: u32,
+}
+
+/// Mirror of WGSL `TriangleShading`: vertex normals and texture coordinates.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuTriangleShading {
+    pub n0: [f32; 3],
+    pub _pad0: u32,
+    pub n1: [f32; 3],
+    pub _pad1: u32,
+    pub n2: [f32; 3],
+    /// Bit 0: interpolate the normals (smooth); bit 1: has uvs.
+    pub flags: u32,
+    pub uv0: [f32; 2],
+    pub uv1: [f32; 2],
+    pub uv2: [f32; 2],
+    pub _pad2: u32,
+    pub _pad3: u32,
+}
+
+/// Mirror of WGSL `BvhNode`: an interior node (`count == 0`) has its left
+/// child next in the array and its right child at `left_or_first`; a leaf
+/// holds primitives `left_or_first .. left_or_first + count`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuBvhNode {
+    pub min: [f32; 3],
+    pub left_or_first: u32,
+    pub max: [f32; 3],
+    pub count: u32,
+}
+
+/// Mirror of WGSL `Texture`: where its RGBA8 texels start in the texel array.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuTexture {
+    pub offset: u32,
+    pub width: u32,
+    pub height: u32,
+    pub _pad0: u32,
+}
+
+/// Mirror of WGSL `AccumRecord`: one half stream of one pixel, the running
+/// mean of its accepted samples and their number.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuAccumRecord {
+    pub mean: [f32; 3],
+    pub count: u32,
+}
+
+/// Mirror of WGSL `Stats` (an `atomic<u32>` there).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuStats {
+    pub nonfinite: u32,
+}
+
+/// Mirror of WGSL `ProbeRay` (shaders/probe.wgsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuProbeRay {
+    pub origin: [f32; 3],
+    /// Extent of the any-hit query.
+    pub t_max: f32,
+    /// Unit direction.
+    pub dir: [f32; 3],
+    pub _pad0: u32,
+}
+
+/// Mirror of WGSL `ProbeHit`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuProbeHit {
+    /// `f32::MAX` for a miss (WGSL's T_INFINITY).
+    pub t: f32,
+    /// Index in the flattened (leaf-ordered) array of its kind.
+    pub prim: u32,
+    /// 0 none, 1 sphere, 2 triangle.
+    pub kind: u32,
+    /// 1 when something lies before `t_max`.
+    pub occluded: u32,
+}
+
+/// Size and member offsets of one `Gpu*` mirror, for the layout test.
+#[derive(Debug)]
+pub struct HostLayout {
+    /// The WGSL struct's name.
+    pub wgsl_name: &'static str,
+    pub size: usize,
+    pub members: Vec<(&'static str, usize)>,
+}
+
+macro_rules! host_layout {
+    ($ty:ty, $wgsl:literal, [$($field:ident),* $(,)?]) => {
+        HostLayout {
+            wgsl_name: $wgsl,
+            size: std::mem::size_of::<$ty>(),
+            members: vec![$((stringify!($field), std::mem::offset_of!($ty, $field))),*],
+        }
+    };
+}
+
+/// The layout of every host-shared struct, in declaration order.
+pub fn host_layouts() -> Vec<HostLayout> {
+    vec![
+        host_layout!(
+            GpuFrame,
+            "Frame",
+            [
+                origin,
+                width,
+                forward,
+                height,
+                right,
+                sample_offset,
+                up,
+                samples_per_dispatch,
+                background,
+                seed
+            ]
+        ),
+        host_layout!(GpuMaterial, "Material", [albedo, kind, ior, fresnel, texture, _pad0]),
+        host_layout!(GpuTriangle, "Triangle", [v0, material, v1, shading, v2, _pad0]),
+        host_layout!(
+            GpuTriangleShading,
+            "TriangleShading",
+            [n0, _pad0, n1, _pad1, n2, flags, uv0, uv1, uv2, _pad2, _pad3]
+        ),
+        host_layout!(GpuBvhNode, "BvhNode", [min, left_or_first, max, count]),
+        host_layout!(GpuTexture, "Texture", [offset, width, height, _pad0]),
+        host_layout!(GpuSphere, "Sphere", [center, radius, material, _pad0, _pad1, _pad2]),
+        host_layout!(GpuPointLight, "PointLight", [position, _pad0, intensity, _pad1]),
+        host_layout!(GpuStats, "Stats", [nonfinite]),
+        host_layout!(GpuAccumRecord, "AccumRecord", [mean, count]),
+    ]
+}
+
+/// The layouts of the probe kernel's own structs (shaders/probe.wgsl).
+pub fn probe_layouts() -> Vec<HostLayout> {
+    vec![
+        host_layout!(GpuProbeRay, "ProbeRay", [origin, t_max, dir, _pad0]),
+        host_layout!(GpuProbeHit, "ProbeHit", [t, prim, kind, occluded]),
+    ]
+}
