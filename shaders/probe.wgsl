@@ -5,6 +5,7 @@
 #import types
 #import bindings
 #import intersect
+#import limit
 
 struct ProbeRay {
     origin: vec3<f32>,
@@ -19,12 +20,13 @@ struct ProbeHit {
     t: f32,
     prim: u32,
     kind: u32,
-    // 1 when something lies before t_max.
+    // Bit 0: something lies before t_max; bit 1: the device's loop limit
+    // cut the queries short (the answers are not to be trusted).
     occluded: u32,
 }
 
-// Bindings (src/gpu/bindings.rs): `probe_rays` in, `probe_hits` out, and
-// the scene's geometry.
+// Bindings (src/gpu/bindings.rs): `probe_rays` in, `probe_hits` out, the
+// scene's geometry, and `frame` for its `limit_probe` only.
 
 @compute @workgroup_size(PROBE_WORKGROUP, 1, 1)
 fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -35,5 +37,6 @@ fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
     let r = probe_rays[i];
     let ray = Ray(r.origin, r.dir, NONE, 0.0);
     let hit = closest_hit(ray);
-    probe_hits[i] = ProbeHit(hit.t, hit.prim, hit.kind, u32(occluded(ray, r.t_max)));
+    let any = u32(occluded(ray, r.t_max));
+    probe_hits[i] = ProbeHit(hit.t, hit.prim, hit.kind, any | select(0u, 2u, loop_limit_reached()));
 }

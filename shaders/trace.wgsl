@@ -13,6 +13,7 @@
 #import surface
 #import light
 #import material
+#import limit
 #ifdef INDEX_MATCHED
 #import matched
 #endif
@@ -150,7 +151,8 @@ fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
         if !INDIRECT {
             return false;
         }
-        s = scatter_diffuse(ns, albedo, rand(rng), rand(rng));
+        let u = rand2(rng);
+        s = scatter_diffuse(ns, albedo, u.x, u.y);
         s.side = n;
     }
 #endif
@@ -199,47 +201,77 @@ fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
 // path ends starts its next sample at once instead of idling until the
 // longest path of its SIMD group ends, so lanes stay busy. Each sample keeps
 // its own random stream, so the image is the same as one loop per sample.
+//
+// Each pixel goes on from its `progress` (the index of its next sample) up
+// to the end of the dispatch's range, at most frame.pixel_budget samples.
+// A sample cut short by the device's loop limit is discarded and the pixel's
+// progress stays at it, so a later dispatch renders it again from its own
+// random stream: the image is the same as if nothing had been cut.
 @compute @workgroup_size(WORKGROUP_X, WORKGROUP_Y, 1)
 fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
     if gid.x >= frame.width || gid.y >= frame.height {
         return;
     }
-    let n = frame.samples_per_dispatch;
+    let pixel = gid.y * frame.width + gid.x;
+    let start = progress[pixel];
+    let end = frame.sample_offset + frame.samples_per_dispatch;
+    let n = min(end - start, frame.pixel_budget);
     // This dispatch's running means and counts of the even and odd half
     // streams.
     var mean_even = vec3<f32>(0.0);
     var accepted_even = 0u;
     var mean_odd = vec3<f32>(0.0);
     var accepted_odd = 0u;
+    // Samples completed (accepted or non-finite).
     var done = 0u;
-    var rng: Rng;
-    var path = path_start(gid.xy, frame.sample_offset, &rng);
-    loop {
-        if path_step(&path, &rng) {
-            continue;
-        }
-        // A non-finite sample would poison the pixel for good: drop it and
-        // count it (reported at the end of the render).
-        if is_finite3(path.radiance) {
-            if ((frame.sample_offset + done) & 1u) == 0u {
-                accepted_even += 1u;
-                mean_even += (path.radiance - mean_even) / f32(accepted_even);
-            } else {
-                accepted_odd += 1u;
-                mean_odd += (path.radiance - mean_odd) / f32(accepted_odd);
+    if n > 0u {
+        var rng: Rng;
+        var path = path_start(gid.xy, start, &rng);
+        loop {
+            if path_step(&path, &rng) {
+                continue;
             }
+            // A path that ended after the loop limit struck may have ended
+            // on a false miss: not a sample.
+            if loop_limit_reached() {
+                break;
+            }
+            // A non-finite sample would poison the pixel for good: drop it
+            // and count it (reported at the end of the render).
+            if is_finite3(path.radiance) {
+                if ((start + done) & 1u) == 0u {
+                    accepted_even += 1u;
+                    mean_even += (path.radiance - mean_even) / f32(accepted_even);
+                } else {
+                    accepted_odd += 1u;
+                    mean_odd += (path.radiance - mean_odd) / f32(accepted_odd);
+                }
+            }
+            done += 1u;
+            if done == n {
+                break;
+            }
+            path = path_start(gid.xy, start + done, &rng);
         }
-        done += 1u;
-        if done == n {
-            break;
-        }
-        path = path_start(gid.xy, frame.sample_offset + done, &rng);
     }
-    let pixel = gid.y * frame.width + gid.x;
     accumulate_record(2u * pixel, mean_even, accepted_even);
     accumulate_record(2u * pixel + 1u, mean_odd, accepted_odd);
-    let dropped = n - accepted_even - accepted_odd;
-    if dropped > 0u {
-        atomicAdd(&stats.nonfinite, dropped);
+    let nonfinite = done - accepted_even - accepted_odd;
+    if nonfinite > 0u {
+        atomicAdd(&stats.nonfinite, nonfinite);
+    }
+    var next = start + done;
+    if done < n {
+        // Cut short (a back-edge refused, or the limit seen above).
+        if frame.skip_stalled != 0u && done == 0u {
+            next += 1u;
+            atomicAdd(&stats.skipped, 1u);
+        } else {
+            atomicAdd(&stats.truncated, 1u);
+        }
+    }
+    progress[pixel] = next;
+    if next < end {
+        atomicAdd(&stats.unfinished, 1u);
     }
 }

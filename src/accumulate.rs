@@ -30,10 +30,44 @@ pub struct Renderer {
     frame_buffer: wgpu::Buffer,
     accum_buffer: wgpu::Buffer,
     stats_buffer: wgpu::Buffer,
+    /// Per pixel the index of its next sample (see trace.wgsl).
+    progress_buffer: wgpu::Buffer,
+    /// Where each dispatch's counters are copied for reading, reused.
+    stats_staging: wgpu::Buffer,
     scene: Scene,
     basis: CameraBasis,
     samples: u32,
+    /// Counters summed over the dispatches so far.
+    totals: Totals,
+    /// Most samples per pixel one dispatch may add on this device (see
+    /// [`Renderer::max_samples_per_dispatch`]).
+    dispatch_cap: u32,
 }
+
+/// The per-dispatch `Stats` summed on the host (u64: no counter wraps).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Totals {
+    nonfinite: u64,
+    truncated: u64,
+    skipped: u64,
+}
+
+/// What one [`Renderer::accumulate`] call did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DispatchReport {
+    /// Dispatches it took: 1, plus catch-ups after cut samples.
+    pub dispatches: u32,
+    /// Samples the device's loop limit cut short (rendered again).
+    pub truncated: u64,
+}
+
+/// First samples-per-dispatch cap on a CPU device (lavapipe), whose loop
+/// limit cuts long dispatches short: at 64, fig7 and the Cornell box run
+/// uncut; scenes with longer paths lower it as they go.
+pub const CPU_DISPATCH_CAP: u32 = 64;
+/// The cap on other devices, which have no loop limit; the dispatch's
+/// target duration is what bounds k there.
+pub const GPU_DISPATCH_CAP: u32 = 4096;
 
 impl Renderer {
     /// Specialises the shader for `scene`, uploads its buffers and zeroes the
@@ -58,11 +92,11 @@ impl Renderer {
         let features = Features::of(scene);
         let kernel = specialised_pipeline(device, Kernel::Trace, &features, &specialise::overrides(scene, flat))?;
 
-        // Buffers: the frame uniform is rewritten before every dispatch.
+        // Buffers: the frame is rewritten before every dispatch.
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(bindings::FRAME.name),
             size: std::mem::size_of::<GpuFrame>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         let accum_buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -76,10 +110,23 @@ impl Renderer {
             contents: bytemuck::bytes_of(&GpuStats::default()),
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
         });
+        let stats_staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("stats staging"),
+            size: std::mem::size_of::<GpuStats>() as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let progress_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(bindings::PROGRESS.name),
+            size: u64::from(width) * u64::from(height) * 4,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
         let bind_group = kernel.bind_group(device, |b| match b.number {
             n if n == bindings::FRAME.number => Some(&frame_buffer),
             n if n == bindings::ACCUM.number => Some(&accum_buffer),
             n if n == bindings::STATS.number => Some(&stats_buffer),
+            n if n == bindings::PROGRESS.number => Some(&progress_buffer),
             _ => buffers.get(b),
         })?;
         if let Some(e) = pollster::block_on(scope.pop()) {
@@ -95,9 +142,17 @@ impl Renderer {
             frame_buffer,
             accum_buffer,
             stats_buffer,
+            progress_buffer,
+            stats_staging,
             basis: scene.camera.basis(aspect),
             scene: scene.clone(),
             samples: 0,
+            totals: Totals::default(),
+            dispatch_cap: if device.adapter_info().device_type == wgpu::DeviceType::Cpu {
+                CPU_DISPATCH_CAP
+            } else {
+                GPU_DISPATCH_CAP
+            },
         })
     }
 
@@ -107,12 +162,13 @@ impl Renderer {
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("reset") });
         encoder.clear_buffer(&self.accum_buffer, 0, None);
-        encoder.clear_buffer(&self.stats_buffer, 0, None);
+        encoder.clear_buffer(&self.progress_buffer, 0, None);
         self.queue.submit([encoder.finish()]);
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| Error::Gpu(e.to_string()))?;
         self.samples = 0;
+        self.totals = Totals::default();
         Ok(())
     }
 
@@ -131,12 +187,16 @@ impl Renderer {
         let records: Vec<GpuAccumRecord> = acc.even.iter().zip(&acc.odd).flat_map(|(e, o)| [*e, *o]).collect();
         self.queue
             .write_buffer(&self.accum_buffer, 0, bytemuck::cast_slice(&records));
-        let stats = GpuStats {
-            nonfinite: u32::try_from(acc.nonfinite).unwrap_or(u32::MAX),
-        };
-        // Queued writes land before the next submission, the next dispatch.
+        // Every pixel's next sample is acc.samples. Queued writes land
+        // before the next submission, the next dispatch.
+        let progress = vec![acc.samples; pixels];
         self.queue
-            .write_buffer(&self.stats_buffer, 0, bytemuck::bytes_of(&stats));
+            .write_buffer(&self.progress_buffer, 0, bytemuck::cast_slice(&progress));
+        self.totals = Totals {
+            nonfinite: acc.nonfinite,
+            truncated: acc.truncated,
+            skipped: acc.skipped,
+        };
         self.samples = acc.samples;
         Ok(())
     }
@@ -151,22 +211,67 @@ impl Renderer {
         &self.scene
     }
 
-    /// One dispatch adding `k` samples per pixel; returns when the device is
-    /// done, so the caller can time dispatches and stay responsive.
-    pub fn accumulate(&mut self, k: u32) -> Result<()> {
+    /// Most samples per pixel one dispatch should add on this device: a
+    /// CPU device (lavapipe) starts at [`CPU_DISPATCH_CAP`] and halves it
+    /// whenever its loop limit cuts a dispatch short; other devices get
+    /// [`GPU_DISPATCH_CAP`].
+    pub fn max_samples_per_dispatch(&self) -> u32 {
+        self.dispatch_cap
+    }
+
+    /// Adds `k` samples per pixel; returns when the device is done, so the
+    /// caller can time dispatches and stay responsive. Usually one dispatch:
+    /// when the device's loop limit cuts samples short (lavapipe; see
+    /// `loop_limit_reached` in shaders/lib/limit.wgsl), catch-up dispatches
+    /// with half the per-pixel budget each time render them again until
+    /// every pixel has all `k`, and the dispatch cap is halved for later
+    /// calls. A sample cut short even when it runs alone is skipped and
+    /// counted (not averaged in).
+    pub fn accumulate(&mut self, k: u32) -> Result<DispatchReport> {
+        let mut report = DispatchReport::default();
         if k == 0 {
-            return Ok(());
+            return Ok(report);
         }
         let total = self
             .samples
             .checked_add(k)
             .ok_or_else(|| Error::Gpu("sample count would overflow u32".into()))?;
-        let frame = flatten::frame(&self.scene, &self.basis, self.samples, k);
+        let mut frame = flatten::frame(&self.scene, &self.basis, self.samples, k);
+        loop {
+            let stats = self.dispatch(&frame)?;
+            report.dispatches += 1;
+            report.truncated += u64::from(stats.truncated);
+            self.totals.nonfinite += u64::from(stats.nonfinite);
+            self.totals.truncated += u64::from(stats.truncated);
+            self.totals.skipped += u64::from(stats.skipped);
+            if stats.unfinished == 0 {
+                break;
+            }
+            frame.skip_stalled = 0;
+            if stats.truncated > 0 {
+                if frame.pixel_budget == 1 {
+                    // Even one sample per pixel is cut: skip those samples.
+                    frame.skip_stalled = 1;
+                }
+                frame.pixel_budget = (frame.pixel_budget / 2).max(1);
+            }
+        }
+        if report.truncated > 0 {
+            self.dispatch_cap = (k / 2).clamp(1, self.dispatch_cap);
+        }
+        self.samples = total;
+        Ok(report)
+    }
+
+    /// One dispatch of the trace kernel with `frame`; returns its counters.
+    fn dispatch(&self, frame: &GpuFrame) -> Result<GpuStats> {
         self.queue
-            .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
+            .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(frame));
         let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("accumulate"),
         });
+        // The counters are per dispatch (summed on the host in u64).
+        encoder.clear_buffer(&self.stats_buffer, 0, None);
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("trace"),
@@ -180,26 +285,35 @@ impl Renderer {
                 1,
             );
         }
+        // The counters travel back with the dispatch: one submission and
+        // one wait per dispatch.
+        encoder.copy_buffer_to_buffer(&self.stats_buffer, 0, &self.stats_staging, 0, None);
         self.queue.submit([encoder.finish()]);
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| Error::Gpu(e.to_string()))?;
-        self.samples = total;
-        Ok(())
+        map_and_wait(&self.device, &self.stats_staging)?;
+        let stats = {
+            let view = self
+                .stats_staging
+                .get_mapped_range(..)
+                .map_err(|e| Error::Gpu(e.to_string()))?;
+            *bytemuck::from_bytes::<GpuStats>(&view)
+        };
+        self.stats_staging.unmap();
+        Ok(stats)
     }
 
     /// Copies the accumulation and counters back to the host.
     pub fn read_back(&self) -> Result<Accumulation> {
         let records: Vec<GpuAccumRecord> = read_buffer(&self.device, &self.queue, &self.accum_buffer)?;
         let (even, odd) = records.chunks_exact(2).map(|r| (r[0], r[1])).unzip();
-        let stats: Vec<GpuStats> = read_buffer(&self.device, &self.queue, &self.stats_buffer)?;
         Ok(Accumulation {
             width: self.scene.film.width,
             height: self.scene.film.height,
             even,
             odd,
             samples: self.samples,
-            nonfinite: u64::from(stats[0].nonfinite),
+            nonfinite: self.totals.nonfinite,
+            truncated: self.totals.truncated,
+            skipped: self.totals.skipped,
         })
     }
 }
@@ -302,8 +416,19 @@ pub(crate) fn read_buffer<T: bytemuck::Pod>(
     });
     encoder.copy_buffer_to_buffer(source, 0, &staging, 0, size);
     queue.submit([encoder.finish()]);
+    map_and_wait(device, &staging)?;
+    let data = {
+        let view = staging.get_mapped_range(..).map_err(|e| Error::Gpu(e.to_string()))?;
+        bytemuck::cast_slice::<u8, T>(&view).to_vec()
+    };
+    staging.unmap();
+    Ok(data)
+}
+
+/// Maps a MAP_READ buffer whose copy was submitted, waiting for the device.
+fn map_and_wait(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<()> {
     let (tx, rx) = mpsc::channel();
-    staging.map_async(wgpu::MapMode::Read, .., move |r| {
+    buffer.map_async(wgpu::MapMode::Read, .., move |r| {
         let _ = tx.send(r);
     });
     device
@@ -311,13 +436,7 @@ pub(crate) fn read_buffer<T: bytemuck::Pod>(
         .map_err(|e| Error::Gpu(e.to_string()))?;
     rx.recv()
         .map_err(|e| Error::Gpu(e.to_string()))?
-        .map_err(|e| Error::Gpu(e.to_string()))?;
-    let data = {
-        let view = staging.get_mapped_range(..).map_err(|e| Error::Gpu(e.to_string()))?;
-        bytemuck::cast_slice::<u8, T>(&view).to_vec()
-    };
-    staging.unmap();
-    Ok(data)
+        .map_err(|e| Error::Gpu(e.to_string()))
 }
 
 /// The flattened scene's storage buffers, one per scene binding of the

@@ -23,6 +23,12 @@ pub struct Accumulation {
     pub samples: u32,
     /// Non-finite samples dropped (summed over all pixels).
     pub nonfinite: u64,
+    /// Samples the device's loop limit cut short, discarded and rendered
+    /// again (summed over all pixels): costs time, not correctness.
+    pub truncated: u64,
+    /// Samples skipped because the loop limit cut them short even alone
+    /// (missing from their pixels' counts).
+    pub skipped: u64,
 }
 
 /// Linear radiance, row-major from the top-left, RGB per pixel.

@@ -245,5 +245,9 @@ pub fn frame(scene: &Scene, basis: &CameraBasis, sample_offset: u32, samples_per
         samples_per_dispatch,
         background: scene.render.background.to_array(),
         seed: scene.render.seed,
+        pixel_budget: samples_per_dispatch,
+        limit_probe: 2,
+        skip_stalled: 0,
+        _pad0: 0,
     }
 }

@@ -31,7 +31,7 @@ pub mod specialise;
 
 use std::time::{Duration, Instant};
 
-pub use accumulate::Renderer;
+pub use accumulate::{DispatchReport, Renderer};
 pub use error::{Error, Result};
 pub use film::{Accumulation, Image};
 pub use scene::Scene;
@@ -39,14 +39,6 @@ pub use scene::Scene;
 /// Target wall time of one dispatch: long enough to amortise submission,
 /// short enough for progress reports and cancellation to stay responsive.
 pub const DISPATCH_TARGET: Duration = Duration::from_millis(250);
-/// Most samples per pixel one dispatch may add. Measured on lavapipe (Mesa
-/// 22.3.6): a glass icosphere in a furnace loses samples (pixels end short of
-/// their count, the stats report them as non-finite) once one invocation
-/// runs 96 or more samples in a dispatch, while 1 to 64 give bit-identical
-/// images; 32 keeps a 2x margin (tests/meshes.rs checks it). At 512x512, 32
-/// samples per pixel already take seconds on a CPU, so the cap rarely binds.
-pub const MAX_SAMPLES_PER_DISPATCH: u32 = 32;
-
 /// Accumulates until `spp` samples per pixel are in, sizing each dispatch
 /// so it takes about [`DISPATCH_TARGET`]; `progress(done, total)` is called
 /// after each dispatch. Returns the read-back accumulation.
@@ -79,12 +71,12 @@ impl Default for Pacer {
 impl Pacer {
     /// One dispatch of at most `max` samples per pixel; returns how many.
     pub fn step(&mut self, renderer: &mut Renderer, max: u32) -> Result<u32> {
-        let step = self.k.min(max).max(1);
+        let step = self.k.min(max).min(renderer.max_samples_per_dispatch()).max(1);
         let start = Instant::now();
         renderer.accumulate(step)?;
         let took = start.elapsed();
         self.busy += took;
-        self.k = next_dispatch_size(step, took);
+        self.k = next_dispatch_size(step, took, renderer.max_samples_per_dispatch());
         Ok(step)
     }
 }
@@ -165,11 +157,12 @@ pub fn render_budget(
 }
 
 /// Scales the samples per dispatch towards [`DISPATCH_TARGET`], at most
-/// doubling per step so one fast dispatch can't overshoot wildly.
-fn next_dispatch_size(k: u32, took: Duration) -> u32 {
+/// doubling per step so one fast dispatch can't overshoot wildly, and at
+/// most the device's `cap` ([`Renderer::max_samples_per_dispatch`]).
+fn next_dispatch_size(k: u32, took: Duration, cap: u32) -> u32 {
     let ratio = DISPATCH_TARGET.as_secs_f64() / took.as_secs_f64().max(1e-6);
     let next = (f64::from(k) * ratio.min(2.0)).floor();
-    (next as u32).clamp(1, MAX_SAMPLES_PER_DISPATCH)
+    (next as u32).clamp(1, cap)
 }
 
 /// Command-line values that replace the scene file's.
@@ -180,6 +173,7 @@ pub struct Overrides {
     pub height: Option<u32>,
     pub seed: Option<u32>,
     pub max_bounces: Option<u32>,
+    pub sampler: Option<scene::SamplerKind>,
 }
 
 impl Overrides {
@@ -203,6 +197,9 @@ impl Overrides {
         }
         if let Some(b) = self.max_bounces {
             scene.render.max_bounces = Some(b);
+        }
+        if let Some(sampler) = self.sampler {
+            scene.render.sampler = sampler;
         }
         Ok(())
     }

@@ -103,6 +103,9 @@ struct OverrideArgs {
     /// Maximum surface interactions per path (default: the scene's, else unbounded).
     #[arg(long)]
     max_bounces: Option<u32>,
+    /// Sample generator (default: the scene's, else sobol).
+    #[arg(long, value_enum)]
+    sampler: Option<caustica::scene::SamplerKind>,
 }
 
 impl OverrideArgs {
@@ -113,6 +116,7 @@ impl OverrideArgs {
             height: self.height,
             seed: self.seed,
             max_bounces: self.max_bounces,
+            sampler: self.sampler,
         }
     }
 }
@@ -236,16 +240,36 @@ fn render(
     let samples = f64::from(acc.samples) * f64::from(acc.width) * f64::from(acc.height);
     let estimate = caustica::metrics::estimated_rel_mse(&acc).map_or("n/a (1 spp)".to_string(), |e| format!("{e:.3e}"));
     println!(
-        "{}x{} {} spp in {seconds:.2} s ({:.2} Msamples/s on {}), estimated relMSE {estimate}, {} non-finite samples dropped -> {}",
+        "{}x{} {} spp in {seconds:.2} s ({:.2} Msamples/s on {}), estimated relMSE {estimate}, {} non-finite samples dropped{} -> {}",
         acc.width,
         acc.height,
         acc.samples,
         samples / seconds / 1e6,
         info.name,
         acc.nonfinite,
+        cut_note(&acc),
         outputs.iter().map(|o| o.display().to_string()).collect::<Vec<_>>().join(", ")
     );
     Ok(())
+}
+
+/// What the device's loop limit cost, for the summary line (nothing when
+/// it never struck).
+fn cut_note(acc: &caustica::Accumulation) -> String {
+    let mut note = String::new();
+    if acc.truncated > 0 {
+        note += &format!(
+            ", {} samples cut short by the device's loop limit and rendered again",
+            acc.truncated
+        );
+    }
+    if acc.skipped > 0 {
+        note += &format!(
+            ", {} samples skipped (cut short even alone; missing from their pixels)",
+            acc.skipped
+        );
+    }
+    note
 }
 
 /// `--time` must be a positive, finite number of seconds.

@@ -11,12 +11,18 @@
 //!   4·Var(full), so (A − B)²/4 estimates the full image's squared error.
 //!   For the denominator, the squared mean ((A + B)/2)² overestimates ref²
 //!   by exactly that variance; subtracting it leaves A·B, an unbiased
-//!   estimate of ref² (A and B are independent). So the estimate is
-//!   mean((A − B)²/4 / (A·B + ε)), ε = 1e-2 · mean((A + B)/2)². Measured on
-//!   fig7 at 64x64 against Mitsuba's reference (tests/estimate.rs), seeds
-//!   0-2: estimate / true relMSE is 0.80-0.96 at 16 spp and 0.93-1.0 from
-//!   32 spp, where the plain ((A + B)/2)² denominator gives 0.56-0.65 at
-//!   16 spp and 0.70-0.75 at 32 spp (fireflies inflate it).
+//!   estimate of ref² (A and B are independent). A pixel's own A·B is
+//!   correlated with its numerator, though: a firefly in one half inflates
+//!   both, and the ratio then reads low. So the denominator takes A and B
+//!   each averaged over the pixel's 3x3 neighbourhood (edges clamped): the
+//!   same brightness scale, nine times less noisy. The estimate is
+//!   mean((A − B)²/4 / (box(A)·box(B) + ε)), ε = 1e-2 · mean((A + B)/2)².
+//!   Measured on fig7 at 64x64 against Mitsuba's reference
+//!   (tests/estimate.rs), seeds 0-2, 16 to 256 spp: estimate / true relMSE
+//!   is 0.89-1.02 with independent samples and 0.82-0.97 with Sobol
+//!   samples; the pixel's own A·B gave 0.80-1.0 and 0.67-0.93 (Sobol's
+//!   lower noise leaves fireflies a larger share of the error), the plain
+//!   ((A + B)/2)² 0.56-0.75 at 16-32 spp.
 
 use crate::film::{Accumulation, Image};
 
@@ -82,28 +88,39 @@ pub fn estimated_rel_mse(acc: &Accumulation) -> Option<f64> {
         return None;
     }
     let (a, b) = acc.half_images();
-    let full: Vec<[f64; 3]> = a
-        .pixels
-        .iter()
-        .zip(&b.pixels)
-        .map(|(p, q)| [0, 1, 2].map(|c| 0.5 * (f64::from(p[c]) + f64::from(q[c]))))
-        .collect();
-    let n = (full.len() * 3) as f64;
-    let eps = epsilon(full.iter().flatten().sum::<f64>() / n);
-    let sum: f64 = a
-        .pixels
-        .iter()
-        .zip(&b.pixels)
-        .map(|(p, q)| {
-            (0..3)
-                .map(|c| {
-                    let (x, y) = (f64::from(p[c]), f64::from(q[c]));
-                    0.25 * (x - y).powi(2) / ((x * y).max(0.0) + eps)
-                })
-                .sum::<f64>()
-        })
-        .sum();
+    let n = (a.pixels.len() * 3) as f64;
+    let eps = epsilon(0.5 * (mean(&a) + mean(&b)));
+    let (box_a, box_b) = (box3(&a), box3(&b));
+    let mut sum = 0.0;
+    for i in 0..a.pixels.len() {
+        for c in 0..3 {
+            let (x, y) = (f64::from(a.pixels[i][c]), f64::from(b.pixels[i][c]));
+            sum += 0.25 * (x - y).powi(2) / ((box_a[i][c] * box_b[i][c]).max(0.0) + eps);
+        }
+    }
     Some(sum / n)
+}
+
+/// Each pixel's mean over its 3x3 neighbourhood, edges clamped.
+fn box3(img: &Image) -> Vec<[f64; 3]> {
+    let (w, h) = (img.width as usize, img.height as usize);
+    let mut out = vec![[0.0; 3]; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let o = &mut out[y * w + x];
+            for dy in [-1isize, 0, 1] {
+                for dx in [-1isize, 0, 1] {
+                    let yy = (y as isize + dy).clamp(0, h as isize - 1) as usize;
+                    let xx = (x as isize + dx).clamp(0, w as isize - 1) as usize;
+                    let p = img.pixels[yy * w + xx];
+                    for c in 0..3 {
+                        o[c] += f64::from(p[c]) / 9.0;
+                    }
+                }
+            }
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -144,8 +161,31 @@ mod tests {
             }],
             samples: 4,
             nonfinite: 0,
+            truncated: 0,
+            skipped: 0,
         };
         let est = estimated_rel_mse(&acc).unwrap();
         assert!((est - 1.0 / 3.04).abs() < 1e-12, "{est}");
+    }
+
+    #[test]
+    fn estimate_denominator_is_the_neighbourhood_mean() {
+        // Two pixels: A = (3, 1), B = (1, 1). The clamped 3x3 box of pixel 0
+        // counts it six times and pixel 1 three times: box(A) = 7/3,
+        // box(B) = 1; pixel 1 has no difference. ε = 1e-2·1.5².
+        let rec = |m: f32| GpuAccumRecord { mean: [m; 3], count: 2 };
+        let acc = Accumulation {
+            width: 2,
+            height: 1,
+            even: vec![rec(3.0), rec(1.0)],
+            odd: vec![rec(1.0), rec(1.0)],
+            samples: 4,
+            nonfinite: 0,
+            truncated: 0,
+            skipped: 0,
+        };
+        let est = estimated_rel_mse(&acc).unwrap();
+        let want = 1.0 / (7.0 / 3.0 + 0.0225) / 2.0;
+        assert!((est - want).abs() < 1e-12, "{est} vs {want}");
     }
 }

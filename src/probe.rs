@@ -10,11 +10,13 @@ use crate::error::{Error, Result};
 use crate::flatten::Flattened;
 use crate::gpu::bindings::{self, Kernel};
 use crate::gpu::constants::PROBE_WORKGROUP;
+use crate::gpu::GpuFrame;
 pub use crate::gpu::{GpuProbeHit, GpuProbeRay};
 use crate::scene::Scene;
 use crate::specialise::{self, Features};
 
 /// Runs the probe shader over `rays` for `scene` (flattened as `flat`).
+/// Fails if the device's loop limit cut any query short.
 pub fn probe(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
@@ -30,6 +32,16 @@ pub fn probe(
         &Features::of(scene),
         &specialise::geometry_overrides(flat),
     )?;
+    // Only `limit_probe` is read.
+    let frame = GpuFrame {
+        limit_probe: 2,
+        ..Default::default()
+    };
+    let frame_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(bindings::FRAME.name),
+        contents: bytemuck::bytes_of(&frame),
+        usage: wgpu::BufferUsages::STORAGE,
+    });
     let ray_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some(bindings::PROBE_RAYS.name),
         contents: bytemuck::cast_slice(rays),
@@ -43,6 +55,7 @@ pub fn probe(
         mapped_at_creation: false,
     });
     let bind_group = kernel.bind_group(device, |b| match b.number {
+        n if n == bindings::FRAME.number => Some(&frame_buffer),
         n if n == bindings::PROBE_RAYS.number => Some(&ray_buffer),
         n if n == bindings::PROBE_HITS.number => Some(&hit_buffer),
         _ => buffers.get(b),
@@ -61,6 +74,19 @@ pub fn probe(
     if let Some(e) = pollster::block_on(scope.pop()) {
         return Err(Error::Gpu(e.to_string()));
     }
-    let hits = read_buffer(device, queue, &hit_buffer)?;
+    let mut hits: Vec<GpuProbeHit> = read_buffer(device, queue, &hit_buffer)?;
+    let cut = hits.iter().filter(|h| h.occluded & PROBE_CUT != 0).count();
+    if cut > 0 {
+        return Err(Error::Gpu(format!(
+            "the device's loop limit cut {cut} of {} probe queries short",
+            rays.len()
+        )));
+    }
+    for h in &mut hits {
+        h.occluded &= 1;
+    }
     Ok(hits)
 }
+
+/// `ProbeHit.occluded` bit set when the loop limit cut the queries short.
+const PROBE_CUT: u32 = 2;

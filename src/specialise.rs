@@ -9,8 +9,8 @@ use std::borrow::Cow;
 
 use crate::flatten::Flattened;
 use crate::gpu::bindings::{self, Kernel};
-use crate::gpu::constants::{self, FILTER_BOX, FILTER_GAUSSIAN, FILTER_POINT};
-use crate::scene::{Filter, MaterialKind, Scene};
+use crate::gpu::constants::{self, FILTER_BOX, FILTER_GAUSSIAN, FILTER_POINT, SAMPLER_INDEPENDENT, SAMPLER_SOBOL};
+use crate::scene::{Filter, MaterialKind, SamplerKind, Scene};
 
 /// The shader sources, embedded so the binary runs from any directory.
 /// Two more modules are generated: `constants` (src/gpu/constants.rs) and
@@ -30,6 +30,7 @@ const MODULES: &[(&str, &str)] = &[
     ("intersect", include_str!("../shaders/lib/intersect.wgsl")),
     ("sphere", include_str!("../shaders/lib/sphere.wgsl")),
     ("surface", include_str!("../shaders/lib/surface.wgsl")),
+    ("limit", include_str!("../shaders/lib/limit.wgsl")),
     ("matched", include_str!("../shaders/lib/matched.wgsl")),
     ("light", include_str!("../shaders/lib/light.wgsl")),
     ("material", include_str!("../shaders/lib/material.wgsl")),
@@ -258,6 +259,13 @@ pub fn overrides(scene: &Scene, flat: &Flattened) -> Vec<(&'static str, f64)> {
         ("INDIRECT", if r.indirect { 1.0 } else { 0.0 }),
         ("FILTER", f64::from(filter)),
         ("FILTER_SIGMA", sigma),
+        (
+            "SAMPLER",
+            f64::from(match r.sampler {
+                SamplerKind::Sobol => SAMPLER_SOBOL,
+                SamplerKind::Independent => SAMPLER_INDEPENDENT,
+            }),
+        ),
     ]
     .into_iter()
     .chain(geometry_overrides(flat))

@@ -240,30 +240,54 @@ fn icosphere_furnaces() {
     }
 }
 
-/// Regression: on lavapipe, a glass mesh lost samples when one dispatch ran
-/// 96+ samples per pixel (see MAX_SAMPLES_PER_DISPATCH). Dispatches of the
-/// largest allowed size must leave every pixel with all its samples.
+/// Issue 9's silent truncation: on lavapipe a glass mesh lost samples once
+/// one dispatch ran 96+ samples per pixel (llvmpipe's loop limit ended the
+/// traversals in flight: false misses, then nothing). Dispatches far past
+/// that must still give every pixel all its samples, report the cut ones,
+/// and give the image that small dispatches give (every sample has its own
+/// random stream, so cut samples rendered again are the same samples).
 #[test]
-fn largest_dispatches_keep_every_sample() {
+fn samples_cut_by_the_loop_limit_are_rendered_again() {
     let Some((device, queue)) = common::gpu() else { return };
     let d = Dir::new("dispatch");
     d.write("ico.obj", icosphere(3));
-    let text = "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nvfov = 40\n[film]\nwidth = 32\nheight = 32\n\
+    let text = "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nvfov = 40\n[film]\nwidth = 16\nheight = 16\n\
                 [render]\nbackground = [1, 1, 1]\n[[material]]\nname = \"m\"\ntype = \"glass\"\nfresnel = \"none\"\n\
                 [[mesh]]\nfile = \"ico.obj\"\nmaterial = \"m\"\n";
     let s = load(&d, text).unwrap();
-    let mut r = caustica::Renderer::new(&device, &queue, &s).unwrap();
-    let k = caustica::MAX_SAMPLES_PER_DISPATCH;
-    for _ in 0..16 {
-        r.accumulate(k).unwrap();
-    }
-    let acc = r.read_back().unwrap();
-    assert_eq!(acc.nonfinite, 0);
-    let want = u64::from(16 * k);
-    assert!(
-        (0..acc.even.len()).all(|i| acc.count(i) == want),
-        "a pixel lost samples"
+    let render = |k: u32, times: u32| {
+        let mut r = caustica::Renderer::new(&device, &queue, &s).unwrap();
+        let mut cut = 0;
+        for _ in 0..times {
+            cut += r.accumulate(k).unwrap().truncated;
+        }
+        let acc = r.read_back().unwrap();
+        assert_eq!(acc.truncated, cut);
+        acc
+    };
+    // 8 samples per dispatch stay far below the limit; 512 exceed it.
+    let small = render(8, 64);
+    let large = render(512, 1);
+    eprintln!(
+        "cut samples: {} at k = 8, {} at k = 512",
+        small.truncated, large.truncated
     );
+    if device.adapter_info().device_type == wgpu::DeviceType::Cpu {
+        assert!(large.truncated > 0, "k = 512 should exceed llvmpipe's loop limit");
+    }
+    assert_eq!((small.truncated, small.skipped, large.skipped), (0, 0, 0));
+    for acc in [&small, &large] {
+        assert_eq!(acc.nonfinite, 0);
+        assert!((0..acc.even.len()).all(|i| acc.count(i) == 512), "a pixel lost samples");
+    }
+    // The same samples, merged in other groupings: equal to f32 rounding of
+    // the running means (64 merges against 1; values near 1).
+    let (a, b) = (small.image(), large.image());
+    for (p, q) in a.pixels.iter().zip(&b.pixels) {
+        for c in 0..3 {
+            assert!((p[c] - q[c]).abs() <= 2e-5, "{p:?} vs {q:?}");
+        }
+    }
 }
 
 #[test]

@@ -25,6 +25,7 @@ fn every_specialisation_translates_to_spirv() {
             ("SHADOWS", 0.0),
             ("INDIRECT", 0.0),
             ("FILTER", 0.0),
+            ("SAMPLER", 0.0),
         ],
         &[
             ("MAX_BOUNCES", f64::from(u32::MAX)),

@@ -9,9 +9,10 @@
 fn camera_ray(pixel: vec2<u32>, rng: ptr<function, Rng>) -> Ray {
     var offset = vec2<f32>(0.5, 0.5);
     if FILTER == FILTER_BOX {
-        offset = vec2<f32>(rand(rng), rand(rng));
+        offset = rand2(rng);
     } else if FILTER == FILTER_GAUSSIAN {
-        offset += FILTER_SIGMA * gaussian_pair(rand(rng), rand(rng));
+        let u = rand2(rng);
+        offset += FILTER_SIGMA * gaussian_pair(u.x, u.y);
     }
     let film = vec2<f32>(pixel) + offset;
     let size = vec2<f32>(f32(frame.width), f32(frame.height));

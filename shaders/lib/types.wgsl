@@ -25,9 +25,21 @@ struct Frame {
     // Index of the first sample this dispatch adds to every pixel.
     sample_offset: u32,
     up: vec3<f32>,
+    // Samples of this dispatch's range: sample_offset ..
+    // sample_offset + samples_per_dispatch.
     samples_per_dispatch: u32,
     background: vec3<f32>,
     seed: u32,
+    // Most samples one pixel adds in this dispatch, from where its
+    // `progress` stands (smaller than the range in catch-up dispatches).
+    pixel_budget: u32,
+    // 2: the trip count of loop_limit_reached's loop (a uniform, so no
+    // compiler can unroll it away).
+    limit_probe: u32,
+    // 1: a pixel whose next sample is cut short even alone skips it
+    // (counted in Stats.skipped) rather than stall the render.
+    skip_stalled: u32,
+    _pad0: u32,
 }
 
 struct Material {
@@ -112,10 +124,18 @@ struct AccumRecord {
     count: u32,
 }
 
-// Counters the host reads back after a render.
+// Counters the host reads back after each dispatch.
 struct Stats {
     // Samples whose radiance was NaN or infinite, dropped from the average.
     nonfinite: atomic<u32>,
+    // Samples cut short by the device's loop limit (see loop_limit_reached
+    // in trace.wgsl): discarded and rendered again by a later dispatch.
+    truncated: atomic<u32>,
+    // Pixels short of the range's end after this dispatch (the host zeroes
+    // it before each dispatch).
+    unfinished: atomic<u32>,
+    // Samples skipped because the loop limit cut them short even alone.
+    skipped: atomic<u32>,
 }
 
 struct Ray {

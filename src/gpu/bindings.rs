@@ -75,13 +75,18 @@ impl Binding {
 const TRACE: Kernel = Kernel::Trace;
 const PROBE: Kernel = Kernel::Probe;
 
-/// The per-dispatch uniform (`Frame`).
+/// The per-dispatch constants (`Frame`). A storage buffer, not a uniform:
+/// lavapipe inlines uniform values that steer loops and branches into the
+/// compiled shader, one variant per distinct set of values, so a uniform
+/// sample offset recompiled the kernel on every dispatch (2.2 ms a dispatch
+/// for a one-pixel scene, against 0.3) and unrolled the loop-limit probe.
 pub const FRAME: Binding = Binding {
     number: 0,
     name: "frame",
     ty: "Frame",
-    access: Access::Uniform,
-    used_by: &[(TRACE, "")],
+    access: Access::Read,
+    // The probe reads only `limit_probe`.
+    used_by: &[(TRACE, ""), (PROBE, "")],
 };
 /// Per pixel two `AccumRecord`s: even- and odd-indexed samples.
 pub const ACCUM: Binding = Binding {
@@ -175,10 +180,19 @@ pub const PROBE_HITS: Binding = Binding {
     used_by: &[(PROBE, "")],
 };
 
+/// Per pixel the index of its next sample: a dispatch cut short by the
+/// device leaves each pixel where it stopped, and the next one resumes it.
+pub const PROGRESS: Binding = Binding {
+    number: 13,
+    name: "progress",
+    ty: "array<u32>",
+    access: Access::ReadWrite,
+    used_by: &[(TRACE, "")],
+};
 /// Every binding, by number.
 pub const ALL: &[Binding] = &[
     FRAME, ACCUM, STATS, MATERIALS, SPHERES, LIGHTS, TRIANGLES, NODES, SHADING, TEXTURES, TEXELS, PROBE_RAYS,
-    PROBE_HITS,
+    PROBE_HITS, PROGRESS,
 ];
 
 /// The bindings `kernel` declares in a scene that `has` the features named.

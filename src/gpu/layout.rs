@@ -20,6 +20,10 @@ pub struct GpuFrame {
     pub samples_per_dispatch: u32,
     pub background: [f32; 3],
     pub seed: u32,
+    pub pixel_budget: u32,
+    pub limit_probe: u32,
+    pub skip_stalled: u32,
+    pub _pad0: u32,
 }
 
 /// Mirror of WGSL `Material`.
@@ -125,6 +129,9 @@ pub struct GpuAccumRecord {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuStats {
     pub nonfinite: u32,
+    pub truncated: u32,
+    pub unfinished: u32,
+    pub skipped: u32,
 }
 
 /// Mirror of WGSL `ProbeRay` (shaders/probe.wgsl).
@@ -149,7 +156,9 @@ pub struct GpuProbeHit {
     pub prim: u32,
     /// 0 none, 1 sphere, 2 triangle.
     pub kind: u32,
-    /// 1 when something lies before `t_max`.
+    /// Bit 0: something lies before `t_max`; bit 1 (cleared by
+    /// [`crate::probe::probe`], which fails instead): the device's loop
+    /// limit cut the queries short.
     pub occluded: u32,
 }
 
@@ -188,7 +197,11 @@ pub fn host_layouts() -> Vec<HostLayout> {
                 up,
                 samples_per_dispatch,
                 background,
-                seed
+                seed,
+                pixel_budget,
+                limit_probe,
+                skip_stalled,
+                _pad0
             ]
         ),
         host_layout!(GpuMaterial, "Material", [albedo, kind, ior, fresnel, texture, _pad0]),
@@ -202,7 +215,7 @@ pub fn host_layouts() -> Vec<HostLayout> {
         host_layout!(GpuTexture, "Texture", [offset, width, height, _pad0]),
         host_layout!(GpuSphere, "Sphere", [center, radius, material, _pad0, _pad1, _pad2]),
         host_layout!(GpuPointLight, "PointLight", [position, _pad0, intensity, _pad1]),
-        host_layout!(GpuStats, "Stats", [nonfinite]),
+        host_layout!(GpuStats, "Stats", [nonfinite, truncated, unfinished, skipped]),
         host_layout!(GpuAccumRecord, "AccumRecord", [mean, count]),
     ]
 }

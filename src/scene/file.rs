@@ -14,7 +14,8 @@ use toml::Spanned;
 
 use super::mesh::{self, Placement};
 use super::{
-    Camera, Film, Filter, Fresnel, Material, MaterialKind, PointLight, RenderSettings, Scene, Sphere, Texture,
+    Camera, Film, Filter, Fresnel, Material, MaterialKind, PointLight, RenderSettings, SamplerKind, Scene, Sphere,
+    Texture,
 };
 use crate::error::{Error, Result};
 
@@ -109,6 +110,14 @@ struct RenderDef {
     filter_sigma: Option<f32>,
     indirect: Option<bool>,
     shadows: Option<bool>,
+    sampler: Option<SamplerName>,
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "lowercase")]
+enum SamplerName {
+    Sobol,
+    Independent,
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -415,6 +424,10 @@ impl Validator<'_> {
             filter,
             indirect: d.indirect.unwrap_or(true),
             shadows: d.shadows.unwrap_or(true),
+            sampler: match d.sampler {
+                Some(SamplerName::Independent) => SamplerKind::Independent,
+                Some(SamplerName::Sobol) | None => SamplerKind::Sobol,
+            },
         })
     }
 
@@ -669,8 +682,18 @@ mod tests {
         assert_eq!(s.render.max_bounces, None);
         assert_eq!(s.render.filter, Filter::Box);
         assert!(s.render.indirect && s.render.shadows);
+        assert_eq!(s.render.sampler, SamplerKind::Sobol);
         assert_eq!(s.camera.vfov, 60.0);
         assert_eq!(s.camera.up, Vec3::Y);
+    }
+
+    #[test]
+    fn sampler_is_sobol_or_independent() {
+        let ok = format!("{MINIMAL}[render]\nsampler = \"independent\"\n");
+        assert_eq!(parse(&ok, "t").unwrap().render.sampler, SamplerKind::Independent);
+        let bad = format!("{MINIMAL}[render]\nsampler = \"halton\"\n");
+        let msg = parse(&bad, "t").unwrap_err().to_string();
+        assert!(msg.contains("sampler") && msg.contains("t:"), "{msg}");
     }
 
     #[test]

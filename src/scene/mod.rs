@@ -75,6 +75,19 @@ pub struct RenderSettings {
     pub indirect: bool,
     /// `false` disables shadow rays (the seed's figure 1).
     pub shadows: bool,
+    /// Where each sample's random numbers come from.
+    pub sampler: SamplerKind,
+}
+
+/// The sample generator (`[render] sampler`, `--sampler`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum SamplerKind {
+    /// Owen-scrambled Sobol points (Burley 2020) for the pixel position and
+    /// the first bounces, padded per dimension pair; PCG beyond them.
+    #[default]
+    Sobol,
+    /// Independent uniform numbers (PCG) for every dimension.
+    Independent,
 }
 
 /// Pixel filter. Each sample picks its sub-pixel position from the filter's
