@@ -28,6 +28,10 @@ struct ProbeHit {
 // Bindings (src/gpu/bindings.rs): `probe_rays` in, `probe_hits` out, the
 // scene's geometry, and `frame` for its `limit_probe` only.
 
+// Which queries to answer (Query in src/probe.rs): PROBE_BOTH, or
+// PROBE_CLOSEST or PROBE_ANY alone so `caustica bench-rays` times each.
+override PROBE_QUERY: u32 = PROBE_BOTH;
+
 @compute @workgroup_size(PROBE_WORKGROUP, 1, 1)
 fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
@@ -36,7 +40,13 @@ fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let r = probe_rays[i];
     let ray = Ray(r.origin, r.dir, NONE, 0.0);
-    let hit = closest_hit(ray);
-    let any = u32(occluded(ray, r.t_max));
+    var hit = Hit(T_INFINITY, 0u, PRIM_NONE, vec2<f32>(0.0));
+    if PROBE_QUERY != PROBE_ANY {
+        hit = closest_hit(ray);
+    }
+    var any = 0u;
+    if PROBE_QUERY != PROBE_CLOSEST {
+        any = u32(occluded(ray, r.t_max));
+    }
     probe_hits[i] = ProbeHit(hit.t, hit.prim, hit.kind, any | select(0u, 2u, loop_limit_reached()));
 }

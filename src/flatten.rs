@@ -73,6 +73,16 @@ impl Flattened {
     }
 }
 
+impl Flattened {
+    /// Bytes of geometry the device holds for the triangles: vertices,
+    /// shading records and BVH nodes (the sphere BVH's few nodes included).
+    pub fn device_bytes(&self) -> usize {
+        std::mem::size_of_val(&self.triangles[..])
+            + std::mem::size_of_val(&self.shading[..])
+            + std::mem::size_of_val(&self.nodes[..])
+    }
+}
+
 /// Packs a validated scene: builds the BVHs and reorders primitives.
 pub fn flatten(scene: &Scene) -> Flattened {
     let materials = scene

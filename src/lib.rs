@@ -26,6 +26,7 @@ pub mod gpu;
 pub mod metrics;
 pub mod plot;
 pub mod probe;
+pub mod raybench;
 pub mod scene;
 pub mod specialise;
 

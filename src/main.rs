@@ -70,6 +70,23 @@ enum Command {
         #[arg(long, default_value_t = 3)]
         repeat: u32,
     },
+    /// Measure closest-hit and any-hit rays per second on the scene's
+    /// triangles (spheres left out): primary rays of its camera and
+    /// uniformly random rays in the triangles' bounding box.
+    BenchRays {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Rays per set.
+        #[arg(long, default_value_t = 1_000_000)]
+        rays: usize,
+        /// Timed repetitions per query; the median and best are reported.
+        #[arg(long, default_value_t = 5)]
+        repeat: u32,
+        /// Also write the triangles, the rays and the results into this
+        /// directory, for benches/embree/bench_rays.py.
+        #[arg(long)]
+        write: Option<PathBuf>,
+    },
 }
 
 /// Stopping rules beside --spp: the first one reached ends the render.
@@ -156,6 +173,12 @@ fn main() -> ExitCode {
             overrides,
             repeat,
         }) => bench(&scene, &overrides, repeat),
+        Some(Command::BenchRays {
+            scene,
+            rays,
+            repeat,
+            write,
+        }) => bench_rays(&scene, rays, repeat, write.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -380,6 +403,53 @@ fn converge(
             Ok(())
         }
     }
+}
+
+fn bench_rays(path: &Path, rays: usize, repeat: u32, write: Option<&Path>) -> caustica::Result<()> {
+    use caustica::probe::Query;
+    use caustica::raybench;
+    if rays == 0 || rays > 1 << 24 {
+        return Err(Error::invalid("command line", "--rays", "must be 1 to 16777216"));
+    }
+    if repeat == 0 {
+        return Err(Error::invalid("command line", "--repeat", "must be at least 1"));
+    }
+    let mut scene = load(Some(path), &OverrideArgs::default())?;
+    // Triangles only: what Embree traces too.
+    scene.spheres.clear();
+    let start = Instant::now();
+    let flat = caustica::flatten::flatten(&scene);
+    let build_s = start.elapsed().as_secs_f64();
+    let sets = raybench::ray_sets(&scene, &flat, rays)?;
+    let (device, queue, info) = caustica::device::create_device()?;
+    println!(
+        "{}: {} triangles, BVH build (flatten) {build_s:.3} s, {} nodes, {} bytes per triangle on the device; {} ({:?})",
+        path.display(),
+        flat.triangles.len(),
+        flat.nodes.len(),
+        flat.device_bytes() / flat.triangles.len().max(1),
+        info.name,
+        info.device_type,
+    );
+    let mut timings = Vec::new();
+    for set in &sets {
+        for query in [Query::Closest, Query::Any] {
+            let t = raybench::time_query(&device, &queue, &scene, &flat, set, query, repeat)?;
+            let (median, best) = t.mrays();
+            println!(
+                "{} {}: {} rays, {} hits, median {median:.3} Mrays/s, best {best:.3} Mrays/s over {repeat} runs",
+                t.set,
+                raybench::query_name(query),
+                t.rays,
+                t.hits
+            );
+            timings.push(t);
+        }
+    }
+    if let Some(dir) = write {
+        raybench::write_files(dir, &flat, &sets, &timings)?;
+    }
+    Ok(())
 }
 
 fn bench(path: &Path, overrides: &OverrideArgs, repeat: u32) -> caustica::Result<()> {

@@ -1,22 +1,159 @@
 //! Geometry queries on the device: closest hit and any hit for a list of
 //! rays, through the same WGSL modules and specialisation as the trace
 //! shader (shaders/probe.wgsl). Tests compare the answers with the CPU twin
-//! of the BVH traversal and with brute force.
+//! of the BVH traversal and with brute force; `caustica bench-rays` times
+//! them (src/raybench.rs).
+
+use std::time::{Duration, Instant};
 
 use wgpu::util::DeviceExt;
 
-use crate::accumulate::{read_buffer, specialised_pipeline, SceneBuffers};
+use crate::accumulate::{read_buffer, specialised_pipeline, SceneBuffers, SpecialisedKernel};
 use crate::error::{Error, Result};
 use crate::flatten::Flattened;
 use crate::gpu::bindings::{self, Kernel};
-use crate::gpu::constants::PROBE_WORKGROUP;
+use crate::gpu::constants::{PROBE_ANY, PROBE_BOTH, PROBE_CLOSEST, PROBE_WORKGROUP};
 use crate::gpu::GpuFrame;
 pub use crate::gpu::{GpuProbeHit, GpuProbeRay};
 use crate::scene::Scene;
 use crate::specialise::{self, Features};
 
-/// Runs the probe shader over `rays` for `scene` (flattened as `flat`).
-/// Fails if the device's loop limit cut any query short.
+/// Which queries the probe kernel answers (its `PROBE_QUERY` override).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Query {
+    /// Closest hit and any hit before `t_max` (the tests' check of both).
+    Both = PROBE_BOTH as isize,
+    /// Closest hit only (`occluded` is 0).
+    Closest = PROBE_CLOSEST as isize,
+    /// Any hit before `t_max` only (`t` is a miss).
+    Any = PROBE_ANY as isize,
+}
+
+/// `ProbeHit.occluded` bit set when the loop limit cut the queries short.
+const PROBE_CUT: u32 = 2;
+
+/// The probe kernel specialised for one scene, its buffers uploaded.
+pub struct Probe {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    kernel: SpecialisedKernel,
+    buffers: SceneBuffers,
+    frame_buffer: wgpu::Buffer,
+}
+
+/// A batch of rays on the device with room for their answers.
+pub struct RayBatch {
+    count: usize,
+    hit_buffer: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+}
+
+impl Probe {
+    /// Compiles the probe kernel for `scene` (flattened as `flat`) answering
+    /// `query`, and uploads the scene's geometry.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        flat: &Flattened,
+        query: Query,
+    ) -> Result<Self> {
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let buffers = SceneBuffers::new(device, flat)?;
+        let mut constants = specialise::geometry_overrides(flat);
+        constants.push(("PROBE_QUERY", f64::from(query as u32)));
+        let kernel = specialised_pipeline(device, Kernel::Probe, &Features::of(scene), &constants)?;
+        // Only `limit_probe` is read.
+        let frame = GpuFrame {
+            limit_probe: 2,
+            ..Default::default()
+        };
+        let frame_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(bindings::FRAME.name),
+            contents: bytemuck::bytes_of(&frame),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(e.to_string()));
+        }
+        Ok(Probe {
+            device: device.clone(),
+            queue: queue.clone(),
+            kernel,
+            buffers,
+            frame_buffer,
+        })
+    }
+
+    /// Uploads `rays` (in the flattened scene's camera-relative frame).
+    pub fn upload(&self, rays: &[GpuProbeRay]) -> Result<RayBatch> {
+        let device = &self.device;
+        let ray_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(bindings::PROBE_RAYS.name),
+            contents: bytemuck::cast_slice(rays),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let hit_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(bindings::PROBE_HITS.name),
+            size: (rays.len() * std::mem::size_of::<GpuProbeHit>()) as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let bind_group = self.kernel.bind_group(device, |b| match b.number {
+            n if n == bindings::FRAME.number => Some(&self.frame_buffer),
+            n if n == bindings::PROBE_RAYS.number => Some(&ray_buffer),
+            n if n == bindings::PROBE_HITS.number => Some(&hit_buffer),
+            _ => self.buffers.get(b),
+        })?;
+        Ok(RayBatch {
+            count: rays.len(),
+            hit_buffer,
+            bind_group,
+        })
+    }
+
+    /// Answers every query of the batch once; returns the wall time from
+    /// submission to completion.
+    pub fn run(&self, batch: &RayBatch) -> Result<Duration> {
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("probe") });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("probe"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.kernel.pipeline);
+            pass.set_bind_group(0, &batch.bind_group, &[]);
+            pass.dispatch_workgroups((batch.count as u32).div_ceil(PROBE_WORKGROUP), 1, 1);
+        }
+        let start = Instant::now();
+        self.queue.submit([encoder.finish()]);
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::Gpu(e.to_string()))?;
+        Ok(start.elapsed())
+    }
+
+    /// The answers of the batch's last run. Fails if the device's loop
+    /// limit cut any query short.
+    pub fn hits(&self, batch: &RayBatch) -> Result<Vec<GpuProbeHit>> {
+        let mut hits: Vec<GpuProbeHit> = read_buffer(&self.device, &self.queue, &batch.hit_buffer)?;
+        let cut = hits.iter().filter(|h| h.occluded & PROBE_CUT != 0).count();
+        if cut > 0 {
+            return Err(Error::Gpu(format!(
+                "the device's loop limit cut {cut} of {} probe queries short",
+                batch.count
+            )));
+        }
+        for h in &mut hits {
+            h.occluded &= 1;
+        }
+        Ok(hits)
+    }
+}
+
+/// Runs both queries for `rays` on `scene` (flattened as `flat`) once.
 pub fn probe(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
@@ -24,69 +161,8 @@ pub fn probe(
     flat: &Flattened,
     rays: &[GpuProbeRay],
 ) -> Result<Vec<GpuProbeHit>> {
-    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let buffers = SceneBuffers::new(device, flat)?;
-    let kernel = specialised_pipeline(
-        device,
-        Kernel::Probe,
-        &Features::of(scene),
-        &specialise::geometry_overrides(flat),
-    )?;
-    // Only `limit_probe` is read.
-    let frame = GpuFrame {
-        limit_probe: 2,
-        ..Default::default()
-    };
-    let frame_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some(bindings::FRAME.name),
-        contents: bytemuck::bytes_of(&frame),
-        usage: wgpu::BufferUsages::STORAGE,
-    });
-    let ray_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some(bindings::PROBE_RAYS.name),
-        contents: bytemuck::cast_slice(rays),
-        usage: wgpu::BufferUsages::STORAGE,
-    });
-    let size = (rays.len() * std::mem::size_of::<GpuProbeHit>()) as u64;
-    let hit_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(bindings::PROBE_HITS.name),
-        size,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
-    let bind_group = kernel.bind_group(device, |b| match b.number {
-        n if n == bindings::FRAME.number => Some(&frame_buffer),
-        n if n == bindings::PROBE_RAYS.number => Some(&ray_buffer),
-        n if n == bindings::PROBE_HITS.number => Some(&hit_buffer),
-        _ => buffers.get(b),
-    })?;
-    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("probe") });
-    {
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("probe"),
-            timestamp_writes: None,
-        });
-        pass.set_pipeline(&kernel.pipeline);
-        pass.set_bind_group(0, &bind_group, &[]);
-        pass.dispatch_workgroups((rays.len() as u32).div_ceil(PROBE_WORKGROUP), 1, 1);
-    }
-    queue.submit([encoder.finish()]);
-    if let Some(e) = pollster::block_on(scope.pop()) {
-        return Err(Error::Gpu(e.to_string()));
-    }
-    let mut hits: Vec<GpuProbeHit> = read_buffer(device, queue, &hit_buffer)?;
-    let cut = hits.iter().filter(|h| h.occluded & PROBE_CUT != 0).count();
-    if cut > 0 {
-        return Err(Error::Gpu(format!(
-            "the device's loop limit cut {cut} of {} probe queries short",
-            rays.len()
-        )));
-    }
-    for h in &mut hits {
-        h.occluded &= 1;
-    }
-    Ok(hits)
+    let probe = Probe::new(device, queue, scene, flat, Query::Both)?;
+    let batch = probe.upload(rays)?;
+    probe.run(&batch)?;
+    probe.hits(&batch)
 }
-
-/// `ProbeHit.occluded` bit set when the loop limit cut the queries short.
-const PROBE_CUT: u32 = 2;

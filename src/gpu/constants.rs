@@ -35,6 +35,12 @@ pub const PRIM_NONE: u32 = 0;
 pub const PRIM_SPHERE: u32 = 1;
 pub const PRIM_TRIANGLE: u32 = 2;
 
+/// Values of the probe kernel's `PROBE_QUERY` override
+/// ([`crate::probe::Query`]).
+pub const PROBE_BOTH: u32 = 0;
+pub const PROBE_CLOSEST: u32 = 1;
+pub const PROBE_ANY: u32 = 2;
+
 /// The trace kernel's workgroup, `@workgroup_size(WORKGROUP_X, WORKGROUP_Y)`:
 /// 8x8 pixels, one SIMD group of lavapipe's 8 lanes per row.
 pub const WORKGROUP_X: u32 = 8;
@@ -61,6 +67,9 @@ const SHARED: &[(&str, u32)] = &[
     ("PRIM_NONE", PRIM_NONE),
     ("PRIM_SPHERE", PRIM_SPHERE),
     ("PRIM_TRIANGLE", PRIM_TRIANGLE),
+    ("PROBE_BOTH", PROBE_BOTH),
+    ("PROBE_CLOSEST", PROBE_CLOSEST),
+    ("PROBE_ANY", PROBE_ANY),
     ("WORKGROUP_X", WORKGROUP_X),
     ("WORKGROUP_Y", WORKGROUP_Y),
     ("PROBE_WORKGROUP", PROBE_WORKGROUP),
