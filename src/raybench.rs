@@ -206,8 +206,8 @@ mod tests {
             assert!((0..3).all(|a| r.origin[a] >= [-1.0, 0.0, 2.0][a] && r.origin[a] <= [1.0, 0.5, 3.0][a]));
             let len2: f32 = r.dir.iter().map(|d| d * d).sum();
             assert!((len2 - 1.0).abs() < 1e-5);
-            for a in 0..3 {
-                mean_dir[a] += f64::from(r.dir[a]) / 1e4;
+            for (m, d) in mean_dir.iter_mut().zip(r.dir) {
+                *m += f64::from(d) / 1e4;
             }
         }
         // Uniform on the sphere: each component's mean is 0 with standard
