@@ -128,6 +128,12 @@ fn traverse(ray: Ray, root: u32, kind: u32, hit: ptr<function, Hit>, any_hit: bo
     return traverse_tree(ray, inv_dir, frame, root, kind, hit, any_hit);
 }
 
+// While-while traversal (Aila & Laine, "Understanding the Efficiency of Ray
+// Traversal on GPUs", HPG 2009): the inner loop steps through interior
+// nodes until this lane's node is a leaf, then the leaf is tested. On SIMD
+// hardware, where a branch some lanes take costs every lane, lanes
+// traverse together and test leaves together, instead of every step paying
+// for both the box tests and the triangle tests.
 fn traverse_tree(
     ray: Ray,
     inv_dir: vec3<f32>,
@@ -141,38 +147,42 @@ fn traverse_tree(
     var index = root;
     var found = false;
     loop {
-        let node = nodes[index];
-        if node.count > 0u {
-            if test_leaf(ray, frame, node.left_or_first, node.count, kind, hit, any_hit) {
-                found = true;
-                if any_hit {
-                    return true;
-                }
+        // Interior nodes, until a leaf (or nothing is left to visit).
+        var node = nodes[index];
+        loop {
+            if node.count > 0u {
+                break;
             }
-        } else {
             let left = index + 1u;
             let right = node.left_or_first;
             let t_left = slab(nodes[left], ray.origin, inv_dir, (*hit).t);
             let t_right = slab(nodes[right], ray.origin, inv_dir, (*hit).t);
             if t_left != T_INFINITY && t_right != T_INFINITY {
                 // Both: visit the nearer first, defer the other.
-                if t_left <= t_right {
-                    index = left;
-                    bvh_stack[sp] = right;
-                } else {
-                    index = right;
-                    bvh_stack[sp] = left;
-                }
+                index = select(right, left, t_left <= t_right);
+                bvh_stack[sp] = select(left, right, t_left <= t_right);
                 sp = min(sp + 1u, BVH_STACK - 1u);
-                continue;
-            }
-            if t_left != T_INFINITY {
+            } else if t_left != T_INFINITY {
                 index = left;
-                continue;
-            }
-            if t_right != T_INFINITY {
+            } else if t_right != T_INFINITY {
                 index = right;
-                continue;
+            } else {
+                if sp == 0u {
+                    index = NONE;
+                    break;
+                }
+                sp -= 1u;
+                index = bvh_stack[sp];
+            }
+            node = nodes[index];
+        }
+        if index == NONE {
+            break;
+        }
+        if test_leaf(ray, frame, node.left_or_first, node.count, kind, hit, any_hit) {
+            found = true;
+            if any_hit {
+                return true;
             }
         }
         if sp == 0u {
