@@ -143,54 +143,88 @@ pub fn flatten(scene: &Scene) -> Flattened {
 }
 
 fn flatten_triangles(scene: &Scene, out: &mut Flattened) {
-    // Every triangle of every mesh, with its world-space corners.
-    let mut all = Vec::with_capacity(scene.triangle_count());
-    for (m, mesh) in scene.meshes.iter().enumerate() {
-        for (t, tri) in mesh.triangles.iter().enumerate() {
-            all.push((m, t, tri.map(|i| mesh.positions[i as usize])));
-        }
-    }
+    use rayon::prelude::*;
+    // Every triangle of every mesh: (mesh, triangle in it).
+    let all: Vec<(u32, u32)> = scene
+        .meshes
+        .iter()
+        .enumerate()
+        .flat_map(|(m, mesh)| (0..mesh.triangles.len() as u32).map(move |t| (m as u32, t)))
+        .collect();
     if all.is_empty() {
         return;
     }
-    let bounds: Vec<Aabb> = all.iter().map(|(_, _, v)| Aabb::of_points(v)).collect();
+    let corners = |(m, t): (u32, u32)| {
+        let mesh = &scene.meshes[m as usize];
+        mesh.triangles[t as usize].map(|i| mesh.positions[i as usize])
+    };
+    let bounds: Vec<Aabb> = all.par_iter().map(|&k| Aabb::of_points(&corners(k))).collect();
     let bvh = if bounds.len() <= TRIANGLE_LIST_MAX {
         Bvh::single_leaf(&bounds)
     } else {
         Bvh::build(&bounds, bvh::MAX_LEAF)
     };
-    for &k in &bvh.order {
-        let (m, t, v) = all[k as usize];
-        let mesh = &scene.meshes[m];
-        let idx = mesh.triangles[t];
-        let mut shading = NONE;
-        if !mesh.normals.is_empty() || !mesh.uvs.is_empty() {
+    // Shading records, in leaf order, for the triangles of meshes that have
+    // normals or uvs: each such triangle's record index is the number of
+    // them before it.
+    let has_shading = |m: u32| {
+        let mesh = &scene.meshes[m as usize];
+        !mesh.normals.is_empty() || !mesh.uvs.is_empty()
+    };
+    let mut next = 0u32;
+    let shading_index: Vec<u32> = bvh
+        .order
+        .iter()
+        .map(|&k| {
+            if has_shading(all[k as usize].0) {
+                next += 1;
+                next - 1
+            } else {
+                NONE
+            }
+        })
+        .collect();
+    out.triangles = bvh
+        .order
+        .par_iter()
+        .zip(&shading_index)
+        .map(|(&k, &shading)| {
+            let (m, t) = all[k as usize];
+            let v = corners((m, t));
+            GpuTriangle {
+                v0: v[0].to_array(),
+                material: scene.meshes[m as usize].materials[t as usize],
+                v1: v[1].to_array(),
+                shading,
+                v2: v[2].to_array(),
+                _pad0: 0,
+            }
+        })
+        .collect();
+    out.shading = bvh
+        .order
+        .par_iter()
+        .filter(|&&k| has_shading(all[k as usize].0))
+        .map(|&k| {
+            let (m, t) = all[k as usize];
+            let mesh = &scene.meshes[m as usize];
+            let idx = mesh.triangles[t as usize];
             let n = |c: usize| mesh.normals.get(idx[c] as usize).map_or([0.0; 3], |n| n.to_array());
             let uv = |c: usize| mesh.uvs.get(idx[c] as usize).map_or([0.0; 2], |t| t.to_array());
-            let flags = if mesh.normals.is_empty() { 0 } else { SHADING_SMOOTH }
-                | if mesh.uvs.is_empty() { 0 } else { SHADING_UV };
-            shading = out.shading.len() as u32;
-            out.shading.push(GpuTriangleShading {
+            GpuTriangleShading {
                 n0: n(0),
                 n1: n(1),
                 n2: n(2),
-                flags,
+                flags: if mesh.normals.is_empty() { 0 } else { SHADING_SMOOTH }
+                    | if mesh.uvs.is_empty() { 0 } else { SHADING_UV },
                 uv0: uv(0),
                 uv1: uv(1),
                 uv2: uv(2),
                 ..Default::default()
-            });
-        }
-        out.triangles.push(GpuTriangle {
-            v0: v[0].to_array(),
-            material: mesh.materials[t],
-            v1: v[1].to_array(),
-            shading,
-            v2: v[2].to_array(),
-            _pad0: 0,
-        });
-    }
-    out.triangle_order = bvh.order.clone();
+            }
+        })
+        .collect();
+    out.triangle_order = bvh.order;
     out.nodes = bvh.nodes;
 }
 

@@ -101,6 +101,24 @@ fn bvh_matches_brute_force_on_random_soup() {
     check_against_brute_force(&tris, &mut rng, 3000);
 }
 
+/// The build runs large subtrees in parallel; the tree must not depend on
+/// how many threads there are (same nodes, same leaf order), and a tree
+/// built in parallel must answer rays as brute force does.
+#[test]
+fn parallel_build_is_deterministic_and_exact() {
+    let mut rng = Rand(777);
+    let tris = soup(60_000, &mut rng);
+    let bounds: Vec<Aabb> = tris.iter().map(|t| Aabb::of_points(t)).collect();
+    let on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| Bvh::build(&bounds, bvh::MAX_LEAF))
+    };
+    let one = on(1);
+    assert_eq!(one, on(4), "4 threads built another tree than 1");
+    assert!(one.depth() < bvh::MAX_DEPTH);
+    check_against_brute_force(&tris, &mut rng, 500);
+}
+
 #[test]
 fn bvh_of_coincident_triangles_stays_shallow() {
     // 10k copies of one triangle: no plane separates their centroids, so

@@ -4,7 +4,7 @@
 //! its right child index is stored), and a CPU twin of the shader's traversal
 //! used by tests to check the GPU against brute force.
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 use crate::gpu::GpuBvhNode;
 
@@ -73,30 +73,105 @@ pub struct Bvh {
     pub order: Vec<u32>,
 }
 
-struct Builder<'a> {
-    bounds: &'a [Aabb],
-    max_leaf: usize,
-    centroids: Vec<Vec3>,
-    order: Vec<u32>,
-    nodes: Vec<GpuBvhNode>,
+/// One primitive as the builder moves it: its box, centroid and index, in
+/// one contiguous record, partitioned in place (no indirection through an
+/// index array while binning).
+#[derive(Clone, Copy, Debug)]
+struct Prim {
+    min: Vec3A,
+    max: Vec3A,
+    centroid: Vec3A,
+    index: u32,
 }
+
+/// Subtrees over more primitives than this are built in parallel (rayon),
+/// each into a node array of its own that the parent then appends: below
+/// it the copy and task costs outweigh the parallel gain.
+const PARALLEL_MIN: usize = 16_384;
+
+/// Per axis, per bin: primitive count and their boxes' union (SIMD
+/// vectors: a union is two instructions).
+#[derive(Clone, Copy)]
+struct Bin {
+    count: usize,
+    min: Vec3A,
+    max: Vec3A,
+}
+
+const EMPTY_BIN: Bin = Bin {
+    count: 0,
+    min: Vec3A::INFINITY,
+    max: Vec3A::NEG_INFINITY,
+};
+
+impl Bin {
+    fn add(&mut self, p: &Prim) {
+        self.count += 1;
+        self.min = self.min.min(p.min);
+        self.max = self.max.max(p.max);
+    }
+
+    fn merge(self, o: Bin) -> Bin {
+        Bin {
+            count: self.count + o.count,
+            min: self.min.min(o.min),
+            max: self.max.max(o.max),
+        }
+    }
+
+    fn bounds(&self) -> Aabb {
+        Aabb {
+            min: self.min.into(),
+            max: self.max.into(),
+        }
+    }
+}
+
+/// Where a node splits: the binned plane (axis and first bin of the right
+/// side) with the two sides' boxes.
+struct Split {
+    axis: usize,
+    bin: usize,
+    left: Aabb,
+    right: Aabb,
+}
+
+/// Nodes over more primitives than this bin them in parallel chunks.
+const PARALLEL_BINNING_MIN: usize = 65_536;
 
 impl Bvh {
     /// Builds a binned-SAH BVH over primitive boxes (at least one) with
-    /// leaves of at most `max_leaf` primitives.
+    /// leaves of at most `max_leaf` primitives. Every axis is binned in one
+    /// pass over contiguous primitive records, each side's box comes from
+    /// its bins (no pass over the primitives to bound a child), and large
+    /// subtrees are built in parallel; nodes are laid out depth-first in the
+    /// same order whatever the thread count.
     pub fn build(bounds: &[Aabb], max_leaf: usize) -> Bvh {
         assert!(!bounds.is_empty(), "a BVH needs at least one primitive");
-        let mut b = Builder {
-            bounds,
-            max_leaf: max_leaf.max(1),
-            centroids: bounds.iter().map(|b| b.center()).collect(),
-            order: (0..bounds.len() as u32).collect(),
-            nodes: Vec::with_capacity(2 * bounds.len() / 2 + 1),
-        };
-        b.node(0, bounds.len(), 0);
+        let mut prims: Vec<Prim> = bounds
+            .iter()
+            .enumerate()
+            .map(|(i, b)| Prim {
+                min: b.min.into(),
+                max: b.max.into(),
+                centroid: b.center().into(),
+                index: i as u32,
+            })
+            .collect();
+        let (all, centroids) = prims.iter().fold((Aabb::EMPTY, Aabb::EMPTY), |(b, c), p| {
+            (
+                b.union(Aabb {
+                    min: p.min.into(),
+                    max: p.max.into(),
+                }),
+                c.grow(p.centroid.into()),
+            )
+        });
+        let mut nodes = Vec::with_capacity(bounds.len());
+        build_node(&mut prims, 0, all, centroids, 0, max_leaf.max(1), &mut nodes);
         Bvh {
-            nodes: b.nodes,
-            order: b.order,
+            nodes,
+            order: prims.iter().map(|p| p.index).collect(),
         }
     }
 
@@ -129,110 +204,197 @@ impl Bvh {
     }
 }
 
-impl Builder<'_> {
-    /// Appends the subtree over `order[start..end]`; returns its node index.
-    fn node(&mut self, start: usize, end: usize, depth: usize) -> usize {
-        let index = self.nodes.len();
-        let items = &self.order[start..end];
-        let bounds = items.iter().fold(Aabb::EMPTY, |b, &i| b.union(self.bounds[i as usize]));
-        self.nodes.push(GpuBvhNode {
-            min: bounds.min.to_array(),
-            left_or_first: start as u32,
-            max: bounds.max.to_array(),
-            count: (end - start) as u32,
-        });
-        let n = end - start;
-        if n == 1 || depth + 1 >= MAX_DEPTH {
-            return index;
-        }
-        let Some(mid) = self.split(start, end, bounds) else {
-            return index;
-        };
-        // Interior: left child is next, right child's index is stored.
-        self.node(start, mid, depth + 1);
-        let right = self.node(mid, end, depth + 1);
-        self.nodes[index].left_or_first = right as u32;
-        self.nodes[index].count = 0;
-        index
+/// Appends to `out` the subtree over `prims` (which start at `offset` in the
+/// final primitive order), bounded by `bounds` with centroids in
+/// `centroids`; child indices are relative to `out`'s start.
+fn build_node(
+    prims: &mut [Prim],
+    offset: usize,
+    bounds: Aabb,
+    centroids: Aabb,
+    depth: usize,
+    max_leaf: usize,
+    out: &mut Vec<GpuBvhNode>,
+) {
+    let index = out.len();
+    let n = prims.len();
+    out.push(GpuBvhNode {
+        min: bounds.min.to_array(),
+        left_or_first: offset as u32,
+        max: bounds.max.to_array(),
+        count: n as u32,
+    });
+    if n == 1 || depth + 1 >= MAX_DEPTH {
+        return;
     }
+    let Some(split) = find_split(prims, bounds, centroids, max_leaf) else {
+        return;
+    };
+    let (mid, centroids_left, centroids_right) = match split.axis {
+        // All centroids coincide: no plane separates them.
+        usize::MAX => (n / 2, centroids, centroids),
+        axis => {
+            let scale = BINS as f32 / (centroids.max[axis] - centroids.min[axis]);
+            partition(prims, |p| {
+                bin_of(p.centroid[axis], centroids.min[axis], scale) < split.bin
+            })
+        }
+    };
+    let (left, right) = prims.split_at_mut(mid);
+    out[index].count = 0;
+    if n >= PARALLEL_MIN {
+        let (mut l, mut r) = (Vec::new(), Vec::new());
+        rayon::join(
+            || build_node(left, offset, split.left, centroids_left, depth + 1, max_leaf, &mut l),
+            || {
+                build_node(
+                    right,
+                    offset + mid,
+                    split.right,
+                    centroids_right,
+                    depth + 1,
+                    max_leaf,
+                    &mut r,
+                )
+            },
+        );
+        append_shifted(out, &l);
+        out[index].left_or_first = out.len() as u32;
+        append_shifted(out, &r);
+    } else {
+        build_node(left, offset, split.left, centroids_left, depth + 1, max_leaf, out);
+        out[index].left_or_first = out.len() as u32;
+        build_node(
+            right,
+            offset + mid,
+            split.right,
+            centroids_right,
+            depth + 1,
+            max_leaf,
+            out,
+        );
+    }
+}
 
-    /// Partitions `order[start..end]` at the cheapest binned-SAH plane and
-    /// returns the split point, or `None` when a leaf is cheaper (and small
-    /// enough). Coincident centroids fall back to a median split.
-    fn split(&mut self, start: usize, end: usize, bounds: Aabb) -> Option<usize> {
-        let n = end - start;
-        let cb = self.order[start..end]
-            .iter()
-            .fold(Aabb::EMPTY, |b, &i| b.grow(self.centroids[i as usize]));
-        let extent = cb.max - cb.min;
-        let mut best: Option<(f32, usize, f32)> = None; // (cost, axis, plane)
-        for axis in 0..3 {
-            if extent[axis] <= 0.0 {
+/// Appends a subtree built on its own: its interior nodes' child indices
+/// move by where it lands (leaves index primitives, which do not move).
+fn append_shifted(out: &mut Vec<GpuBvhNode>, sub: &[GpuBvhNode]) {
+    let base = out.len() as u32;
+    out.extend(sub.iter().map(|n| GpuBvhNode {
+        left_or_first: if n.count == 0 {
+            n.left_or_first + base
+        } else {
+            n.left_or_first
+        },
+        ..*n
+    }));
+}
+
+/// The bin of a centroid coordinate `c` on an axis starting at `min`.
+fn bin_of(c: f32, min: f32, scale: f32) -> usize {
+    (((c - min) * scale) as usize).min(BINS - 1)
+}
+
+/// The cheapest binned-SAH split of `prims` over all three axes, from one
+/// pass; `None` when a leaf is cheaper (and small enough). When every
+/// centroid coincides, a median split (axis `usize::MAX`) of a set too big
+/// for a leaf.
+fn find_split(prims: &[Prim], bounds: Aabb, centroids: Aabb, max_leaf: usize) -> Option<Split> {
+    let n = prims.len();
+    let extent = centroids.max - centroids.min;
+    let scale = Vec3::splat(BINS as f32) / extent;
+    let bin_all = |chunk: &[Prim]| {
+        let mut bins = [[EMPTY_BIN; BINS]; 3];
+        for p in chunk {
+            let k = ((p.centroid - Vec3A::from(centroids.min)) * Vec3A::from(scale)).as_uvec3();
+            for axis in 0..3 {
+                bins[axis][(k[axis] as usize).min(BINS - 1)].add(p);
+            }
+        }
+        bins
+    };
+    let bins = if n >= PARALLEL_BINNING_MIN {
+        use rayon::prelude::*;
+        prims.par_chunks(PARALLEL_BINNING_MIN / 4).map(bin_all).reduce(
+            || [[EMPTY_BIN; BINS]; 3],
+            |a, b| std::array::from_fn(|axis| std::array::from_fn(|k| a[axis][k].merge(b[axis][k]))),
+        )
+    } else {
+        bin_all(prims)
+    };
+    let mut best: Option<(f32, Split)> = None;
+    for (axis, bins) in bins.iter().enumerate() {
+        if extent[axis] <= 0.0 {
+            continue;
+        }
+        // Sweep: each prefix's box and count, then each suffix's.
+        let mut prefix = [EMPTY_BIN; BINS];
+        let mut acc = EMPTY_BIN;
+        for k in 0..BINS {
+            acc = acc.merge(bins[k]);
+            prefix[k] = acc;
+        }
+        let mut acc = EMPTY_BIN;
+        for k in (1..BINS).rev() {
+            acc = acc.merge(bins[k]);
+            let left = prefix[k - 1];
+            if left.count == 0 || acc.count == 0 {
                 continue;
             }
-            let mut counts = [0usize; BINS];
-            let mut boxes = [Aabb::EMPTY; BINS];
-            let scale = BINS as f32 / extent[axis];
-            let bin_of = |c: Vec3| (((c[axis] - cb.min[axis]) * scale) as usize).min(BINS - 1);
-            for &i in &self.order[start..end] {
-                let k = bin_of(self.centroids[i as usize]);
-                counts[k] += 1;
-                boxes[k] = boxes[k].union(self.bounds[i as usize]);
-            }
-            // Sweep: area·count to the left of each plane, then to the right.
-            let mut left = [0.0f32; BINS];
-            let (mut acc_box, mut acc_n) = (Aabb::EMPTY, 0);
-            for k in 0..BINS - 1 {
-                acc_box = acc_box.union(boxes[k]);
-                acc_n += counts[k];
-                left[k] = acc_box.area() * acc_n as f32;
-            }
-            let (mut acc_box, mut acc_n) = (Aabb::EMPTY, 0);
-            for k in (1..BINS).rev() {
-                acc_box = acc_box.union(boxes[k]);
-                acc_n += counts[k];
-                let left_n = n - acc_n;
-                if left_n == 0 || acc_n == 0 {
-                    continue;
-                }
-                let cost = left[k - 1] + acc_box.area() * acc_n as f32;
-                if best.is_none_or(|(c, _, _)| cost < c) {
-                    best = Some((cost, axis, cb.min[axis] + k as f32 / scale));
-                }
+            let cost = left.bounds().area() * left.count as f32 + acc.bounds().area() * acc.count as f32;
+            if best.as_ref().is_none_or(|(c, _)| cost < *c) {
+                let split = Split {
+                    axis,
+                    bin: k,
+                    left: left.bounds(),
+                    right: acc.bounds(),
+                };
+                best = Some((cost, split));
             }
         }
-        let area = bounds.area().max(f32::MIN_POSITIVE);
-        match best {
-            Some((cost, axis, plane)) => {
-                let split_cost = TRAVERSAL_COST + cost / area;
-                if split_cost >= n as f32 && n <= self.max_leaf {
-                    return None;
-                }
-                let centroids = &self.centroids;
-                let mid = start + partition(&mut self.order[start..end], |&i| centroids[i as usize][axis] < plane);
-                // Floating-point binning can put every centroid on one side.
-                if mid == start || mid == end {
-                    return Some(start + n / 2);
-                }
-                Some(mid)
-            }
-            // All centroids coincide: no plane separates them.
-            None if n <= self.max_leaf => None,
-            None => Some(start + n / 2),
+    }
+    match best {
+        Some((cost, split)) => {
+            let split_cost = TRAVERSAL_COST + cost / bounds.area().max(f32::MIN_POSITIVE);
+            (split_cost < n as f32 || n > max_leaf).then_some(split)
+        }
+        None if n <= max_leaf => None,
+        None => {
+            // Coincident centroids: halves with the same boxes.
+            Some(Split {
+                axis: usize::MAX,
+                bin: 0,
+                left: bounds,
+                right: bounds,
+            })
         }
     }
 }
 
-/// In-place partition; returns how many satisfy `pred` (moved to the front).
-fn partition<T>(items: &mut [T], pred: impl Fn(&T) -> bool) -> usize {
+/// Partitions `prims` in place, those where `left` holds first; returns
+/// their count and both sides' centroid boxes (gathered on the way, so no
+/// child needs a pass of its own to bound its centroids).
+fn partition(prims: &mut [Prim], left: impl Fn(&Prim) -> bool) -> (usize, Aabb, Aabb) {
     let mut k = 0;
-    for i in 0..items.len() {
-        if pred(&items[i]) {
-            items.swap(i, k);
+    let (mut cl, mut cr) = (
+        (Vec3A::INFINITY, Vec3A::NEG_INFINITY),
+        (Vec3A::INFINITY, Vec3A::NEG_INFINITY),
+    );
+    for i in 0..prims.len() {
+        let c = prims[i].centroid;
+        if left(&prims[i]) {
+            prims.swap(i, k);
             k += 1;
+            cl = (cl.0.min(c), cl.1.max(c));
+        } else {
+            cr = (cr.0.min(c), cr.1.max(c));
         }
     }
-    k
+    let aabb = |(min, max): (Vec3A, Vec3A)| Aabb {
+        min: min.into(),
+        max: max.into(),
+    };
+    (k, aabb(cl), aabb(cr))
 }
 
 /// A ray for the CPU twin.
