@@ -7,9 +7,12 @@ reference's own noise, which is subtracted from every measured relMSE
 caustica (`caustica converge`, progressive) and each Mitsuba variant
 (--variants, default scalar_rgb and llvm_ad_rgb; independent renders at 1, 2,
 4, ... spp, each timed) record relMSE against that reference for --time
-seconds each. Writes one combined log-log plot and prints a markdown
-table: time to reach relMSE 1e-2 and 1e-3 per renderer and their ratio, and
-the bias check (caustica's last relMSE against the reference-noise level).
+seconds each. Writes one combined log-log plot and prints markdown tables:
+time to reach relMSE 1e-2 and 1e-3 per renderer and their ratio, render
+only and as whole processes (each renderer's start-up, measured as a
+process that loads the scene and renders 1 spp, added to its render time),
+and the bias check (caustica's last relMSE against the reference-noise
+level).
 
     python3 benches/mitsuba/converge.py --size 256 --time 20 --ref-spp 4096
 """
@@ -28,7 +31,7 @@ from caustica_to_mitsuba import load  # noqa: E402
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 # fig6 is the seed's Whitted-style figure (direct light at diffuse surfaces
 # only), which Mitsuba cannot express: it is compared with indirect light on.
-SCENES = ["fig7", "fig6", "cornell-box", "fig10"]
+SCENES = ["fig7", "fig6", "cornell-box", "fig10", "dragon"]
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--scenes", nargs="*", default=SCENES)
@@ -85,6 +88,24 @@ for name in a.scenes:
     ref_path = os.path.join(tmp, f"{name}-ref.exr")
     mi.Bitmap(ref.astype(np.float32)).write(ref_path)
 
+    # Start-up of a whole process: load, build, compile, render 1 spp.
+    start = time.perf_counter()
+    subprocess.run(
+        [caustica, "render", path, "--width", str(a.size), "--height", str(a.size), "--spp", "1",
+         "-o", os.path.join(tmp, "startup.exr")],
+        check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )
+    startup = {"caustica": time.perf_counter() - start}
+    for variant in a.variants:
+        code = (
+            "import sys, mitsuba as mi; sys.path.insert(0, %r); from caustica_to_mitsuba import load; "
+            "mi.set_variant(%r); mi.render(mi.load_dict(load(%r, %d, %d, 1)), spp=1)"
+            % (os.path.dirname(os.path.abspath(__file__)), variant, path, a.size, a.size)
+        )
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-c", code], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        startup[variant] = time.perf_counter() - start
+
     csv_path = os.path.join(tmp, f"{name}-caustica.csv")
     subprocess.run(
         [caustica, "converge", path, "--width", str(a.size), "--height", str(a.size),
@@ -110,26 +131,36 @@ for name in a.scenes:
     curves[name] = (c_points, m_curves)
     tc = [time_to([(p[0], p[1]) for p in c_points], x) for x in (1e-2, 1e-3)]
     tm = {v: [time_to([(t, e) for t, e, _ in p], x) for x in (1e-2, 1e-3)] for v, p in m_curves.items()}
-    rows.append((name, tc, tm, c_points[-1], ref_noise))
+    rows.append((name, tc, tm, c_points[-1], ref_noise, startup))
     if name == "fig6":
         os.remove(path)
 
 fmt = lambda t: "not reached" if t is None else f"{t:.2f} s"  # noqa: E731
 ratio = lambda c, m: "" if c is None or m is None else f"{m / c:.2f}"  # noqa: E731
-for target, k in ((1e-2, 0), (1e-3, 1)):
-    head = " | ".join(f"Mitsuba {v} | {v} / caustica" for v in a.variants)
-    print(f"| scene ({a.size}x{a.size}), time to relMSE {target:g} | caustica | {head} |")
-    print("|---|---|" + "---|---|" * len(a.variants))
-    for name, tc, tm, _, _ in rows:
-        cells = " | ".join(f"{fmt(tm[v][k])} | {ratio(tc[k], tm[v][k])}" for v in a.variants)
-        print(f"| {name} | {fmt(tc[k])} | {cells} |")
-    print()
+plus = lambda t, s: None if t is None else t + s  # noqa: E731
+for whole in (False, True):
+    for target, k in ((1e-2, 0), (1e-3, 1)):
+        head = " | ".join(f"Mitsuba {v} | {v} / caustica" for v in a.variants)
+        what = "whole process" if whole else "render only"
+        print(f"| scene ({a.size}x{a.size}), {what}, time to relMSE {target:g} | caustica | {head} |")
+        print("|---|---|" + "---|---|" * len(a.variants))
+        for name, tc, tm, _, _, st in rows:
+            c = plus(tc[k], st["caustica"]) if whole else tc[k]
+            ms = {v: (plus(tm[v][k], st[v]) if whole else tm[v][k]) for v in a.variants}
+            cells = " | ".join(f"{fmt(ms[v])} | {ratio(c, ms[v])}" for v in a.variants)
+            print(f"| {name} | {fmt(c)} | {cells} |")
+        print()
+print("| scene | start-up: caustica | " + " | ".join(a.variants) + " |")
+print("|---|---|" + "---|" * len(a.variants))
+for name, _, _, _, _, st in rows:
+    print(f"| {name} | {st['caustica']:.2f} s | " + " | ".join(f"{st[v]:.2f} s" for v in a.variants) + " |")
+print()
 # Bias check: at caustica's last checkpoint, its relMSE against Mitsuba's
 # reference (reference noise taken out) should equal its own noise, which
 # the half-stream estimate measures; a ratio well above 1 means bias.
 print("| scene | caustica's last checkpoint | relMSE vs Mitsuba reference (its noise subtracted) | caustica's own estimated relMSE | ratio | reference noise |")
 print("|---|---|---|---|---|---|")
-for name, _, _, last, noise in rows:
+for name, _, _, last, noise, _ in rows:
     print(f"| {name} | {last[2]} spp, {last[0]:.1f} s | {last[1]:.2e} | {last[3]:.2e} | {last[1] / last[3]:.2f} | {noise:.2e} |")
 
 try:
