@@ -3,3 +3,4 @@
 
 pub mod bvh;
 pub mod triangle;
+pub mod wide;

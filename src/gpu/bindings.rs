@@ -134,11 +134,11 @@ pub const TRIANGLES: Binding = Binding {
     access: Access::Read,
     used_by: &[(TRACE, "TRIANGLES"), (PROBE, "TRIANGLES")],
 };
-/// Triangle BVH (root 0) then sphere BVH (root `SPHERE_ROOT`).
+/// Triangle BVH (root 0) then sphere BVH (root `SPHERE_ROOT`), 4-wide.
 pub const NODES: Binding = Binding {
     number: 7,
     name: "nodes",
-    ty: "array<BvhNode>",
+    ty: "array<WideNode>",
     access: Access::Read,
     used_by: &[(TRACE, "BVH"), (PROBE, "BVH")],
 };
