@@ -8,14 +8,13 @@
 //! primitive array is reordered to its BVH's leaf order.
 
 use crate::accel::bvh::{self, Aabb, Bvh};
-use crate::accel::wide;
 use crate::gpu::bindings::{self, Binding};
 use crate::gpu::constants::{
     FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK, MATERIAL_DIFFUSE, MATERIAL_GLASS, MATERIAL_MIRROR, NONE,
     SHADING_SMOOTH, SHADING_UV,
 };
 use crate::gpu::{
-    GpuFrame, GpuMaterial, GpuPointLight, GpuSphere, GpuTexture, GpuTriangle, GpuTriangleShading, GpuWideNode,
+    GpuBvhNode, GpuFrame, GpuMaterial, GpuPointLight, GpuSphere, GpuTexture, GpuTriangle, GpuTriangleShading,
 };
 use crate::scene::{CameraBasis, Fresnel, MaterialKind, Scene};
 
@@ -40,16 +39,9 @@ pub struct Flattened {
     /// In triangle-BVH leaf order.
     pub triangles: Vec<GpuTriangle>,
     pub shading: Vec<GpuTriangleShading>,
-    /// Triangle BVH (root 0) then sphere BVH (root `sphere_root`), each
-    /// collapsed to 4-wide nodes.
-    pub nodes: Vec<GpuWideNode>,
+    /// Triangle BVH (root 0) then sphere BVH (root `sphere_root`).
+    pub nodes: Vec<GpuBvhNode>,
     pub sphere_root: u32,
-    /// When the triangles form a single leaf (a list walked without the
-    /// tree): their number, else 0. The same for the spheres.
-    pub triangle_list: u32,
-    pub sphere_list: u32,
-    /// The triangles' bounding box (min, max), if any.
-    pub triangle_bounds: Option<([f32; 3], [f32; 3])>,
     pub textures: Vec<GpuTexture>,
     pub texels: Vec<u32>,
     /// For each flattened triangle, its index in the scene (meshes in order,
@@ -232,11 +224,8 @@ fn flatten_triangles(scene: &Scene, out: &mut Flattened) {
             }
         })
         .collect();
-    let root = &bvh.nodes[0];
-    out.triangle_bounds = Some((root.min, root.max));
-    out.triangle_list = if root.count > 0 { root.count } else { 0 };
-    out.nodes = wide::collapse(&bvh);
     out.triangle_order = bvh.order;
+    out.nodes = bvh.nodes;
 }
 
 fn flatten_spheres(scene: &Scene, out: &mut Flattened) {
@@ -260,16 +249,15 @@ fn flatten_spheres(scene: &Scene, out: &mut Flattened) {
     };
     let base = out.nodes.len() as u32;
     out.sphere_root = base;
-    out.sphere_list = if bvh.nodes[0].count > 0 { bvh.nodes[0].count } else { 0 };
-    out.nodes.extend(wide::collapse(&bvh).into_iter().map(|mut n| {
-        // Node references move past the triangle nodes; leaves index the
-        // sphere array and empty slots stay NONE.
-        for c in 0..wide::WIDTH {
-            if n.count[c] == 0 && n.child[c] != NONE {
-                n.child[c] += base;
-            }
-        }
-        n
+    out.nodes.extend(bvh.nodes.iter().map(|n| GpuBvhNode {
+        // Interior nodes point at node indices: shift them past the
+        // triangle nodes. Leaves point into the sphere array: unchanged.
+        left_or_first: if n.count == 0 {
+            n.left_or_first + base
+        } else {
+            n.left_or_first
+        },
+        ..*n
     }));
     out.spheres = bvh
         .order

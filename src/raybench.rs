@@ -96,8 +96,10 @@ fn ray(origin: [f32; 3], dir: [f32; 3]) -> GpuProbeRay {
 
 /// The two ray sets for a flattened scene with triangles.
 pub fn ray_sets(scene: &Scene, flat: &Flattened, n: usize) -> Result<Vec<RaySet>> {
-    let (min, max) = flat
-        .triangle_bounds
+    let root = flat
+        .nodes
+        .first()
+        .filter(|_| !flat.triangles.is_empty())
         .ok_or_else(|| Error::invalid("command line", "bench-rays", "the scene has no triangles to trace"))?;
     Ok(vec![
         RaySet {
@@ -106,7 +108,7 @@ pub fn ray_sets(scene: &Scene, flat: &Flattened, n: usize) -> Result<Vec<RaySet>
         },
         RaySet {
             name: "random",
-            rays: random_rays(min, max, n),
+            rays: random_rays(root.min, root.max, n),
         },
     ])
 }

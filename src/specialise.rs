@@ -275,9 +275,13 @@ pub fn overrides(scene: &Scene, flat: &Flattened) -> Vec<(&'static str, f64)> {
 /// The override constants that describe the flattened geometry (shared by
 /// the trace and probe shaders).
 pub fn geometry_overrides(flat: &Flattened) -> Vec<(&'static str, f64)> {
+    let root = flat.nodes.get(flat.sphere_root as usize);
+    let leaf_count = match root {
+        Some(n) if !flat.spheres.is_empty() && n.count > 0 => n.count,
+        _ => 0,
+    };
     vec![
         ("SPHERE_ROOT", f64::from(flat.sphere_root)),
-        ("SPHERE_LEAF_COUNT", f64::from(flat.sphere_list)),
-        ("TRIANGLE_LEAF_COUNT", f64::from(flat.triangle_list)),
+        ("SPHERE_LEAF_COUNT", f64::from(leaf_count)),
     ]
 }

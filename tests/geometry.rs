@@ -7,7 +7,6 @@ use common::Rand;
 
 use caustica::accel::bvh::{self, Aabb, Bvh, CpuRay};
 use caustica::accel::triangle::{intersect, RayFrame};
-use caustica::accel::wide;
 use caustica::scene::mesh::{self, Placement};
 use glam::Vec3;
 
@@ -55,8 +54,6 @@ fn check_against_brute_force(tris: &[Tri], rng: &mut Rand, rays: usize) {
     let bounds: Vec<Aabb> = tris.iter().map(|t| Aabb::of_points(t)).collect();
     let tree = Bvh::build(&bounds, bvh::MAX_LEAF);
     assert!(tree.depth() < bvh::MAX_DEPTH);
-    let wide_nodes = wide::collapse(&tree);
-    check_wide_structure(&tree, &wide_nodes);
     let scene_box = bounds.iter().fold(Aabb::EMPTY, |a, &b| a.union(b));
     let (lo, hi) = (scene_box.min.min_element() - 1.0, scene_box.max.max_element() + 1.0);
     let mut hits = 0;
@@ -77,16 +74,6 @@ fn check_against_brute_force(tris: &[Tri], rng: &mut Rand, rays: usize) {
             intersect(&frame, t[0], t[1], t[2], t_max).map(|h| h.0)
         });
         let want = brute_force(tris, &ray);
-        // The 4-wide collapse the device traverses, through its CPU twin.
-        let got_wide = wide::closest_hit(&wide_nodes, &tree.order, &ray, |p, t_max| {
-            let t = tris[p as usize];
-            intersect(&frame, t[0], t[1], t[2], t_max).map(|h| h.0)
-        });
-        assert_eq!(
-            got_wide.map(|h| h.1),
-            want.map(|h| h.1),
-            "ray {k}: wide BVH {got_wide:?} vs brute force {want:?}"
-        );
         match (got, want) {
             (Some((gi, gt)), Some((wi, wt))) => {
                 assert_eq!(gt, wt, "ray {k}: t differs (triangles {gi} vs {wi})");
@@ -99,42 +86,6 @@ fn check_against_brute_force(tris: &[Tri], rng: &mut Rand, rays: usize) {
     assert!(
         hits > rays / 3,
         "only {hits} of {rays} rays hit: the test is not exercising hits"
-    );
-}
-
-/// Every leaf of the binary tree appears in exactly one slot of the wide
-/// tree, each child box lies inside its parent's, and every node but the
-/// root is referenced once.
-fn check_wide_structure(tree: &Bvh, nodes: &[caustica::gpu::GpuWideNode]) {
-    let mut covered = vec![0u32; tree.order.len()];
-    let mut referenced = vec![0u32; nodes.len()];
-    for n in nodes {
-        for c in 0..wide::WIDTH {
-            if n.child[c] == caustica::gpu::constants::NONE {
-                continue;
-            }
-            if n.count[c] > 0 {
-                for k in n.child[c]..n.child[c] + n.count[c] {
-                    covered[k as usize] += 1;
-                }
-            } else {
-                let child = &nodes[n.child[c] as usize];
-                referenced[n.child[c] as usize] += 1;
-                for d in 0..wide::WIDTH {
-                    if child.child[d] != caustica::gpu::constants::NONE {
-                        assert!(child.min_x[d] >= n.min_x[c] && child.max_x[d] <= n.max_x[c]);
-                        assert!(child.min_y[d] >= n.min_y[c] && child.max_y[d] <= n.max_y[c]);
-                        assert!(child.min_z[d] >= n.min_z[c] && child.max_z[d] <= n.max_z[c]);
-                    }
-                }
-            }
-        }
-    }
-    assert!(covered.iter().all(|&c| c == 1), "a primitive in no leaf or in two");
-    assert_eq!(referenced[0], 0);
-    assert!(
-        referenced[1..].iter().all(|&r| r == 1),
-        "a node referenced twice or never"
     );
 }
 

@@ -1,9 +1,7 @@
-// Traversal of the 4-wide BVH (src/accel/wide.rs; its CPU twin is
-// closest_hit there): iterative with a fixed private stack, the four child
-// boxes of a node tested at once, leaves tested when their parent is
-// visited, interior children visited nearest first, and an any-hit early
-// exit for shadow rays. One routine serves both BVHs; `kind` says which
-// primitive array the leaves index.
+// BVH traversal (the CPU twin is closest_hit in src/accel/bvh.rs):
+// iterative with a fixed private stack, near child first, and an any-hit
+// early exit for shadow rays. One routine serves both BVHs; `kind` says
+// which primitive array the leaves index.
 
 #import types
 #import scene
@@ -16,10 +14,9 @@
 #endif
 
 #ifdef BVH
-// The binary build caps depth at 64, and collapsing never deepens a path,
-// so a wide tree is at most 64 deep; a depth-first walk defers at most three
-// children per level.
-const BVH_STACK: u32 = 192u;
+// The build caps depth at 64 and a depth-first walk holds at most one
+// deferred node per level.
+const BVH_STACK: u32 = 64u;
 // t_far padding 1 + 2γ₃ (Ize, "Robust BVH Ray Traversal", JCGT 2(2), 2013):
 // rounding in the slab test never culls a box the triangle test would hit.
 const BOX_PAD: f32 = 1.0000004;
@@ -37,19 +34,16 @@ fn safe_inverse(d: vec3<f32>) -> vec3<f32> {
     return 1.0 / select(d, tiny, abs(d) < vec3<f32>(1e-30));
 }
 
-// Entry distances of the ray into the node's four child boxes within
-// [0, t_max), T_INFINITY where it misses one or the slot is empty.
-fn slab4(node: WideNode, origin: vec3<f32>, inv_dir: vec3<f32>, t_max: f32) -> vec4<f32> {
-    let x0 = (node.min_x - origin.x) * inv_dir.x;
-    let x1 = (node.max_x - origin.x) * inv_dir.x;
-    let y0 = (node.min_y - origin.y) * inv_dir.y;
-    let y1 = (node.max_y - origin.y) * inv_dir.y;
-    let z0 = (node.min_z - origin.z) * inv_dir.z;
-    let z1 = (node.max_z - origin.z) * inv_dir.z;
-    let near = max(max(min(x0, x1), min(y0, y1)), max(min(z0, z1), vec4<f32>(0.0)));
-    let far = min(min(max(x0, x1), max(y0, y1)), max(z0, z1)) * BOX_PAD;
-    let hit = (near <= far) & (near < vec4<f32>(t_max)) & (node.child != vec4<u32>(NONE));
-    return select(vec4<f32>(T_INFINITY), near, hit);
+// Entry distance of the ray into the node's box within [0, t_max), or
+// T_INFINITY when it misses.
+fn slab(node: BvhNode, origin: vec3<f32>, inv_dir: vec3<f32>, t_max: f32) -> f32 {
+    let t0 = (node.min - origin) * inv_dir;
+    let t1 = (node.max - origin) * inv_dir;
+    let lo = min(t0, t1);
+    let hi = max(t0, t1);
+    let near = max(max(lo.x, max(lo.y, lo.z)), 0.0);
+    let far = min(hi.x, min(hi.y, hi.z)) * BOX_PAD;
+    return select(T_INFINITY, near, near <= far && near < t_max);
 }
 
 // Tests primitives first .. first + count of `kind` against the ray,
@@ -122,71 +116,74 @@ fn traverse(ray: Ray, root: u32, kind: u32, hit: ptr<function, Hit>, any_hit: bo
 #else
     let frame = RayFrame();
 #endif
+    let root_node = nodes[root];
+    // A root leaf (a handful of spheres): test them, no box, no stack.
+    if root_node.count > 0u {
+        return test_leaf(ray, frame, root_node.left_or_first, root_node.count, kind, hit, any_hit);
+    }
     let inv_dir = safe_inverse(ray.dir);
+    if slab(root_node, ray.origin, inv_dir, (*hit).t) == T_INFINITY {
+        return false;
+    }
+    return traverse_tree(ray, inv_dir, frame, root, kind, hit, any_hit);
+}
+
+// While-while traversal (Aila & Laine, "Understanding the Efficiency of Ray
+// Traversal on GPUs", HPG 2009): the inner loop steps through interior
+// nodes until this lane's node is a leaf, then the leaf is tested. On SIMD
+// hardware, where a branch some lanes take costs every lane, lanes
+// traverse together and test leaves together, instead of every step paying
+// for both the box tests and the triangle tests.
+fn traverse_tree(
+    ray: Ray,
+    inv_dir: vec3<f32>,
+    frame: RayFrame,
+    root: u32,
+    kind: u32,
+    hit: ptr<function, Hit>,
+    any_hit: bool,
+) -> bool {
     var sp = 0u;
     var index = root;
     var found = false;
     loop {
-        let node = nodes[index];
-        let near = slab4(node, ray.origin, inv_dir, (*hit).t);
-        // Leaf children first: a hit in them shrinks hit.t before the
-        // interior children are ordered and culled. Written out per slot:
-        // a loop over four would spend the device's loop budget.
-        if near.x != T_INFINITY && node.count.x > 0u {
-            if test_leaf(ray, frame, node.child.x, node.count.x, kind, hit, any_hit) {
-                found = true;
-                if any_hit {
-                    return true;
-                }
+        // Interior nodes, until a leaf (or nothing is left to visit).
+        var node = nodes[index];
+        loop {
+            if node.count > 0u {
+                break;
             }
-        }
-        if near.y != T_INFINITY && node.count.y > 0u {
-            if test_leaf(ray, frame, node.child.y, node.count.y, kind, hit, any_hit) {
-                found = true;
-                if any_hit {
-                    return true;
+            let left = index + 1u;
+            let right = node.left_or_first;
+            let t_left = slab(nodes[left], ray.origin, inv_dir, (*hit).t);
+            let t_right = slab(nodes[right], ray.origin, inv_dir, (*hit).t);
+            if t_left != T_INFINITY && t_right != T_INFINITY {
+                // Both: visit the nearer first, defer the other.
+                index = select(right, left, t_left <= t_right);
+                bvh_stack[sp] = select(left, right, t_left <= t_right);
+                sp = min(sp + 1u, BVH_STACK - 1u);
+            } else if t_left != T_INFINITY {
+                index = left;
+            } else if t_right != T_INFINITY {
+                index = right;
+            } else {
+                if sp == 0u {
+                    index = NONE;
+                    break;
                 }
+                sp -= 1u;
+                index = bvh_stack[sp];
             }
+            node = nodes[index];
         }
-        if near.z != T_INFINITY && node.count.z > 0u {
-            if test_leaf(ray, frame, node.child.z, node.count.z, kind, hit, any_hit) {
-                found = true;
-                if any_hit {
-                    return true;
-                }
+        if index == NONE {
+            break;
+        }
+        if test_leaf(ray, frame, node.left_or_first, node.count, kind, hit, any_hit) {
+            found = true;
+            if any_hit {
+                return true;
             }
-        }
-        if near.w != T_INFINITY && node.count.w > 0u {
-            if test_leaf(ray, frame, node.child.w, node.count.w, kind, hit, any_hit) {
-                found = true;
-                if any_hit {
-                    return true;
-                }
-            }
-        }
-        // Interior children still ahead of the nearest hit, sorted by entry
-        // distance with a five-exchange network (Knuth's optimal sort of
-        // four); missed ones keep T_INFINITY and sort last.
-        let inner = (node.count == vec4<u32>(0u)) & (near < vec4<f32>((*hit).t));
-        var t = select(vec4<f32>(T_INFINITY), near, inner);
-        var c = node.child;
-        sort_pair(&t, &c, 0u, 1u);
-        sort_pair(&t, &c, 2u, 3u);
-        sort_pair(&t, &c, 0u, 2u);
-        sort_pair(&t, &c, 1u, 3u);
-        sort_pair(&t, &c, 1u, 2u);
-        // Defer all but the nearest, farthest first, so the stack pops them
-        // nearest first. Each store lands where sp points, and sp moves
-        // only past real children (no branch per child).
-        bvh_stack[sp] = c.w;
-        sp = min(sp + select(0u, 1u, t.w != T_INFINITY), BVH_STACK - 1u);
-        bvh_stack[sp] = c.z;
-        sp = min(sp + select(0u, 1u, t.z != T_INFINITY), BVH_STACK - 1u);
-        bvh_stack[sp] = c.y;
-        sp = min(sp + select(0u, 1u, t.y != T_INFINITY), BVH_STACK - 1u);
-        if t.x != T_INFINITY {
-            index = c.x;
-            continue;
         }
         if sp == 0u {
             break;
@@ -195,18 +192,5 @@ fn traverse(ray: Ray, root: u32, kind: u32, hit: ptr<function, Hit>, any_hit: bo
         index = bvh_stack[sp];
     }
     return found;
-}
-
-// Orders components i < j of (t, c) by t.
-fn sort_pair(t: ptr<function, vec4<f32>>, c: ptr<function, vec4<u32>>, i: u32, j: u32) {
-    let ti = (*t)[i];
-    let tj = (*t)[j];
-    let ci = (*c)[i];
-    let cj = (*c)[j];
-    let swap = tj < ti;
-    (*t)[i] = select(ti, tj, swap);
-    (*t)[j] = select(tj, ti, swap);
-    (*c)[i] = select(ci, cj, swap);
-    (*c)[j] = select(cj, ci, swap);
 }
 #endif

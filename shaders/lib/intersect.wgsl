@@ -21,22 +21,11 @@ fn sphere_hits(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool {
 }
 #endif
 
-#ifdef TRIANGLES
-// Triangles: a mesh of at most 32 triangles is one list, walked without
-// reading nodes or a box test (TRIANGLE_LEAF_COUNT > 0).
-fn triangle_hits(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool {
-    if TRIANGLE_LEAF_COUNT > 0u {
-        return test_leaf(ray, ray_frame(ray), 0u, TRIANGLE_LEAF_COUNT, PRIM_TRIANGLE, hit, any_hit);
-    }
-    return traverse(ray, 0u, PRIM_TRIANGLE, hit, any_hit);
-}
-#endif
-
 // The nearest hit along the ray, over every primitive kind the scene has.
 fn closest_hit(ray: Ray) -> Hit {
     var hit = Hit(T_INFINITY, 0u, PRIM_NONE, vec2<f32>(0.0));
 #ifdef TRIANGLES
-    triangle_hits(ray, &hit, false);
+    traverse(ray, 0u, PRIM_TRIANGLE, &hit, false);
 #endif
 #ifdef SPHERES
     sphere_hits(ray, &hit, false);
@@ -49,7 +38,7 @@ fn closest_hit(ray: Ray) -> Hit {
 fn occluded(ray: Ray, t_max: f32) -> bool {
     var hit = Hit(t_max, 0u, PRIM_NONE, vec2<f32>(0.0));
 #ifdef TRIANGLES
-    if triangle_hits(ray, &hit, true) {
+    if traverse(ray, 0u, PRIM_TRIANGLE, &hit, true) {
         return true;
     }
 #endif

@@ -9,5 +9,3 @@
 override SPHERE_ROOT: u32 = 0u;
 // When the sphere BVH is a single leaf: its sphere count (else 0).
 override SPHERE_LEAF_COUNT: u32 = 0u;
-// When the triangle BVH is a single leaf: its triangle count (else 0).
-override TRIANGLE_LEAF_COUNT: u32 = 0u;

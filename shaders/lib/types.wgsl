@@ -90,18 +90,13 @@ struct TriangleShading {
     _pad3: u32,
 }
 
-// A node of the 4-wide BVH: its four child boxes by component, and per
-// child a reference: with count 0 another node's index, else a leaf of
-// `count` primitives from index `child`; NONE marks an empty slot.
-struct WideNode {
-    min_x: vec4<f32>,
-    max_x: vec4<f32>,
-    min_y: vec4<f32>,
-    max_y: vec4<f32>,
-    min_z: vec4<f32>,
-    max_z: vec4<f32>,
-    child: vec4<u32>,
-    count: vec4<u32>,
+// Interior (count == 0): left child is the next node, right child at
+// left_or_first. Leaf: primitives left_or_first .. left_or_first + count.
+struct BvhNode {
+    min: vec3<f32>,
+    left_or_first: u32,
+    max: vec3<f32>,
+    count: u32,
 }
 
 // An RGBA8 sRGB image inside `texels`, rows from the top.

@@ -1,23 +1,12 @@
 //! Bounding volume hierarchy: built on the host with binned SAH (Wald, "On
 //! fast Construction of SAH-based Bounding Volume Hierarchies", IEEE RT 2007),
-//! laid out depth-first (a node's left child follows it; its right child
-//! index is stored), then collapsed to 4-wide nodes for the device
-//! (super::wide); a CPU twin of binary traversal checks the build against
-//! brute force in tests.
+//! flattened depth-first into 32-byte nodes (a node's left child follows it;
+//! its right child index is stored), and a CPU twin of the shader's traversal
+//! used by tests to check the GPU against brute force.
 
 use glam::{Vec3, Vec3A};
 
-/// A node of the binary BVH the build makes (the device gets its 4-wide
-/// collapse, [`crate::gpu::GpuWideNode`]): an interior node (`count == 0`) has its left
-/// child next in the array and its right child at `left_or_first`; a leaf
-/// holds primitives `left_or_first .. left_or_first + count`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct BvhNode {
-    pub min: [f32; 3],
-    pub left_or_first: u32,
-    pub max: [f32; 3],
-    pub count: u32,
-}
+use crate::gpu::GpuBvhNode;
 
 /// Axis-aligned box.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -78,7 +67,7 @@ const TRAVERSAL_COST: f32 = 2.0;
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bvh {
     /// Depth-first nodes; node 0 is the root.
-    pub nodes: Vec<BvhNode>,
+    pub nodes: Vec<GpuBvhNode>,
     /// Primitive indices in leaf order: leaf `first..first + count` refers to
     /// `order[first..first + count]`. Flattening reorders primitives by it.
     pub order: Vec<u32>,
@@ -191,7 +180,7 @@ impl Bvh {
         assert!(!bounds.is_empty(), "a BVH needs at least one primitive");
         let b = bounds.iter().fold(Aabb::EMPTY, |acc, &b| acc.union(b));
         Bvh {
-            nodes: vec![BvhNode {
+            nodes: vec![GpuBvhNode {
                 min: b.min.to_array(),
                 left_or_first: 0,
                 max: b.max.to_array(),
@@ -203,7 +192,7 @@ impl Bvh {
 
     /// Deepest leaf (the root is depth 0).
     pub fn depth(&self) -> usize {
-        fn go(nodes: &[BvhNode], i: usize) -> usize {
+        fn go(nodes: &[GpuBvhNode], i: usize) -> usize {
             let n = &nodes[i];
             if n.count > 0 {
                 0
@@ -225,11 +214,11 @@ fn build_node(
     centroids: Aabb,
     depth: usize,
     max_leaf: usize,
-    out: &mut Vec<BvhNode>,
+    out: &mut Vec<GpuBvhNode>,
 ) {
     let index = out.len();
     let n = prims.len();
-    out.push(BvhNode {
+    out.push(GpuBvhNode {
         min: bounds.min.to_array(),
         left_or_first: offset as u32,
         max: bounds.max.to_array(),
@@ -289,9 +278,9 @@ fn build_node(
 
 /// Appends a subtree built on its own: its interior nodes' child indices
 /// move by where it lands (leaves index primitives, which do not move).
-fn append_shifted(out: &mut Vec<BvhNode>, sub: &[BvhNode]) {
+fn append_shifted(out: &mut Vec<GpuBvhNode>, sub: &[GpuBvhNode]) {
     let base = out.len() as u32;
-    out.extend(sub.iter().map(|n| BvhNode {
+    out.extend(sub.iter().map(|n| GpuBvhNode {
         left_or_first: if n.count == 0 {
             n.left_or_first + base
         } else {
@@ -425,7 +414,7 @@ pub fn safe_inverse(d: Vec3) -> Vec3 {
 /// Slab test; `t_far` is padded by 1 + 2γ₃ (Ize, "Robust BVH Ray
 /// Traversal", JCGT 2(2), 2013) so rounding never culls a box the watertight
 /// triangle test would hit. Returns the entry distance or `None`.
-pub fn slab(node: &BvhNode, origin: Vec3, inv_dir: Vec3, t_max: f32) -> Option<f32> {
+pub fn slab(node: &GpuBvhNode, origin: Vec3, inv_dir: Vec3, t_max: f32) -> Option<f32> {
     let t0 = (Vec3::from(node.min) - origin) * inv_dir;
     let t1 = (Vec3::from(node.max) - origin) * inv_dir;
     let near = t0.min(t1).max_element().max(0.0);

@@ -3,4 +3,3 @@
 
 pub mod bvh;
 pub mod triangle;
-pub mod wide;

@@ -134,11 +134,11 @@ pub const TRIANGLES: Binding = Binding {
     access: Access::Read,
     used_by: &[(TRACE, "TRIANGLES"), (PROBE, "TRIANGLES")],
 };
-/// Triangle BVH (root 0) then sphere BVH (root `SPHERE_ROOT`), 4-wide.
+/// Triangle BVH (root 0) then sphere BVH (root `SPHERE_ROOT`).
 pub const NODES: Binding = Binding {
     number: 7,
     name: "nodes",
-    ty: "array<WideNode>",
+    ty: "array<BvhNode>",
     access: Access::Read,
     used_by: &[(TRACE, "BVH"), (PROBE, "BVH")],
 };

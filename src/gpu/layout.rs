@@ -93,21 +93,16 @@ pub struct GpuTriangleShading {
     pub _pad3: u32,
 }
 
-/// Mirror of WGSL `WideNode`: a node of the 4-wide BVH
-/// ([`crate::accel::wide`]), its four child boxes by component; per child
-/// a node index (`count` 0), a leaf's first primitive and count, or
-/// [`NONE`](super::constants::NONE) in `child` for an empty slot.
+/// Mirror of WGSL `BvhNode`: an interior node (`count == 0`) has its left
+/// child next in the array and its right child at `left_or_first`; a leaf
+/// holds primitives `left_or_first .. left_or_first + count`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuWideNode {
-    pub min_x: [f32; 4],
-    pub max_x: [f32; 4],
-    pub min_y: [f32; 4],
-    pub max_y: [f32; 4],
-    pub min_z: [f32; 4],
-    pub max_z: [f32; 4],
-    pub child: [u32; 4],
-    pub count: [u32; 4],
+pub struct GpuBvhNode {
+    pub min: [f32; 3],
+    pub left_or_first: u32,
+    pub max: [f32; 3],
+    pub count: u32,
 }
 
 /// Mirror of WGSL `Texture`: where its RGBA8 texels start in the texel array.
@@ -216,11 +211,7 @@ pub fn host_layouts() -> Vec<HostLayout> {
             "TriangleShading",
             [n0, _pad0, n1, _pad1, n2, flags, uv0, uv1, uv2, _pad2, _pad3]
         ),
-        host_layout!(
-            GpuWideNode,
-            "WideNode",
-            [min_x, max_x, min_y, max_y, min_z, max_z, child, count]
-        ),
+        host_layout!(GpuBvhNode, "BvhNode", [min, left_or_first, max, count]),
         host_layout!(GpuTexture, "Texture", [offset, width, height, _pad0]),
         host_layout!(GpuSphere, "Sphere", [center, radius, material, _pad0, _pad1, _pad2]),
         host_layout!(GpuPointLight, "PointLight", [position, _pad0, intensity, _pad1]),
