@@ -34,6 +34,7 @@ override PROBE_QUERY: u32 = PROBE_BOTH;
 
 @compute @workgroup_size(PROBE_WORKGROUP, 1, 1)
 fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
+    frame = frame_buffer;
     let i = gid.x;
     if i >= arrayLength(&probe_rays) {
         return;

@@ -6,6 +6,7 @@
 
 #import types
 #import bindings
+#import scene
 #import rng
 #import camera
 #import offset
@@ -209,6 +210,7 @@ fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
 // random stream: the image is the same as if nothing had been cut.
 @compute @workgroup_size(WORKGROUP_X, WORKGROUP_Y, 1)
 fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
+    frame = frame_buffer;
     if gid.x >= frame.width || gid.y >= frame.height {
         return;
     }

@@ -1,6 +1,6 @@
 // The device's loop limit, detected.
 
-#import bindings
+#import scene
 
 // Whether the device's loop limit has been reached. llvmpipe (Mesa's
 // lavapipe) ends every loop of a SIMD group silently once the group has

@@ -5,6 +5,12 @@
 #import types
 #import bindings
 
+// The dispatch's Frame, copied from `frame_buffer` once per invocation by
+// the entry point: kernel code reads this private copy, which the compiler
+// keeps in registers, instead of loading the storage buffer (with lavapipe's
+// per-lane bounds checks) at every use inside the path loop.
+var<private> frame: Frame;
+
 // Index of the sphere BVH's root in `nodes` (the triangle BVH's is 0).
 override SPHERE_ROOT: u32 = 0u;
 // When the sphere BVH is a single leaf: its sphere count (else 0).

@@ -82,7 +82,7 @@ const PROBE: Kernel = Kernel::Probe;
 /// for a one-pixel scene, against 0.3) and unrolled the loop-limit probe.
 pub const FRAME: Binding = Binding {
     number: 0,
-    name: "frame",
+    name: "frame_buffer",
     ty: "Frame",
     access: Access::Read,
     // The probe reads only `limit_probe`.
