@@ -241,38 +241,42 @@ fn build_node(
         }
     };
     let (left, right) = prims.split_at_mut(mid);
-    out[index].count = 0;
-    if n >= PARALLEL_MIN {
-        let (mut l, mut r) = (Vec::new(), Vec::new());
-        rayon::join(
-            || build_node(left, offset, split.left, centroids_left, depth + 1, max_leaf, &mut l),
-            || {
-                build_node(
-                    right,
-                    offset + mid,
-                    split.right,
-                    centroids_right,
-                    depth + 1,
-                    max_leaf,
-                    &mut r,
-                )
-            },
-        );
-        append_shifted(out, &l);
-        out[index].left_or_first = out.len() as u32;
-        append_shifted(out, &r);
-    } else {
+    let mut build_left = move |out: &mut Vec<GpuBvhNode>| {
         build_node(left, offset, split.left, centroids_left, depth + 1, max_leaf, out);
-        out[index].left_or_first = out.len() as u32;
+    };
+    let mut build_right = move |out: &mut Vec<GpuBvhNode>| {
+        let right_offset = offset + mid;
         build_node(
             right,
-            offset + mid,
+            right_offset,
             split.right,
             centroids_right,
             depth + 1,
             max_leaf,
             out,
         );
+    };
+    out[index].count = 0;
+    if n >= PARALLEL_MIN {
+        let (l, r) = rayon::join(
+            || {
+                let mut l = Vec::new();
+                build_left(&mut l);
+                l
+            },
+            || {
+                let mut r = Vec::new();
+                build_right(&mut r);
+                r
+            },
+        );
+        append_shifted(out, &l);
+        out[index].left_or_first = out.len() as u32;
+        append_shifted(out, &r);
+    } else {
+        build_left(out);
+        out[index].left_or_first = out.len() as u32;
+        build_right(out);
     }
 }
 
