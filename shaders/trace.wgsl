@@ -66,7 +66,8 @@ fn is_finite3(v: vec3<f32>) -> bool {
 // Technometrics 4(3), 1962). Each dispatch averages its own samples in
 // registers, then merges that mean into the stored one with weight
 // k/(n + k), so rounding enters once per dispatch, not per sample: 1e6
-// samples of one pixel end 2.4e-6 from its integral (tests/stability.rs).
+// samples of one pixel end 5e-7 from its integral (2.4e-6 with independent
+// samples, whose noise dominates; tests/stability.rs).
 fn accumulate_record(index: u32, mean: vec3<f32>, k: u32) {
     if k == 0u {
         return;
