@@ -41,7 +41,8 @@ const RR_MAX_SURVIVAL: f32 = 0.95;
 // caught between index-matched surfaces (which a valid scene cannot make).
 const PATH_BOUNCE_CAP: u32 = 1024u;
 
-// Bindings (src/gpu/bindings.rs): `frame`, the per-dispatch uniform;
+// Bindings (src/gpu/bindings.rs): `frame_buffer`, the per-dispatch Frame
+// (read through its private copy `frame`, see scene.wgsl);
 // `accum`, per pixel two records: [2i] the even-indexed samples, [2i + 1]
 // the odd-indexed ones (the two half streams are independent estimates, so
 // their difference measures the noise without a reference, src/metrics.rs);

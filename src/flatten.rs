@@ -275,7 +275,7 @@ fn flatten_spheres(scene: &Scene, out: &mut Flattened) {
     out.sphere_order = bvh.order;
 }
 
-/// The per-dispatch uniform for samples `sample_offset ..
+/// The per-dispatch `Frame` for samples `sample_offset ..
 /// sample_offset + samples_per_dispatch`.
 pub fn frame(scene: &Scene, basis: &CameraBasis, sample_offset: u32, samples_per_dispatch: u32) -> GpuFrame {
     GpuFrame {
