@@ -274,3 +274,82 @@ fn converge_writes_csv_and_checks_the_reference() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("8x8"));
 }
+
+/// `bench-rays`: a scene without triangles and a zero ray count are input
+/// errors; on a mesh it writes what the Embree harness reads, and its hit
+/// counts are those of brute force over the very triangles and rays written.
+#[test]
+fn bench_rays_checks_input_and_counts_hits_like_brute_force() {
+    let bin = env!("CARGO_BIN_EXE_caustica");
+    let case = Case::new("bench-rays");
+    let spheres = case.dir.join("spheres.toml");
+    std::fs::write(&spheres, GOOD).unwrap();
+    for (args, needle) in [
+        (vec!["--rays", "1000"], "no triangles"),
+        (vec!["--rays", "0"], "--rays"),
+    ] {
+        let out = Command::new(bin)
+            .arg("bench-rays")
+            .arg(&spheres)
+            .args(&args)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(needle), "{stderr}");
+    }
+    if std::env::var(common::SKIP_ENV).is_ok_and(|v| v == "1") {
+        return;
+    }
+    std::fs::write(case.dir.join("ico.obj"), common::icosphere(3)).unwrap();
+    let mesh = case.dir.join("mesh.toml");
+    std::fs::write(
+        &mesh,
+        GOOD.replace("[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n", "")
+            + "[[mesh]]\nfile = \"ico.obj\"\nmaterial = \"m\"\n",
+    )
+    .unwrap();
+    let dir = case.dir.join("rays");
+    let out = Command::new(bin)
+        .arg("bench-rays")
+        .arg(&mesh)
+        .args(["--rays", "2000", "--repeat", "1", "--write"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let floats = |name: &str| -> Vec<f32> {
+        let bytes = std::fs::read(dir.join(name)).unwrap();
+        bytes
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
+            .collect()
+    };
+    let v = |f: &[f32], i: usize| glam::Vec3::new(f[i], f[i + 1], f[i + 2]);
+    let tris = floats("triangles.f32");
+    assert_eq!(tris.len(), 1280 * 9, "the icosphere's 1280 triangles");
+    let csv = std::fs::read_to_string(dir.join("caustica.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("set,query,rays,hits,median_mrays,best_mrays"));
+    let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(String::from).collect()).collect();
+    assert_eq!(rows.len(), 4, "{csv}");
+    for row in &rows {
+        let rays = floats(&format!("{}.rays", row[0]));
+        assert_eq!(rays.len() / 8, row[2].parse::<usize>().unwrap(), "{csv}");
+        // Brute force: closest and any hit agree on whether a ray hits.
+        let hits = rays
+            .chunks_exact(8)
+            .filter(|r| {
+                let frame = caustica::accel::triangle::RayFrame::new(v(r, 0), v(r, 4));
+                (0..1280).any(|t| {
+                    let k = 9 * t;
+                    caustica::accel::triangle::intersect(&frame, v(&tris, k), v(&tris, k + 3), v(&tris, k + 6), r[3])
+                        .is_some()
+                })
+            })
+            .count();
+        assert_eq!(row[3].parse::<usize>().unwrap(), hits, "{} {}: {csv}", row[0], row[1]);
+        assert!(hits > 0 && row[4].parse::<f64>().unwrap() > 0.0, "{csv}");
+    }
+}
