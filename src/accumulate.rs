@@ -489,7 +489,7 @@ impl SceneBuffers {
 }
 
 /// Fails clearly when one storage binding would exceed the device's limit.
-fn check_binding(what: &str, size: u64, limits: &wgpu::Limits, detail: &str) -> Result<()> {
+pub(crate) fn check_binding(what: &str, size: u64, limits: &wgpu::Limits, detail: &str) -> Result<()> {
     let max = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
     if size > max {
         return Err(Error::DeviceLimit(format!(

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use wgpu::util::DeviceExt;
 
-use crate::accumulate::{read_buffer, specialised_pipeline, SceneBuffers, SpecialisedKernel};
+use crate::accumulate::{check_binding, read_buffer, specialised_pipeline, SceneBuffers, SpecialisedKernel};
 use crate::error::{Error, Result};
 use crate::flatten::Flattened;
 use crate::gpu::bindings::{self, Kernel};
@@ -88,6 +88,14 @@ impl Probe {
     /// Uploads `rays` (in the flattened scene's camera-relative frame).
     pub fn upload(&self, rays: &[GpuProbeRay]) -> Result<RayBatch> {
         let device = &self.device;
+        let bytes = std::mem::size_of_val(rays) as u64;
+        check_binding(
+            "probe ray buffer",
+            bytes,
+            &device.limits(),
+            &format!("{} rays", rays.len()),
+        )?;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let ray_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some(bindings::PROBE_RAYS.name),
             contents: bytemuck::cast_slice(rays),
@@ -105,6 +113,9 @@ impl Probe {
             n if n == bindings::PROBE_HITS.number => Some(&hit_buffer),
             _ => self.buffers.get(b),
         })?;
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(e.to_string()));
+        }
         Ok(RayBatch {
             count: rays.len(),
             hit_buffer,
