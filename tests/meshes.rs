@@ -259,7 +259,10 @@ fn samples_cut_by_the_loop_limit_are_rendered_again() {
         let mut r = caustica::Renderer::new(&device, &queue, &s).unwrap();
         let mut cut = 0;
         for _ in 0..times {
-            cut += r.accumulate(k).unwrap().truncated;
+            let report = r.accumulate(k).unwrap();
+            // A cut dispatch is followed by catch-ups, an uncut one is alone.
+            assert_eq!(report.dispatches > 1, report.truncated > 0, "{report:?}");
+            cut += report.truncated;
         }
         let acc = r.read_back().unwrap();
         assert_eq!(acc.truncated, cut);
