@@ -34,6 +34,7 @@ const MODULES: &[(&str, &str)] = &[
     ("matched", include_str!("../shaders/lib/matched.wgsl")),
     ("light", include_str!("../shaders/lib/light.wgsl")),
     ("material", include_str!("../shaders/lib/material.wgsl")),
+    ("path", include_str!("../shaders/lib/path.wgsl")),
 ];
 
 /// The entry point of the trace shader.
