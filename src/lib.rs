@@ -95,7 +95,7 @@ pub struct Budget {
 
 /// Most samples per pixel any render accumulates: the u32 sample index and
 /// counts. (Running means keep f32 precision at any count; see
-/// `accumulate_record` in shaders/trace.wgsl.)
+/// `accumulate_record` in shaders/lib/accum.wgsl.)
 pub const MAX_SPP: u32 = u32::MAX;
 /// The error estimate is checked from this many samples per pixel on (below
 /// it the half streams are too noisy to trust)...

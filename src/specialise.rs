@@ -35,6 +35,7 @@ const MODULES: &[(&str, &str)] = &[
     ("light", include_str!("../shaders/lib/light.wgsl")),
     ("material", include_str!("../shaders/lib/material.wgsl")),
     ("path", include_str!("../shaders/lib/path.wgsl")),
+    ("accum", include_str!("../shaders/lib/accum.wgsl")),
 ];
 
 /// The entry point of the trace shader.

@@ -711,7 +711,7 @@ fn constant_pixel_stays_exact_past_2_pow_24() {
 
 /// Case 12 (error over 1e6 samples): the shader's accumulation arithmetic
 /// (per-dispatch running mean of k samples in registers, merged into the
-/// stored mean with weight k/(n + k); trace.wgsl `accumulate_record`),
+/// stored mean with weight k/(n + k); accum.wgsl `accumulate_record`),
 /// replayed in f32 on 1e6 samples of a heavy-tailed positive distribution
 /// in dispatches of 32, split into half streams by sample parity: the
 /// final mean is within 1e-5 relative of the f64 mean (measured 1.3e-6;

@@ -118,7 +118,7 @@ struct PointLight {
 // One half stream (even- or odd-indexed samples) of one pixel: the running
 // mean of its accepted samples and their number. A mean, not a sum, so a
 // constant pixel stays exactly constant at any sample count (see
-// accumulate_record in trace.wgsl).
+// accumulate_record in accum.wgsl).
 struct AccumRecord {
     mean: vec3<f32>,
     count: u32,
