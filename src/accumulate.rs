@@ -42,21 +42,6 @@ pub struct Renderer {
     /// Most samples per pixel one dispatch may add on this device (see
     /// [`Renderer::max_samples_per_dispatch`]).
     dispatch_cap: u32,
-    /// The wavefront kernels (CAUSTICA_WAVEFRONT=1; an experiment).
-    wave: Option<Wave>,
-}
-
-/// The wavefront variant (shaders/wave.wgsl): four pipelines over one
-/// bind group.
-struct Wave {
-    start: wgpu::ComputePipeline,
-    extend: wgpu::ComputePipeline,
-    shade: wgpu::ComputePipeline,
-    finish: wgpu::ComputePipeline,
-    bind_group: wgpu::BindGroup,
-    /// Extend + shade pairs per submission between reads of the count of
-    /// active paths.
-    batch: u32,
 }
 
 /// The per-dispatch `Stats` summed on the host (u64: no counter wraps).
@@ -144,23 +129,6 @@ impl Renderer {
             n if n == bindings::PROGRESS.number => Some(&progress_buffer),
             _ => buffers.get(b),
         })?;
-        let wave = if std::env::var("CAUSTICA_WAVEFRONT").is_ok_and(|v| v == "1") {
-            Some(wave_kernels(
-                device,
-                &features,
-                &specialise::overrides(scene, flat),
-                u64::from(width) * u64::from(height),
-                |b| match b.number {
-                    n if n == bindings::FRAME.number => Some(&frame_buffer),
-                    n if n == bindings::ACCUM.number => Some(&accum_buffer),
-                    n if n == bindings::STATS.number => Some(&stats_buffer),
-                    n if n == bindings::PROGRESS.number => Some(&progress_buffer),
-                    _ => buffers.get(b),
-                },
-            )?)
-        } else {
-            None
-        };
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(e.to_string()));
         }
@@ -185,7 +153,6 @@ impl Renderer {
             } else {
                 GPU_DISPATCH_CAP
             },
-            wave,
         })
     }
 
@@ -270,12 +237,6 @@ impl Renderer {
             .checked_add(k)
             .ok_or_else(|| Error::Gpu("sample count would overflow u32".into()))?;
         let mut frame = flatten::frame(&self.scene, &self.basis, self.samples, k);
-        if self.wave.is_some() {
-            self.dispatch_wave(&frame)?;
-            report.dispatches = 1;
-            self.samples = total;
-            return Ok(report);
-        }
         loop {
             let stats = self.dispatch(&frame)?;
             report.dispatches += 1;
@@ -300,84 +261,6 @@ impl Renderer {
         }
         self.samples = total;
         Ok(report)
-    }
-
-    /// One wave: every pixel's samples of `frame`'s range through the
-    /// wavefront kernels.
-    fn dispatch_wave(&mut self, frame: &GpuFrame) -> Result<()> {
-        let wave = self.wave.as_ref().expect("wave kernels");
-        self.queue
-            .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(frame));
-        let groups = (
-            self.scene.film.width.div_ceil(WORKGROUP_X),
-            self.scene.film.height.div_ceil(WORKGROUP_Y),
-        );
-        let run = |encoder: &mut wgpu::CommandEncoder, pipeline: &wgpu::ComputePipeline| {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("wave"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, &wave.bind_group, &[]);
-            pass.dispatch_workgroups(groups.0, groups.1, 1);
-        };
-        let mut first = true;
-        let mut t0 = std::time::Instant::now();
-        loop {
-            let mut encoder = self
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("wave") });
-            if first {
-                encoder.clear_buffer(&self.stats_buffer, 0, None);
-                run(&mut encoder, &wave.start);
-                first = false;
-            }
-            for i in 0..wave.batch {
-                run(&mut encoder, &wave.extend);
-                if i + 1 == wave.batch {
-                    // Count the paths still active after the batch's last
-                    // shade only (nonfinite is counted by wave_finish).
-                    encoder.clear_buffer(&self.stats_buffer, 0, None);
-                }
-                run(&mut encoder, &wave.shade);
-            }
-            encoder.copy_buffer_to_buffer(&self.stats_buffer, 0, &self.stats_staging, 0, None);
-            self.queue.submit([encoder.finish()]);
-            map_and_wait(&self.device, &self.stats_staging)?;
-            let active = {
-                let view = self
-                    .stats_staging
-                    .get_mapped_range(..)
-                    .map_err(|e| Error::Gpu(e.to_string()))?;
-                bytemuck::from_bytes::<GpuStats>(&view).unfinished
-            };
-            self.stats_staging.unmap();
-            if std::env::var("CAUSTICA_WAVE_DEBUG").is_ok() {
-                eprintln!("wave batch: {active} active {:.1} ms", t0.elapsed().as_secs_f64() * 1e3);
-                t0 = std::time::Instant::now();
-            }
-            if active == 0 {
-                break;
-            }
-        }
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("wave finish"),
-        });
-        encoder.clear_buffer(&self.stats_buffer, 0, None);
-        run(&mut encoder, &wave.finish);
-        encoder.copy_buffer_to_buffer(&self.stats_buffer, 0, &self.stats_staging, 0, None);
-        self.queue.submit([encoder.finish()]);
-        map_and_wait(&self.device, &self.stats_staging)?;
-        let nonfinite = {
-            let view = self
-                .stats_staging
-                .get_mapped_range(..)
-                .map_err(|e| Error::Gpu(e.to_string()))?;
-            bytemuck::from_bytes::<GpuStats>(&view).nonfinite
-        };
-        self.stats_staging.unmap();
-        self.totals.nonfinite += u64::from(nonfinite);
-        Ok(())
     }
 
     /// One dispatch of the trace kernel with `frame`; returns its counters.
@@ -512,91 +395,6 @@ pub(crate) fn specialised_pipeline(
         layout,
         kernel,
         features: *features,
-    })
-}
-
-/// The wavefront kernels (shaders/wave.wgsl) for `pixels` slots, bound to
-/// the trace kernel's buffers (`buffer`) plus their own.
-fn wave_kernels<'a>(
-    device: &wgpu::Device,
-    features: &Features,
-    constants: &[(&str, f64)],
-    pixels: u64,
-    buffer: impl Fn(&Binding) -> Option<&'a wgpu::Buffer>,
-) -> Result<Wave> {
-    let source = specialise::compose_kernel(Kernel::Wave, features).map_err(Error::Gpu)?;
-    let (naga_module, _) = specialise::validate(&source).map_err(Error::Gpu)?;
-    let state_size = naga_module
-        .types
-        .iter()
-        .find(|(_, t)| t.name.as_deref() == Some("WaveState"))
-        .map(|(_, t)| u64::from(t.inner.size(naga_module.to_ctx())))
-        .ok_or_else(|| Error::Gpu("wave.wgsl has no WaveState".into()))?;
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("wave"),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    });
-    let layout = bindings::layout(device, Kernel::Wave, features.bindings(Kernel::Wave));
-    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("wave"),
-        bind_group_layouts: &[Some(&layout)],
-        immediate_size: 0,
-    });
-    let pipeline = |entry: &str| {
-        device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(entry),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some(entry),
-            compilation_options: wgpu::PipelineCompilationOptions {
-                constants,
-                zero_initialize_workgroup_memory: false,
-            },
-            cache: None,
-        })
-    };
-    let states = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(bindings::WAVE_STATES.name),
-        size: pixels * state_size,
-        usage: wgpu::BufferUsages::STORAGE,
-        mapped_at_creation: false,
-    });
-    let hits = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(bindings::WAVE_HITS.name),
-        size: pixels * 32,
-        usage: wgpu::BufferUsages::STORAGE,
-        mapped_at_creation: false,
-    });
-    let entries: Vec<wgpu::BindGroupEntry> = features
-        .bindings(Kernel::Wave)
-        .map(|b| {
-            let resource = match b.number {
-                n if n == bindings::WAVE_STATES.number => &states,
-                n if n == bindings::WAVE_HITS.number => &hits,
-                _ => buffer(b).ok_or_else(|| Error::Gpu(format!("no buffer for binding {}", b.name)))?,
-            };
-            Ok(wgpu::BindGroupEntry {
-                binding: b.number,
-                resource: resource.as_entire_binding(),
-            })
-        })
-        .collect::<Result<_>>()?;
-    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("wave"),
-        layout: &layout,
-        entries: &entries,
-    });
-    let batch = std::env::var("CAUSTICA_WAVE_BATCH")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(8);
-    Ok(Wave {
-        start: pipeline("wave_start"),
-        extend: pipeline("wave_extend"),
-        shade: pipeline("wave_shade"),
-        finish: pipeline("wave_finish"),
-        bind_group,
-        batch,
     })
 }
 

@@ -72,10 +72,7 @@ impl Default for Pacer {
 impl Pacer {
     /// One dispatch of at most `max` samples per pixel; returns how many.
     pub fn step(&mut self, renderer: &mut Renderer, max: u32) -> Result<u32> {
-        let mut step = self.k.min(max).min(renderer.max_samples_per_dispatch()).max(1);
-        if let Some(k) = std::env::var("CAUSTICA_K").ok().and_then(|v| v.parse::<u32>().ok()) {
-            step = k.min(max);
-        }
+        let step = self.k.min(max).min(renderer.max_samples_per_dispatch()).max(1);
         let start = Instant::now();
         renderer.accumulate(step)?;
         let took = start.elapsed();

@@ -17,7 +17,6 @@ use crate::scene::{Filter, MaterialKind, SamplerKind, Scene};
 /// `bindings`, the kernel's declarations (src/gpu/bindings.rs).
 const MODULES: &[(&str, &str)] = &[
     ("trace", include_str!("../shaders/trace.wgsl")),
-    ("wave", include_str!("../shaders/wave.wgsl")),
     ("types", include_str!("../shaders/lib/types.wgsl")),
     ("scene", include_str!("../shaders/lib/scene.wgsl")),
     ("triangle", include_str!("../shaders/lib/triangle.wgsl")),

@@ -15,9 +15,6 @@ pub enum Kernel {
     Trace,
     /// `probe` in shaders/probe.wgsl: closest/any-hit queries.
     Probe,
-    /// shaders/wave.wgsl: the wavefront variant of `trace` (four entry
-    /// points; binds what `trace` binds plus the path states).
-    Wave,
 }
 
 impl Kernel {
@@ -26,7 +23,6 @@ impl Kernel {
         match self {
             Kernel::Trace => "trace",
             Kernel::Probe => "probe",
-            Kernel::Wave => "wave",
         }
     }
 }
@@ -57,9 +53,9 @@ impl Binding {
     /// Whether `kernel` declares this binding in a scene that `has` the
     /// features named.
     pub fn used(&self, kernel: Kernel, has: impl Fn(&str) -> bool) -> bool {
-        self.used_by.iter().any(|&(k, feature)| {
-            (k == kernel || (kernel == Kernel::Wave && k == Kernel::Trace)) && (feature.is_empty() || has(feature))
-        })
+        self.used_by
+            .iter()
+            .any(|&(k, feature)| k == kernel && (feature.is_empty() || has(feature)))
     }
 
     /// The WGSL declaration.
@@ -193,40 +189,10 @@ pub const PROGRESS: Binding = Binding {
     access: Access::ReadWrite,
     used_by: &[(TRACE, "")],
 };
-/// Per pixel the state of its path in flight (wavefront kernels).
-pub const WAVE_STATES: Binding = Binding {
-    number: 14,
-    name: "wave_states",
-    ty: "array<WaveState>",
-    access: Access::ReadWrite,
-    used_by: &[(Kernel::Wave, "")],
-};
-/// Per pixel the closest hit of its path's ray (wavefront kernels).
-pub const WAVE_HITS: Binding = Binding {
-    number: 15,
-    name: "wave_hits",
-    ty: "array<Hit>",
-    access: Access::ReadWrite,
-    used_by: &[(Kernel::Wave, "")],
-};
 /// Every binding, by number.
 pub const ALL: &[Binding] = &[
-    FRAME,
-    ACCUM,
-    STATS,
-    MATERIALS,
-    SPHERES,
-    LIGHTS,
-    TRIANGLES,
-    NODES,
-    SHADING,
-    TEXTURES,
-    TEXELS,
-    PROBE_RAYS,
-    PROBE_HITS,
-    PROGRESS,
-    WAVE_STATES,
-    WAVE_HITS,
+    FRAME, ACCUM, STATS, MATERIALS, SPHERES, LIGHTS, TRIANGLES, NODES, SHADING, TEXTURES, TEXELS, PROBE_RAYS,
+    PROBE_HITS, PROGRESS,
 ];
 
 /// The bindings `kernel` declares in a scene that `has` the features named.
