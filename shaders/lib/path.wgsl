@@ -27,9 +27,15 @@ override SHADOWS: bool = true;
 override INDIRECT: bool = true;
 
 // Russian roulette from this many bounces on, with survival probability
-// min(max throughput, 0.95), as Mitsuba 3's path integrator.
+// min(RR_SCALE × max throughput, 0.95). Mitsuba 3's path integrator uses
+// a scale of 1; measured by efficiency 1/(relMSE × seconds) at 64x64
+// (BENCHMARKS.md), 4 keeps dim paths alive long enough to pay for
+// themselves: fig7 1.40x, the bunny room 1.28x, the Cornell box 1.04x the
+// efficiency of 1 (8 gains nothing more). Unbiased at any scale: a path
+// that survives is divided by its survival probability.
 const RR_DEPTH: u32 = 5u;
 const RR_MAX_SURVIVAL: f32 = 0.95;
+const RR_SCALE: f32 = 4.0;
 // A hard stop on segments (bounces and index-matched crossings) that only an
 // unbounded path in a lossless trap reaches: with survival <= 0.95 per
 // bounce past RR_DEPTH, a path of real bounces reaches it with probability
@@ -152,7 +158,7 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
         return false;
     }
     if bounces >= RR_DEPTH {
-        let q = min(max3(throughput * (*path).eta2), RR_MAX_SURVIVAL);
+        let q = min(RR_SCALE * max3(throughput * (*path).eta2), RR_MAX_SURVIVAL);
         if rand(rng) >= q {
             return false;
         }
