@@ -16,6 +16,7 @@ use crate::gpu::constants::{WORKGROUP_X, WORKGROUP_Y};
 use crate::gpu::{GpuAccumRecord, GpuFrame, GpuMaterial, GpuStats};
 use crate::scene::{CameraBasis, Scene};
 use crate::specialise::{self, Features};
+use crate::state::SampleRange;
 
 /// Bytes per pixel of the accumulation buffer: two `AccumRecord`s (even-
 /// and odd-indexed samples).
@@ -36,7 +37,11 @@ pub struct Renderer {
     stats_staging: wgpu::Buffer,
     scene: Scene,
     basis: CameraBasis,
-    samples: u32,
+    /// The samples accumulated are indices first..next of the scene's seed.
+    first: u32,
+    next: u32,
+    /// The scene and image options, hashed (see [`Renderer::fingerprint`]).
+    fingerprint: [u8; 32],
     /// Counters summed over the dispatches so far.
     totals: Totals,
     /// Most samples per pixel one dispatch may add on this device (see
@@ -90,7 +95,9 @@ impl Renderer {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let buffers = SceneBuffers::new(device, flat)?;
         let features = Features::of(scene);
-        let kernel = specialised_pipeline(device, Kernel::Trace, &features, &specialise::overrides(scene, flat))?;
+        let constants = specialise::overrides(scene, flat);
+        let kernel_source = specialise::compose_kernel(Kernel::Trace, &features).map_err(Error::Gpu)?;
+        let kernel = specialised_pipeline(device, Kernel::Trace, &features, &constants)?;
 
         // Buffers: the frame is rewritten before every dispatch.
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -134,6 +141,7 @@ impl Renderer {
         }
 
         let aspect = width as f32 / height as f32;
+        let basis = scene.camera.basis(aspect);
         Ok(Renderer {
             device: device.clone(),
             queue: queue.clone(),
@@ -144,9 +152,11 @@ impl Renderer {
             stats_buffer,
             progress_buffer,
             stats_staging,
-            basis: scene.camera.basis(aspect),
+            basis,
             scene: scene.clone(),
-            samples: 0,
+            first: 0,
+            next: 0,
+            fingerprint: fingerprint(&kernel_source, &constants, &frame_identity(scene, &basis), flat),
             totals: Totals::default(),
             dispatch_cap: if device.adapter_info().device_type == wgpu::DeviceType::Cpu {
                 CPU_DISPATCH_CAP
@@ -167,14 +177,40 @@ impl Renderer {
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| Error::Gpu(e.to_string()))?;
-        self.samples = 0;
+        self.first = 0;
+        self.next = 0;
         self.totals = Totals::default();
         Ok(())
     }
 
+    /// Starts an empty accumulation at sample index `first` (of the scene's
+    /// seed), so renders of disjoint ranges on many machines merge into one
+    /// ([`crate::state::merge`]). Call before the first dispatch.
+    pub fn start_at(&mut self, first: u32) -> Result<()> {
+        if self.samples() > 0 {
+            return Err(Error::Gpu("start_at after samples were accumulated".into()));
+        }
+        let pixels = (self.scene.film.width as usize) * (self.scene.film.height as usize);
+        self.queue
+            .write_buffer(&self.progress_buffer, 0, bytemuck::cast_slice(&vec![first; pixels]));
+        self.first = first;
+        self.next = first;
+        Ok(())
+    }
+
+    /// A hash of everything that decides the image but the seed and the
+    /// sample range: the specialised kernel's source, its override
+    /// constants, the camera and film, and every scene buffer (geometry,
+    /// BVH, materials, lights, textures). States with equal fingerprints
+    /// continue or merge with each other.
+    pub fn fingerprint(&self) -> [u8; 32] {
+        self.fingerprint
+    }
+
     /// Continues from an accumulation read back earlier from a renderer of
-    /// the same scene: the next dispatch adds sample `acc.samples` on, as if
-    /// this renderer had accumulated it.
+    /// the same scene (the caller checks the [`Renderer::fingerprint`]): it
+    /// must hold one range of this scene's seed, and the next dispatch adds
+    /// the samples after it, as if this renderer had accumulated it.
     pub fn resume(&mut self, acc: &Accumulation) -> Result<()> {
         let (w, h) = (self.scene.film.width, self.scene.film.height);
         let pixels = (w as usize) * (h as usize);
@@ -184,12 +220,27 @@ impl Renderer {
                 acc.width, acc.height
             )));
         }
+        let range = match acc.ranges[..] {
+            [r] if r.seed == self.scene.render.seed => r,
+            [r] => {
+                return Err(Error::Gpu(format!(
+                    "cannot resume {r} with seed {}",
+                    self.scene.render.seed
+                )))
+            }
+            _ => {
+                return Err(Error::Gpu(format!(
+                    "cannot resume an accumulation of {} sample ranges (a merge of parts): only one range goes on",
+                    acc.ranges.len()
+                )))
+            }
+        };
         let records: Vec<GpuAccumRecord> = acc.even.iter().zip(&acc.odd).flat_map(|(e, o)| [*e, *o]).collect();
         self.queue
             .write_buffer(&self.accum_buffer, 0, bytemuck::cast_slice(&records));
-        // Every pixel's next sample is acc.samples. Queued writes land
+        // Every pixel's next sample is the range's end. Queued writes land
         // before the next submission, the next dispatch.
-        let progress = vec![acc.samples; pixels];
+        let progress = vec![range.end; pixels];
         self.queue
             .write_buffer(&self.progress_buffer, 0, bytemuck::cast_slice(&progress));
         self.totals = Totals {
@@ -197,13 +248,14 @@ impl Renderer {
             truncated: acc.truncated,
             skipped: acc.skipped,
         };
-        self.samples = acc.samples;
+        self.first = range.first;
+        self.next = range.end;
         Ok(())
     }
 
     /// Samples per pixel accumulated so far.
     pub fn samples(&self) -> u32 {
-        self.samples
+        self.next - self.first
     }
 
     /// The scene being rendered.
@@ -233,10 +285,10 @@ impl Renderer {
             return Ok(report);
         }
         let total = self
-            .samples
+            .next
             .checked_add(k)
-            .ok_or_else(|| Error::Gpu("sample count would overflow u32".into()))?;
-        let mut frame = flatten::frame(&self.scene, &self.basis, self.samples, k);
+            .ok_or_else(|| Error::Gpu("sample index would overflow u32".into()))?;
+        let mut frame = flatten::frame(&self.scene, &self.basis, self.next, k);
         loop {
             let stats = self.dispatch(&frame)?;
             report.dispatches += 1;
@@ -259,7 +311,7 @@ impl Renderer {
         if report.truncated > 0 {
             self.dispatch_cap = (k / 2).clamp(1, self.dispatch_cap);
         }
-        self.samples = total;
+        self.next = total;
         Ok(report)
     }
 
@@ -310,12 +362,46 @@ impl Renderer {
             height: self.scene.film.height,
             even,
             odd,
-            samples: self.samples,
+            samples: self.samples(),
+            ranges: vec![SampleRange {
+                seed: self.scene.render.seed,
+                first: self.first,
+                end: self.next,
+            }],
             nonfinite: self.totals.nonfinite,
             truncated: self.totals.truncated,
             skipped: self.totals.skipped,
         })
     }
+}
+
+/// The Frame with what varies between renders of one image zeroed: the
+/// seed and the sample fields.
+fn frame_identity(scene: &Scene, basis: &CameraBasis) -> GpuFrame {
+    GpuFrame {
+        seed: 0,
+        ..flatten::frame(scene, basis, 0, 0)
+    }
+}
+
+/// See [`Renderer::fingerprint`].
+fn fingerprint(source: &str, constants: &[(&str, f64)], frame: &GpuFrame, flat: &Flattened) -> [u8; 32] {
+    let mut h = blake3::Hasher::new();
+    h.update(b"caustica fingerprint 1\0");
+    h.update(source.as_bytes());
+    for (name, value) in constants {
+        h.update(name.as_bytes());
+        h.update(&value.to_le_bytes());
+    }
+    h.update(bytemuck::bytes_of(frame));
+    for b in bindings::ALL {
+        if let Some((bytes, _)) = flat.contents(b) {
+            h.update(&b.number.to_le_bytes());
+            h.update(&(bytes.len() as u64).to_le_bytes());
+            h.update(bytes);
+        }
+    }
+    *h.finalize().as_bytes()
 }
 
 /// A kernel's pipeline specialised for a scene, with its explicit bind

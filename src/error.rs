@@ -32,6 +32,11 @@ pub enum Error {
     /// An output file could not be written; nothing is left at its path.
     #[error("{}: cannot write: {message}", path.display())]
     Write { path: PathBuf, message: String },
+    /// A render state file (checkpoint, part of a split render) is
+    /// unreadable, corrupt, of another format version, or does not belong
+    /// with the scene, options or other parts it is used with.
+    #[error("{}: {message}", path.display())]
+    State { path: PathBuf, message: String },
     /// No usable GPU adapter (most often: no Vulkan driver installed).
     #[error("{0}")]
     NoAdapter(String),
@@ -48,7 +53,11 @@ impl Error {
     pub fn is_input_error(&self) -> bool {
         matches!(
             self,
-            Error::Read { .. } | Error::Parse { .. } | Error::Invalid { .. } | Error::Write { .. }
+            Error::Read { .. }
+                | Error::Parse { .. }
+                | Error::Invalid { .. }
+                | Error::Write { .. }
+                | Error::State { .. }
         )
     }
 

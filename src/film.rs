@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::gpu::GpuAccumRecord;
 
 /// The raw accumulation read back from the device.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Accumulation {
     pub width: u32,
     pub height: u32,
@@ -19,8 +19,11 @@ pub struct Accumulation {
     /// Per pixel, the same over the odd-indexed samples: two independent
     /// half streams of the same estimate.
     pub odd: Vec<GpuAccumRecord>,
-    /// Samples per pixel dispatched.
+    /// Samples per pixel dispatched (the ranges' total).
     pub samples: u32,
+    /// Which samples those are: one range for a render, several for a
+    /// merge of parts ([`crate::state::merge`]).
+    pub ranges: Vec<crate::state::SampleRange>,
     /// Non-finite samples dropped (summed over all pixels).
     pub nonfinite: u64,
     /// Samples the device's loop limit cut short, discarded and rendered

@@ -26,9 +26,11 @@ pub mod gpu;
 pub mod metrics;
 pub mod plot;
 pub mod probe;
+pub mod progress;
 pub mod raybench;
 pub mod scene;
 pub mod specialise;
+pub mod state;
 
 use std::time::{Duration, Instant};
 
@@ -111,15 +113,20 @@ pub enum Stop {
     TargetError,
     /// [`MAX_SPP`] reached first.
     Cap,
+    /// The caller's callback asked to stop (a signal, a closed window).
+    Interrupted,
 }
 
 /// Accumulates until the first limit of `budget` is reached (at least one
-/// sample per pixel). Returns the accumulation, the wall time, and why it
-/// stopped.
+/// sample per pixel, counting those the renderer already holds). After
+/// each dispatch `after_dispatch(renderer, elapsed)` may report progress,
+/// write checkpoints or previews, and returns `true` to stop at once
+/// ([`Stop::Interrupted`]). Returns the accumulation, the wall time, and
+/// why it stopped.
 pub fn render_budget(
     renderer: &mut Renderer,
     budget: &Budget,
-    mut progress: impl FnMut(u32, Duration),
+    mut after_dispatch: impl FnMut(&Renderer, Duration) -> Result<bool>,
 ) -> Result<(Accumulation, Duration, Stop)> {
     let start = Instant::now();
     let mut pacer = Pacer::default();
@@ -153,7 +160,9 @@ pub fn render_budget(
             }
         }
         pacer.step(renderer, max)?;
-        progress(renderer.samples(), start.elapsed());
+        if after_dispatch(renderer, start.elapsed())? {
+            return Ok((renderer.read_back()?, start.elapsed(), Stop::Interrupted));
+        }
     }
 }
 

@@ -2,12 +2,16 @@
 //! errors. Input errors (bad scene, bad option, unwritable output) exit with
 //! code 2, device failures with 1.
 
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use caustica::film::Format;
+use caustica::progress;
+use caustica::state::State;
 use caustica::{Error, Overrides, Renderer, Scene};
 use clap::{Args, Parser, Subcommand};
 
@@ -36,6 +40,22 @@ enum Command {
         outputs: Vec<PathBuf>,
         #[command(flatten)]
         budget: BudgetArgs,
+        #[command(flatten)]
+        long: LongRunArgs,
+    },
+    /// Merge the states of a render split over many machines (disjoint
+    /// sample ranges, or seeds of their own) into one image: exact,
+    /// count-weighted per half stream.
+    Merge {
+        /// State files written by `render --state-out` or `--checkpoint`.
+        #[arg(required = true)]
+        parts: Vec<PathBuf>,
+        /// Output image; .png or .exr picks the format. May be repeated.
+        #[arg(short = 'o', long = "output", required = true)]
+        outputs: Vec<PathBuf>,
+        /// Also write the merged state (to merge further).
+        #[arg(long)]
+        state_out: Option<PathBuf>,
     },
     /// Render progressively and record error against run time at
     /// log-spaced checkpoints (1, 2, 4, ... spp) as CSV:
@@ -103,6 +123,42 @@ struct BudgetArgs {
     target_error: Option<f64>,
 }
 
+/// Long renders: progress, previews, checkpoints, parts of split renders.
+#[derive(Args, Default)]
+struct LongRunArgs {
+    /// Write the accumulation state here every --checkpoint-every seconds,
+    /// at the end, and when interrupted (Ctrl-C, SIGTERM), atomically.
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
+    /// Seconds between checkpoints.
+    #[arg(long, default_value_t = 60.0)]
+    checkpoint_every: f64,
+    /// Continue the render saved in this state (same scene and options);
+    /// --spp counts the samples already in it.
+    #[arg(long)]
+    resume: Option<PathBuf>,
+    /// Write the final state here (a part of a split render, for `merge`).
+    #[arg(long)]
+    state_out: Option<PathBuf>,
+    /// Render only the sample indices FROM..TO of the seed (one part of a
+    /// render split over machines; replaces --spp).
+    #[arg(long, value_name = "FROM..TO")]
+    samples: Option<String>,
+    /// Rewrite this PNG as the render goes (atomically, for a viewer that
+    /// reloads it).
+    #[arg(long)]
+    preview: Option<PathBuf>,
+    /// Seconds between previews.
+    #[arg(long, default_value_t = 2.0)]
+    preview_every: f64,
+    /// Seconds between progress lines when stderr is not a terminal.
+    #[arg(long, default_value_t = 10.0)]
+    progress_every: f64,
+    /// No progress output (errors and the summary line only).
+    #[arg(short, long)]
+    quiet: bool,
+}
+
 #[derive(Args, Default)]
 struct OverrideArgs {
     /// Samples per pixel.
@@ -146,13 +202,20 @@ fn main() -> ExitCode {
             &OverrideArgs::default(),
             &[PathBuf::from("caustica.png")],
             &BudgetArgs::default(),
+            &LongRunArgs::default(),
         ),
         Some(Command::Render {
             scene,
             overrides,
             outputs,
             budget,
-        }) => render(Some(&scene), &overrides, &outputs, &budget),
+            long,
+        }) => render(Some(&scene), &overrides, &outputs, &budget, &long),
+        Some(Command::Merge {
+            parts,
+            outputs,
+            state_out,
+        }) => merge(&parts, &outputs, state_out.as_deref()).map(|()| Finish::Done),
         Some(Command::Converge {
             scene,
             overrides,
@@ -167,21 +230,24 @@ fn main() -> ExitCode {
             time,
             csv.as_deref(),
             plot.as_deref(),
-        ),
+        )
+        .map(|()| Finish::Done),
         Some(Command::Bench {
             scene,
             overrides,
             repeat,
-        }) => bench(&scene, &overrides, repeat),
+        }) => bench(&scene, &overrides, repeat).map(|()| Finish::Done),
         Some(Command::BenchRays {
             scene,
             rays,
             repeat,
             write,
-        }) => bench_rays(&scene, rays, repeat, write.as_deref()),
+        }) => bench_rays(&scene, rays, repeat, write.as_deref()).map(|()| Finish::Done),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(Finish::Done) => ExitCode::SUCCESS,
+        // 128 + the signal's number, as a shell reports a process it ended.
+        Ok(Finish::Signal(n)) => ExitCode::from(128 + n as u8),
         Err(e) => {
             eprintln!("caustica: error: {e}");
             ExitCode::from(if e.is_input_error() { 2 } else { 1 })
@@ -202,12 +268,85 @@ fn load(path: Option<&Path>, overrides: &OverrideArgs) -> caustica::Result<Scene
     Ok(scene)
 }
 
+/// How a command ended when it did not fail.
+enum Finish {
+    Done,
+    /// Stopped by this signal (SIGINT, SIGTERM) after saving its work.
+    Signal(i32),
+}
+
+/// Ctrl-C and SIGTERM: the first asks the render to stop after the
+/// dispatch in flight (its image and state are then written); a second
+/// Ctrl-C exits at once.
+struct Signals {
+    interrupt: Arc<AtomicBool>,
+    terminate: Arc<AtomicBool>,
+}
+
+impl Signals {
+    fn register() -> caustica::Result<Signals> {
+        use signal_hook::consts::{SIGINT, SIGTERM};
+        let interrupt = Arc::new(AtomicBool::new(false));
+        let terminate = Arc::new(AtomicBool::new(false));
+        let fail = |e: std::io::Error| Error::Gpu(format!("cannot install signal handlers: {e}"));
+        // Registered first, so it sees the flag as the previous signal
+        // left it: exit only when a first Ctrl-C already set it.
+        signal_hook::flag::register_conditional_shutdown(SIGINT, 130, Arc::clone(&interrupt)).map_err(fail)?;
+        signal_hook::flag::register(SIGINT, Arc::clone(&interrupt)).map_err(fail)?;
+        signal_hook::flag::register(SIGTERM, Arc::clone(&terminate)).map_err(fail)?;
+        Ok(Signals { interrupt, terminate })
+    }
+
+    /// The signal received, if any.
+    fn received(&self) -> Option<i32> {
+        if self.interrupt.load(Ordering::Relaxed) {
+            Some(signal_hook::consts::SIGINT)
+        } else if self.terminate.load(Ordering::Relaxed) {
+            Some(signal_hook::consts::SIGTERM)
+        } else {
+            None
+        }
+    }
+}
+
+/// Parses `--samples FROM..TO` (TO > FROM).
+fn sample_range(text: &str) -> caustica::Result<(u32, u32)> {
+    let bad = |m: String| Error::invalid("command line", "--samples", m);
+    let (from, to) = text
+        .split_once("..")
+        .ok_or_else(|| bad(format!("expected FROM..TO (sample indices, e.g. 0..256), got `{text}`")))?;
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|e| bad(format!("`{v}` is not a sample index: {e}")))
+    };
+    let (from, to) = (parse(from)?, parse(to)?);
+    if to <= from {
+        return Err(bad(format!("the range {from}..{to} is empty")));
+    }
+    Ok((from, to))
+}
+
+/// Seconds options (`--checkpoint-every`, ...) must be positive and finite.
+fn check_interval(flag: &str, t: f64) -> caustica::Result<Duration> {
+    if t.is_finite() && t > 0.0 {
+        Ok(Duration::from_secs_f64(t))
+    } else {
+        Err(Error::invalid(
+            "command line",
+            flag,
+            format!("must be a positive number of seconds, got {t}"),
+        ))
+    }
+}
+
 fn render(
     path: Option<&Path>,
     overrides: &OverrideArgs,
     outputs: &[PathBuf],
     budget: &BudgetArgs,
-) -> caustica::Result<()> {
+    long: &LongRunArgs,
+) -> caustica::Result<Finish> {
     let scene = load(path, overrides)?;
     let default_output;
     let outputs = if outputs.is_empty() {
@@ -217,10 +356,23 @@ fn render(
     } else {
         outputs
     };
-    // Reject bad output names and budgets before spending time on the render.
+    // Reject bad output names, budgets and states before spending time on
+    // the render.
     for o in outputs {
         Format::from_path(o)?;
     }
+    if let Some(p) = &long.preview {
+        if Format::from_path(p)? != Format::Png {
+            return Err(Error::invalid(
+                "command line",
+                format!("--preview {}", p.display()),
+                "the preview is a .png",
+            ));
+        }
+    }
+    let checkpoint_every = check_interval("--checkpoint-every", long.checkpoint_every)?;
+    let preview_every = check_interval("--preview-every", long.preview_every)?;
+    let progress_every = check_interval("--progress-every", long.progress_every)?;
     if let Some(t) = budget.seconds {
         check_seconds(t)?;
     }
@@ -233,37 +385,129 @@ fn render(
             ));
         }
     }
+    let range = long.samples.as_deref().map(sample_range).transpose()?;
+    if range.is_some() && (overrides.spp.is_some() || long.resume.is_some()) {
+        return Err(Error::invalid(
+            "command line",
+            "--samples",
+            "gives the samples to render: not with --spp or --resume",
+        ));
+    }
+    let resumed = long.resume.as_deref().map(State::read).transpose()?;
+    let spp_limit = match range {
+        Some((from, to)) => Some(to - from),
+        None if budget.seconds.is_some() || budget.target_error.is_some() => overrides.spp,
+        None => Some(scene.render.spp),
+    };
     let limits = caustica::Budget {
-        spp: if budget.seconds.is_some() || budget.target_error.is_some() {
-            overrides.spp
-        } else {
-            Some(scene.render.spp)
-        },
+        spp: spp_limit,
         seconds: budget.seconds,
         target_rel_mse: budget.target_error,
     };
 
     let (device, queue, info) = caustica::device::create_device()?;
     let mut renderer = Renderer::new(&device, &queue, &scene)?;
-    let show_progress = std::io::stderr().is_terminal();
-    let (acc, took, _stop) = caustica::render_budget(&mut renderer, &limits, |done, elapsed| {
-        if show_progress {
-            eprint!("\r{done} spp, {:.1} s", elapsed.as_secs_f64());
-            let _ = std::io::stderr().flush();
+    if let (Some(state), Some(p)) = (&resumed, &long.resume) {
+        let refuse = |message: String| Error::State {
+            path: p.clone(),
+            message,
+        };
+        if state.fingerprint != renderer.fingerprint() {
+            return Err(refuse(format!(
+                "was rendered from another scene or with other image options (size, camera, sampler, bounces, caustica version) than {}",
+                path.map_or("the default scene".into(), |p| p.display().to_string())
+            )));
         }
-    })?;
-    let seconds = took.as_secs_f64();
-    if show_progress {
-        eprintln!();
+        renderer.resume(&state.acc).map_err(|e| refuse(e.to_string()))?;
     }
+    if let Some((from, _)) = range {
+        renderer.start_at(from)?;
+    }
+    let state_of = |acc: caustica::Accumulation, fingerprint| State {
+        fingerprint,
+        exposure: scene.film.exposure,
+        gamma: scene.film.gamma,
+        acc,
+    };
+    let signals = Signals::register()?;
+    let mode = if long.quiet {
+        progress::Mode::Quiet
+    } else if std::io::stderr().is_terminal() {
+        progress::Mode::Bar
+    } else {
+        progress::Mode::Lines { every: progress_every }
+    };
+    let target = match (limits.spp, limits.seconds) {
+        (Some(n), _) => progress::Target::Spp(n),
+        (None, Some(t)) => progress::Target::Seconds(t),
+        (None, None) => progress::Target::Open,
+    };
+    let mut progress = progress::Progress::new(mode, target);
+    let resumed_spp = renderer.samples();
+    let pixels = f64::from(scene.film.width) * f64::from(scene.film.height);
+    let fingerprint = renderer.fingerprint();
+    let (mut last_checkpoint, mut last_preview, mut last_estimate) = (Instant::now(), Instant::now(), Instant::now());
+    let mut estimate = None;
+    // The error estimate reads the film back: at most every 2 s, and
+    // rarer when a read-back is slow (big films), so it costs under 5%.
+    let mut estimate_every = Duration::from_secs(2);
+    let (acc, took, stop) = caustica::render_budget(&mut renderer, &limits, |r, elapsed| {
+        if signals.received().is_some() {
+            return Ok(true);
+        }
+        let checkpoint_due = long.checkpoint.is_some() && last_checkpoint.elapsed() >= checkpoint_every;
+        let preview_due = long.preview.is_some() && last_preview.elapsed() >= preview_every;
+        let estimate_due = mode != progress::Mode::Quiet && last_estimate.elapsed() >= estimate_every;
+        if checkpoint_due || preview_due || estimate_due {
+            let start = Instant::now();
+            let acc = r.read_back()?;
+            estimate_every = estimate_every.max(start.elapsed() * 20);
+            last_estimate = Instant::now();
+            estimate = caustica::metrics::estimated_rel_mse(&acc);
+            if preview_due {
+                last_preview = Instant::now();
+                acc.image()
+                    .save(long.preview.as_deref().unwrap(), scene.film.exposure, scene.film.gamma)?;
+            }
+            if checkpoint_due {
+                last_checkpoint = Instant::now();
+                state_of(acc, fingerprint).write(long.checkpoint.as_deref().unwrap())?;
+            }
+        }
+        let this_run = r.samples() - resumed_spp;
+        progress.update(&progress::Report {
+            spp: r.samples(),
+            spp_this_run: this_run,
+            elapsed,
+            samples_per_second: f64::from(this_run) * pixels / elapsed.as_secs_f64().max(1e-9),
+            estimate,
+        });
+        Ok(false)
+    })?;
+    progress.finish();
+    let seconds = took.as_secs_f64();
     let image = acc.image();
     for o in outputs {
         image.save(o, scene.film.exposure, scene.film.gamma)?;
     }
-    let samples = f64::from(acc.samples) * f64::from(acc.width) * f64::from(acc.height);
+    if let Some(p) = &long.preview {
+        image.save(p, scene.film.exposure, scene.film.gamma)?;
+    }
+    let mut states = Vec::new();
+    for p in [&long.checkpoint, &long.state_out].into_iter().flatten() {
+        states.push(p.display().to_string());
+    }
+    if !states.is_empty() {
+        let state = state_of(acc.clone(), fingerprint);
+        for p in [&long.checkpoint, &long.state_out].into_iter().flatten() {
+            state.write(p)?;
+        }
+    }
+    let samples = f64::from(acc.samples - resumed_spp) * f64::from(acc.width) * f64::from(acc.height);
     let estimate = caustica::metrics::estimated_rel_mse(&acc).map_or("n/a (1 spp)".to_string(), |e| format!("{e:.3e}"));
+    let written: Vec<String> = outputs.iter().map(|o| o.display().to_string()).chain(states).collect();
     println!(
-        "{}x{} {} spp in {seconds:.2} s ({:.2} Msamples/s on {}), estimated relMSE {estimate}, {} non-finite samples dropped{} -> {}",
+        "{}x{} {} spp in {seconds:.2} s ({:.2} Msamples/s on {}), estimated relMSE {estimate}, {} non-finite samples dropped{}{} -> {}",
         acc.width,
         acc.height,
         acc.samples,
@@ -271,7 +515,67 @@ fn render(
         info.name,
         acc.nonfinite,
         cut_note(&acc),
-        outputs.iter().map(|o| o.display().to_string()).collect::<Vec<_>>().join(", ")
+        if resumed_spp > 0 {
+            format!(", {resumed_spp} spp of them resumed")
+        } else {
+            String::new()
+        },
+        written.join(", ")
+    );
+    if stop == caustica::Stop::Interrupted {
+        let signal = signals.received().unwrap_or(signal_hook::consts::SIGINT);
+        eprintln!(
+            "caustica: stopped by {} at {} spp; the image so far is written{}",
+            if signal == signal_hook::consts::SIGTERM {
+                "SIGTERM"
+            } else {
+                "Ctrl-C"
+            },
+            acc.samples,
+            match &long.checkpoint {
+                Some(p) => format!(", and its state: continue with --resume {}", p.display()),
+                None => String::new(),
+            }
+        );
+        return Ok(Finish::Signal(signal));
+    }
+    Ok(Finish::Done)
+}
+
+/// `caustica merge`: the parts' states into one image (and state).
+fn merge(parts: &[PathBuf], outputs: &[PathBuf], state_out: Option<&Path>) -> caustica::Result<()> {
+    for o in outputs {
+        Format::from_path(o)?;
+    }
+    let states = parts
+        .iter()
+        .map(|p| State::read(p).map(|s| (p.clone(), s)))
+        .collect::<caustica::Result<Vec<_>>>()?;
+    let merged = caustica::state::merge(&states)?;
+    let image = merged.acc.image();
+    for o in outputs {
+        image.save(o, merged.exposure, merged.gamma)?;
+    }
+    if let Some(p) = state_out {
+        merged.write(p)?;
+    }
+    let estimate =
+        caustica::metrics::estimated_rel_mse(&merged.acc).map_or("n/a (1 spp)".to_string(), |e| format!("{e:.3e}"));
+    let ranges: Vec<String> = merged.acc.ranges.iter().map(ToString::to_string).collect();
+    println!(
+        "merged {} parts: {}x{} {} spp ({}), estimated relMSE {estimate}, {} non-finite samples dropped -> {}",
+        parts.len(),
+        merged.acc.width,
+        merged.acc.height,
+        merged.acc.samples,
+        ranges.join(", "),
+        merged.acc.nonfinite,
+        outputs
+            .iter()
+            .map(|o| o.display().to_string())
+            .chain(state_out.map(|p| p.display().to_string()))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     Ok(())
 }

@@ -59,6 +59,10 @@ impl Dir {
         std::fs::create_dir_all(&d).unwrap();
         Dir(d)
     }
+    /// The path of `name` inside the directory.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
     pub fn write(&self, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
         let p = self.0.join(name);
         std::fs::write(&p, bytes).unwrap();
