@@ -40,8 +40,9 @@ pub struct Renderer {
     /// The samples accumulated are indices first..next of the scene's seed.
     first: u32,
     next: u32,
-    /// The scene and image options, hashed (see [`Renderer::fingerprint`]).
-    fingerprint: [u8; 32],
+    /// The scene's kernel, constants and buffers, hashed (the camera is
+    /// added in [`Renderer::fingerprint`]).
+    content_hash: [u8; 32],
     /// Counters summed over the dispatches so far.
     totals: Totals,
     /// Most samples per pixel one dispatch may add on this device (see
@@ -156,7 +157,7 @@ impl Renderer {
             scene: scene.clone(),
             first: 0,
             next: 0,
-            fingerprint: fingerprint(&kernel_source, &constants, &frame_identity(scene, &basis), flat),
+            content_hash: content_hash(&kernel_source, &constants, flat),
             totals: Totals::default(),
             dispatch_cap: if device.adapter_info().device_type == wgpu::DeviceType::Cpu {
                 CPU_DISPATCH_CAP
@@ -204,7 +205,30 @@ impl Renderer {
     /// BVH, materials, lights, textures). States with equal fingerprints
     /// continue or merge with each other.
     pub fn fingerprint(&self) -> [u8; 32] {
-        self.fingerprint
+        let mut h = blake3::Hasher::new();
+        h.update(&self.content_hash);
+        h.update(bytemuck::bytes_of(&frame_identity(&self.scene, &self.basis)));
+        *h.finalize().as_bytes()
+    }
+
+    /// Moves the camera (the live preview's orbit and dolly) and discards
+    /// the samples, which showed the old view.
+    pub fn set_camera(&mut self, camera: crate::scene::Camera) -> Result<()> {
+        let (w, h) = self.film_size();
+        self.scene.camera = camera;
+        self.basis = camera.basis(w as f32 / h as f32);
+        self.reset()
+    }
+
+    /// The film's width and height in pixels.
+    pub fn film_size(&self) -> (u32, u32) {
+        (self.scene.film.width, self.scene.film.height)
+    }
+
+    /// The accumulation buffer (per pixel the even and odd `AccumRecord`),
+    /// for drawing it on the device ([`crate::display::Display`]).
+    pub fn accum_buffer(&self) -> &wgpu::Buffer {
+        &self.accum_buffer
     }
 
     /// Continues from an accumulation read back earlier from a renderer of
@@ -384,8 +408,8 @@ fn frame_identity(scene: &Scene, basis: &CameraBasis) -> GpuFrame {
     }
 }
 
-/// See [`Renderer::fingerprint`].
-fn fingerprint(source: &str, constants: &[(&str, f64)], frame: &GpuFrame, flat: &Flattened) -> [u8; 32] {
+/// The part of [`Renderer::fingerprint`] fixed at creation.
+fn content_hash(source: &str, constants: &[(&str, f64)], flat: &Flattened) -> [u8; 32] {
     let mut h = blake3::Hasher::new();
     h.update(b"caustica fingerprint 1\0");
     h.update(source.as_bytes());
@@ -393,7 +417,6 @@ fn fingerprint(source: &str, constants: &[(&str, f64)], frame: &GpuFrame, flat: 
         h.update(name.as_bytes());
         h.update(&value.to_le_bytes());
     }
-    h.update(bytemuck::bytes_of(frame));
     for b in bindings::ALL {
         if let Some((bytes, _)) = flat.contents(b) {
             h.update(&b.number.to_le_bytes());
@@ -512,7 +535,7 @@ pub(crate) fn read_buffer<T: bytemuck::Pod>(
 }
 
 /// Maps a MAP_READ buffer whose copy was submitted, waiting for the device.
-fn map_and_wait(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<()> {
+pub(crate) fn map_and_wait(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<()> {
     let (tx, rx) = mpsc::channel();
     buffer.map_async(wgpu::MapMode::Read, .., move |r| {
         let _ = tx.send(r);

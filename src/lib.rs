@@ -19,6 +19,7 @@
 pub mod accel;
 pub mod accumulate;
 pub mod device;
+pub mod display;
 pub mod error;
 pub mod film;
 pub mod flatten;

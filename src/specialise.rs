@@ -23,6 +23,7 @@ const MODULES: &[(&str, &str)] = &[
     ("bvh", include_str!("../shaders/lib/bvh.wgsl")),
     ("texture", include_str!("../shaders/lib/texture.wgsl")),
     ("probe", include_str!("../shaders/probe.wgsl")),
+    ("display", include_str!("../shaders/display.wgsl")),
     ("rng", include_str!("../shaders/lib/rng.wgsl")),
     ("sampling", include_str!("../shaders/lib/sampling.wgsl")),
     ("camera", include_str!("../shaders/lib/camera.wgsl")),

@@ -2,7 +2,7 @@
 //! parses and validates with naga, and every host-shared struct has the same
 //! size and member offsets as its `Gpu*` mirror in src/gpu/layout.rs.
 
-use caustica::gpu::{host_layouts, probe_layouts, Kernel};
+use caustica::gpu::{display_layouts, host_layouts, probe_layouts, Kernel};
 use caustica::specialise::{compose, compose_kernel, validate, Features};
 
 #[test]
@@ -83,6 +83,7 @@ fn unused_features_leave_no_code_or_binding() {
 fn gpu_mirrors_match_naga_layouts() {
     check_layouts(Kernel::Trace, host_layouts());
     check_layouts(Kernel::Probe, probe_layouts());
+    check_layouts(Kernel::Display, display_layouts());
 }
 
 /// Every probe specialisation validates too.

@@ -124,6 +124,19 @@ struct AccumRecord {
     count: u32,
 }
 
+// How the live view (display.wgsl) shows the film.
+struct View {
+    film_width: u32,
+    film_height: u32,
+    target_width: u32,
+    target_height: u32,
+    exposure: f32,
+    inv_gamma: f32,
+    // 1 when the colour target's format is sRGB (it encodes on store).
+    srgb_target: u32,
+    _pad0: u32,
+}
+
 // Counters the host reads back after each dispatch.
 struct Stats {
     // Samples whose radiance was NaN or infinite, dropped from the average.

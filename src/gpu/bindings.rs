@@ -15,6 +15,9 @@ pub enum Kernel {
     Trace,
     /// `probe` in shaders/probe.wgsl: closest/any-hit queries.
     Probe,
+    /// shaders/display.wgsl: the live view's tone map (a render pipeline,
+    /// entry points `display_vertex` and `display_fragment`).
+    Display,
 }
 
 impl Kernel {
@@ -23,6 +26,15 @@ impl Kernel {
         match self {
             Kernel::Trace => "trace",
             Kernel::Probe => "probe",
+            Kernel::Display => "display",
+        }
+    }
+
+    /// The shader stages that see its bindings.
+    pub fn stages(self) -> wgpu::ShaderStages {
+        match self {
+            Kernel::Display => wgpu::ShaderStages::FRAGMENT,
+            _ => wgpu::ShaderStages::COMPUTE,
         }
     }
 }
@@ -74,6 +86,7 @@ impl Binding {
 
 const TRACE: Kernel = Kernel::Trace;
 const PROBE: Kernel = Kernel::Probe;
+const DISPLAY: Kernel = Kernel::Display;
 
 /// The per-dispatch constants (`Frame`). A storage buffer, not a uniform:
 /// lavapipe inlines uniform values that steer loops and branches into the
@@ -94,7 +107,7 @@ pub const ACCUM: Binding = Binding {
     name: "accum",
     ty: "array<AccumRecord>",
     access: Access::ReadWrite,
-    used_by: &[(TRACE, "")],
+    used_by: &[(TRACE, ""), (DISPLAY, "")],
 };
 /// Counters read back after a render (`Stats`).
 pub const STATS: Binding = Binding {
@@ -189,10 +202,19 @@ pub const PROGRESS: Binding = Binding {
     access: Access::ReadWrite,
     used_by: &[(TRACE, "")],
 };
+/// How the live view shows the film (`View`). A uniform: it changes only
+/// when the user changes the exposure or resizes the window.
+pub const VIEW: Binding = Binding {
+    number: 14,
+    name: "view",
+    ty: "View",
+    access: Access::Uniform,
+    used_by: &[(DISPLAY, "")],
+};
 /// Every binding, by number.
 pub const ALL: &[Binding] = &[
     FRAME, ACCUM, STATS, MATERIALS, SPHERES, LIGHTS, TRIANGLES, NODES, SHADING, TEXTURES, TEXELS, PROBE_RAYS,
-    PROBE_HITS, PROGRESS,
+    PROBE_HITS, PROGRESS, VIEW,
 ];
 
 /// The bindings `kernel` declares in a scene that `has` the features named.
@@ -219,7 +241,7 @@ pub fn layout<'a>(
     let entries: Vec<wgpu::BindGroupLayoutEntry> = bindings
         .map(|b| wgpu::BindGroupLayoutEntry {
             binding: b.number,
-            visibility: wgpu::ShaderStages::COMPUTE,
+            visibility: kernel.stages(),
             ty: wgpu::BindingType::Buffer {
                 ty: match b.access {
                     Access::Uniform => wgpu::BufferBindingType::Uniform,

@@ -162,6 +162,22 @@ pub struct GpuProbeHit {
     pub occluded: u32,
 }
 
+/// Mirror of WGSL `View`: how the live view shows the film
+/// (shaders/display.wgsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuView {
+    pub film_width: u32,
+    pub film_height: u32,
+    pub target_width: u32,
+    pub target_height: u32,
+    pub exposure: f32,
+    pub inv_gamma: f32,
+    /// 1 when the target's format is sRGB.
+    pub srgb_target: u32,
+    pub _pad0: u32,
+}
+
 /// Size and member offsets of one `Gpu*` mirror, for the layout test.
 #[derive(Debug)]
 pub struct HostLayout {
@@ -218,6 +234,24 @@ pub fn host_layouts() -> Vec<HostLayout> {
         host_layout!(GpuStats, "Stats", [nonfinite, truncated, unfinished, skipped]),
         host_layout!(GpuAccumRecord, "AccumRecord", [mean, count]),
     ]
+}
+
+/// The layouts of the display's own struct (shaders/display.wgsl).
+pub fn display_layouts() -> Vec<HostLayout> {
+    vec![host_layout!(
+        GpuView,
+        "View",
+        [
+            film_width,
+            film_height,
+            target_width,
+            target_height,
+            exposure,
+            inv_gamma,
+            srgb_target,
+            _pad0
+        ]
+    )]
 }
 
 /// The layouts of the probe kernel's own structs (shaders/probe.wgsl).

@@ -3,7 +3,7 @@
 use glam::Vec3;
 
 /// A pinhole camera with a vertical field of view (Mitsuba's `fov_axis='y'`).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
     pub position: Vec3,
     pub look_at: Vec3,
