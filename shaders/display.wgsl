@@ -1,8 +1,8 @@
 // The live view: draws the accumulation into a window's surface (or any
 // colour target) with the film's tone map, on the device, so a preview
 // never reads the film back to show it. One full-screen triangle; each
-// fragment looks up its film pixel (nearest, the film scaled to the
-// target) and shows round(255 · clamp(exposure · L, 0, 1)^(1/gamma)), the
+// fragment looks up its film pixel (nearest; the film scaled to fit the
+// target, its aspect kept, black bars beside it) and shows round(255 · clamp(exposure · L, 0, 1)^(1/gamma)), the
 // PNG writer's mapping (src/film.rs `to_display`).
 
 #import types
@@ -30,7 +30,12 @@ fn display_fragment(@builtin(position) position: vec4<f32>) -> @location(0) vec4
     // Fragment centres are at half-integers; row 0 is the top, as the film's.
     let film = vec2<f32>(f32(view.film_width), f32(view.film_height));
     let target_size = vec2<f32>(f32(view.target_width), f32(view.target_height));
-    let p = min(vec2<u32>(position.xy * film / target_size), vec2<u32>(view.film_width - 1u, view.film_height - 1u));
+    let scale = min(target_size.x / film.x, target_size.y / film.y);
+    let q = (position.xy - 0.5 * (target_size - film * scale)) / scale;
+    if any(q < vec2<f32>(0.0)) || any(q >= film) {
+        return vec4<f32>(0.0, 0.0, 0.0, 1.0);
+    }
+    let p = min(vec2<u32>(q), vec2<u32>(view.film_width - 1u, view.film_height - 1u));
     let i = p.y * view.film_width + p.x;
     let even = accum[2u * i];
     let odd = accum[2u * i + 1u];

@@ -7,18 +7,31 @@ use crate::error::{Error, Result};
 pub const DRIVER_HINT: &str = "no Vulkan adapter found: install a Vulkan driver, e.g. Mesa's \
 software rasteriser lavapipe with `apt-get install -y mesa-vulkan-drivers` (Debian/Ubuntu)";
 
+/// A Vulkan instance (the only backend caustica builds).
+pub fn create_instance() -> wgpu::Instance {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+    desc.backends = wgpu::Backends::VULKAN;
+    wgpu::Instance::new(desc)
+}
+
 /// Opens the first Vulkan adapter (a GPU if present, else lavapipe) and a
 /// device with the adapter's own limits, so large scenes get the largest
 /// storage bindings the driver allows.
 pub fn create_device() -> Result<(wgpu::Device, wgpu::Queue, wgpu::AdapterInfo)> {
-    // Vulkan loader chatter about XDG_RUNTIME_DIR is harmless but noisy.
-    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-    desc.backends = wgpu::Backends::VULKAN;
-    let instance = wgpu::Instance::new(desc);
+    let (_, device, queue, info) = open(&create_instance(), None)?;
+    Ok((device, queue, info))
+}
+
+/// As [`create_device`] on `instance`, with an adapter that can present to
+/// `surface` when one is given (the live preview's window).
+pub fn open(
+    instance: &wgpu::Instance,
+    surface: Option<&wgpu::Surface<'_>>,
+) -> Result<(wgpu::Adapter, wgpu::Device, wgpu::Queue, wgpu::AdapterInfo)> {
     let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
         power_preference: wgpu::PowerPreference::HighPerformance,
         force_fallback_adapter: false,
-        compatible_surface: None,
+        compatible_surface: surface,
         ..Default::default()
     }))
     .map_err(|e| Error::NoAdapter(format!("{DRIVER_HINT} ({e})")))?;
@@ -30,5 +43,5 @@ pub fn create_device() -> Result<(wgpu::Device, wgpu::Queue, wgpu::AdapterInfo)>
         ..Default::default()
     }))
     .map_err(|e| Error::Gpu(format!("cannot open a device on {}: {e}", info.name)))?;
-    Ok((device, queue, info))
+    Ok((adapter, device, queue, info))
 }

@@ -26,6 +26,8 @@ pub mod flatten;
 pub mod gpu;
 pub mod metrics;
 pub mod plot;
+#[cfg(feature = "window")]
+pub mod preview;
 pub mod probe;
 pub mod progress;
 pub mod raybench;
@@ -61,18 +63,32 @@ pub struct Pacer {
     k: u32,
     /// Device time spent in dispatches so far.
     pub busy: Duration,
+    /// The duration each dispatch is sized to.
+    target: Duration,
 }
 
 impl Default for Pacer {
     fn default() -> Self {
-        Pacer {
-            k: 1,
-            busy: Duration::ZERO,
-        }
+        Pacer::with_target(DISPATCH_TARGET)
     }
 }
 
 impl Pacer {
+    /// A pacer that sizes dispatches to take about `target` (the live
+    /// preview asks for 100 ms, to stay responsive).
+    pub fn with_target(target: Duration) -> Self {
+        Pacer {
+            k: 1,
+            busy: Duration::ZERO,
+            target,
+        }
+    }
+
+    /// Starts again from one sample per dispatch (after a restart).
+    pub fn restart(&mut self) {
+        self.k = 1;
+    }
+
     /// One dispatch of at most `max` samples per pixel; returns how many.
     pub fn step(&mut self, renderer: &mut Renderer, max: u32) -> Result<u32> {
         let step = self.k.min(max).min(renderer.max_samples_per_dispatch()).max(1);
@@ -80,7 +96,7 @@ impl Pacer {
         renderer.accumulate(step)?;
         let took = start.elapsed();
         self.busy += took;
-        self.k = next_dispatch_size(step, took, renderer.max_samples_per_dispatch());
+        self.k = next_dispatch_size(step, took, self.target, renderer.max_samples_per_dispatch());
         Ok(step)
     }
 }
@@ -167,11 +183,11 @@ pub fn render_budget(
     }
 }
 
-/// Scales the samples per dispatch towards [`DISPATCH_TARGET`], at most
-/// doubling per step so one fast dispatch can't overshoot wildly, and at
-/// most the device's `cap` ([`Renderer::max_samples_per_dispatch`]).
-fn next_dispatch_size(k: u32, took: Duration, cap: u32) -> u32 {
-    let ratio = DISPATCH_TARGET.as_secs_f64() / took.as_secs_f64().max(1e-6);
+/// Scales the samples per dispatch towards `target`, at most doubling per
+/// step so one fast dispatch can't overshoot wildly, and at most the
+/// device's `cap` ([`Renderer::max_samples_per_dispatch`]).
+fn next_dispatch_size(k: u32, took: Duration, target: Duration, cap: u32) -> u32 {
+    let ratio = target.as_secs_f64() / took.as_secs_f64().max(1e-6);
     let next = (f64::from(k) * ratio.min(2.0)).floor();
     (next as u32).clamp(1, cap)
 }

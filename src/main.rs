@@ -57,6 +57,22 @@ enum Command {
         #[arg(long)]
         state_out: Option<PathBuf>,
     },
+    /// Watch the render converge in a window (S save, R restart, E
+    /// exposure, drag to orbit, wheel to dolly, Esc quit).
+    #[cfg(feature = "window")]
+    Preview {
+        /// The scene file (TOML); the embedded default scene without one.
+        scene: Option<PathBuf>,
+        #[command(flatten)]
+        overrides: OverrideArgs,
+        /// Where S saves: STEM.png (as shown) and STEM.exr (linear).
+        /// Default: the scene's name in the current directory.
+        #[arg(short = 'o', long = "output", value_name = "STEM")]
+        output: Option<PathBuf>,
+        /// Once --spp samples are in, save (as S) and close the window.
+        #[arg(long)]
+        exit_when_done: bool,
+    },
     /// Render progressively and record error against run time at
     /// log-spaced checkpoints (1, 2, 4, ... spp) as CSV:
     /// wall_s,spp,est_relmse,true_relmse,display_rmse (the last two with
@@ -211,6 +227,13 @@ fn main() -> ExitCode {
             budget,
             long,
         }) => render(Some(&scene), &overrides, &outputs, &budget, &long),
+        #[cfg(feature = "window")]
+        Some(Command::Preview {
+            scene,
+            overrides,
+            output,
+            exit_when_done,
+        }) => preview(scene.as_deref(), &overrides, output, exit_when_done).map(|()| Finish::Done),
         Some(Command::Merge {
             parts,
             outputs,
@@ -540,6 +563,53 @@ fn render(
         return Ok(Finish::Signal(signal));
     }
     Ok(Finish::Done)
+}
+
+/// `caustica preview`: the live window.
+#[cfg(feature = "window")]
+fn preview(
+    path: Option<&Path>,
+    overrides: &OverrideArgs,
+    output: Option<PathBuf>,
+    exit_when_done: bool,
+) -> caustica::Result<()> {
+    let scene = load(path, overrides)?;
+    if exit_when_done && overrides.spp.is_none() {
+        return Err(Error::invalid(
+            "command line",
+            "--exit-when-done",
+            "needs --spp (the samples to wait for)",
+        ));
+    }
+    let stem = output.unwrap_or_else(|| PathBuf::from(path.and_then(Path::file_stem).unwrap_or("caustica".as_ref())));
+    let summary = caustica::preview::run(
+        scene,
+        caustica::preview::PreviewOptions {
+            spp: overrides.spp,
+            save_stem: stem,
+            exit_when_done,
+        },
+    )?;
+    println!(
+        "preview on {}: {} frames presented, {} spp{}",
+        summary.adapter,
+        summary.frames,
+        summary.spp,
+        if summary.saved.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " -> {}",
+                summary
+                    .saved
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        }
+    );
+    Ok(())
 }
 
 /// `caustica merge`: the parts' states into one image (and state).
