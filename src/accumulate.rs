@@ -16,7 +16,7 @@ use crate::gpu::constants::{WORKGROUP_X, WORKGROUP_Y};
 use crate::gpu::{GpuAccumRecord, GpuFrame, GpuMaterial, GpuStats};
 use crate::scene::{CameraBasis, Scene};
 use crate::specialise::{self, Features};
-use crate::state::SampleRange;
+use crate::state::{SampleRange, State};
 
 /// Bytes per pixel of the accumulation buffer: two `AccumRecord`s (even-
 /// and odd-indexed samples).
@@ -231,32 +231,32 @@ impl Renderer {
         &self.accum_buffer
     }
 
-    /// Continues from an accumulation read back earlier from a renderer of
-    /// the same scene (the caller checks the [`Renderer::fingerprint`]): it
-    /// must hold one range of this scene's seed, and the next dispatch adds
-    /// the samples after it, as if this renderer had accumulated it.
-    pub fn resume(&mut self, acc: &Accumulation) -> Result<()> {
+    /// Continues the render saved in `state`: it must be of this scene and
+    /// options (its [`Renderer::fingerprint`]) and hold one range of this
+    /// scene's seed; the next dispatch adds the samples after it, as if this
+    /// renderer had accumulated it. Refused with [`Error::State`]-style
+    /// messages (the caller names the file) otherwise.
+    pub fn resume(&mut self, state: &State) -> std::result::Result<(), String> {
+        let acc = &state.acc;
+        if state.fingerprint != self.fingerprint() {
+            return Err(
+                "was rendered from another scene or with other image options (size, camera, sampler, bounces, caustica version)"
+                    .into(),
+            );
+        }
         let (w, h) = (self.scene.film.width, self.scene.film.height);
         let pixels = (w as usize) * (h as usize);
         if (acc.width, acc.height) != (w, h) || acc.even.len() != pixels || acc.odd.len() != pixels {
-            return Err(Error::Gpu(format!(
-                "cannot resume a {}x{} accumulation on a {w}x{h} film",
-                acc.width, acc.height
-            )));
+            return Err(format!("holds a {}x{} film, not {w}x{h}", acc.width, acc.height));
         }
         let range = match acc.ranges[..] {
             [r] if r.seed == self.scene.render.seed => r,
-            [r] => {
-                return Err(Error::Gpu(format!(
-                    "cannot resume {r} with seed {}",
-                    self.scene.render.seed
-                )))
-            }
+            [r] => return Err(format!("holds {r}: cannot go on with seed {}", self.scene.render.seed)),
             _ => {
-                return Err(Error::Gpu(format!(
-                    "cannot resume an accumulation of {} sample ranges (a merge of parts): only one range goes on",
+                return Err(format!(
+                    "holds {} sample ranges (a merge of parts): only a state of one range goes on",
                     acc.ranges.len()
-                )))
+                ))
             }
         };
         let records: Vec<GpuAccumRecord> = acc.even.iter().zip(&acc.odd).flat_map(|(e, o)| [*e, *o]).collect();

@@ -435,13 +435,16 @@ fn render(
             path: p.clone(),
             message,
         };
-        if state.fingerprint != renderer.fingerprint() {
-            return Err(refuse(format!(
-                "was rendered from another scene or with other image options (size, camera, sampler, bounces, caustica version) than {}",
-                path.map_or("the default scene".into(), |p| p.display().to_string())
-            )));
-        }
-        renderer.resume(&state.acc).map_err(|e| refuse(e.to_string()))?;
+        renderer.resume(state).map_err(|m| {
+            refuse(if m.starts_with("was rendered") {
+                format!(
+                    "{m} than {}",
+                    path.map_or("the default scene".into(), |p| p.display().to_string())
+                )
+            } else {
+                m
+            })
+        })?;
     }
     if let Some((from, _)) = range {
         renderer.start_at(from)?;

@@ -692,7 +692,18 @@ fn constant_pixel_stays_exact_past_2_pow_24() {
         rec.count = base;
     }
     acc.samples = 2 * base;
-    r.resume(&acc).unwrap();
+    acc.ranges = vec![caustica::state::SampleRange {
+        seed: s.render.seed,
+        first: 0,
+        end: 2 * base,
+    }];
+    let state = caustica::state::State {
+        fingerprint: r.fingerprint(),
+        exposure: 1.0,
+        gamma: 2.2,
+        acc,
+    };
+    r.resume(&state).unwrap();
     for _ in 0..2 {
         r.accumulate(32).unwrap();
     }
