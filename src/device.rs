@@ -22,19 +22,40 @@ pub fn create_device() -> Result<(wgpu::Device, wgpu::Queue, wgpu::AdapterInfo)>
     Ok((device, queue, info))
 }
 
+/// Picks the Vulkan adapter at this index (as `vulkaninfo --summary` lists
+/// them) instead of the first: one render process per GPU of a machine.
+pub const ADAPTER_ENV: &str = "CAUSTICA_ADAPTER";
+
 /// As [`create_device`] on `instance`, with an adapter that can present to
-/// `surface` when one is given (the live preview's window).
+/// `surface` when one is given (the live preview's window), or the one
+/// [`ADAPTER_ENV`] names.
 pub fn open(
     instance: &wgpu::Instance,
     surface: Option<&wgpu::Surface<'_>>,
 ) -> Result<(wgpu::Adapter, wgpu::Device, wgpu::Queue, wgpu::AdapterInfo)> {
-    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-        power_preference: wgpu::PowerPreference::HighPerformance,
-        force_fallback_adapter: false,
-        compatible_surface: surface,
-        ..Default::default()
-    }))
-    .map_err(|e| Error::NoAdapter(format!("{DRIVER_HINT} ({e})")))?;
+    let adapter = match std::env::var(ADAPTER_ENV) {
+        Ok(v) => {
+            let index: usize = v
+                .trim()
+                .parse()
+                .map_err(|_| Error::invalid("environment", ADAPTER_ENV, format!("`{v}` is not an adapter index")))?;
+            let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::VULKAN));
+            let count = adapters.len();
+            if index >= count {
+                return Err(Error::NoAdapter(format!(
+                    "{ADAPTER_ENV}={index}, but there are {count} Vulkan adapters (0..{count})"
+                )));
+            }
+            adapters.swap_remove(index)
+        }
+        Err(_) => pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: surface,
+            ..Default::default()
+        }))
+        .map_err(|e| Error::NoAdapter(format!("{DRIVER_HINT} ({e})")))?,
+    };
     let info = adapter.get_info();
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("caustica"),

@@ -35,7 +35,8 @@ enum Command {
         #[command(flatten)]
         overrides: OverrideArgs,
         /// Output file; .png or .exr picks the format. May be repeated.
-        /// Default: the scene's name with .png, in the current directory.
+        /// Default: the scene's name with .png, in the current directory
+        /// (none with --state-out).
         #[arg(short = 'o', long = "output")]
         outputs: Vec<PathBuf>,
         #[command(flatten)]
@@ -139,15 +140,20 @@ struct BudgetArgs {
     target_error: Option<f64>,
 }
 
+/// Default seconds between checkpoints, previews and progress lines.
+const CHECKPOINT_EVERY: f64 = 60.0;
+const PREVIEW_EVERY: f64 = 2.0;
+const PROGRESS_EVERY: f64 = 10.0;
+
 /// Long renders: progress, previews, checkpoints, parts of split renders.
-#[derive(Args, Default)]
+#[derive(Args)]
 struct LongRunArgs {
     /// Write the accumulation state here every --checkpoint-every seconds,
     /// at the end, and when interrupted (Ctrl-C, SIGTERM), atomically.
     #[arg(long)]
     checkpoint: Option<PathBuf>,
     /// Seconds between checkpoints.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, default_value_t = CHECKPOINT_EVERY)]
     checkpoint_every: f64,
     /// Continue the render saved in this state (same scene and options);
     /// --spp counts the samples already in it.
@@ -165,14 +171,31 @@ struct LongRunArgs {
     #[arg(long)]
     preview: Option<PathBuf>,
     /// Seconds between previews.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = PREVIEW_EVERY)]
     preview_every: f64,
     /// Seconds between progress lines when stderr is not a terminal.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = PROGRESS_EVERY)]
     progress_every: f64,
     /// No progress output (errors and the summary line only).
     #[arg(short, long)]
     quiet: bool,
+}
+
+/// What the bare `caustica` (no subcommand) uses: clap's defaults.
+impl Default for LongRunArgs {
+    fn default() -> Self {
+        LongRunArgs {
+            checkpoint: None,
+            checkpoint_every: CHECKPOINT_EVERY,
+            resume: None,
+            state_out: None,
+            samples: None,
+            preview: None,
+            preview_every: PREVIEW_EVERY,
+            progress_every: PROGRESS_EVERY,
+            quiet: false,
+        }
+    }
 }
 
 #[derive(Args, Default)]
@@ -372,11 +395,13 @@ fn render(
 ) -> caustica::Result<Finish> {
     let scene = load(path, overrides)?;
     let default_output;
-    let outputs = if outputs.is_empty() {
+    let outputs = if outputs.is_empty() && long.state_out.is_none() {
         let stem = path.and_then(Path::file_stem).unwrap_or("caustica".as_ref());
         default_output = [PathBuf::from(stem).with_extension("png")];
         &default_output[..]
     } else {
+        // A part of a split render (--state-out) writes no image unless
+        // asked: `merge` makes the image.
         outputs
     };
     // Reject bad output names, budgets and states before spending time on

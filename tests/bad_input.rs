@@ -204,6 +204,63 @@ fn missing_driver_names_the_package() {
     assert!(case.outputs_left().is_empty(), "{:?}", case.outputs_left());
 }
 
+/// CAUSTICA_ADAPTER names an adapter index: one past the last is a device
+/// failure that says how many there are, a non-number an input error.
+#[test]
+fn bad_adapter_index_is_a_clear_error() {
+    for (value, code, needle) in [("99", 1, "Vulkan adapters"), ("first", 2, "not an adapter index")] {
+        let case = Case::new(&format!("adapter-{value}"));
+        let out = Command::new(env!("CARGO_BIN_EXE_caustica"))
+            .current_dir(&case.dir)
+            .env("CAUSTICA_ADAPTER", value)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "{stderr}");
+        assert!(
+            stderr.contains("CAUSTICA_ADAPTER") && stderr.contains(needle),
+            "{stderr}"
+        );
+        assert!(case.outputs_left().is_empty(), "{:?}", case.outputs_left());
+    }
+}
+
+/// Bad values of the long-render options are input errors before any work.
+#[test]
+fn bad_long_render_options_are_input_errors() {
+    expect_error(
+        "samples-empty",
+        Some(GOOD),
+        &["--samples", "8..8"],
+        &["--samples", "empty"],
+    );
+    expect_error("samples-text", Some(GOOD), &["--samples", "a..b"], &["--samples"]);
+    expect_error(
+        "samples-and-spp",
+        Some(GOOD),
+        &["--samples", "0..4", "--spp", "4"],
+        &["--samples"],
+    );
+    expect_error(
+        "checkpoint-every",
+        Some(GOOD),
+        &["--checkpoint-every", "0"],
+        &["--checkpoint-every"],
+    );
+    expect_error(
+        "preview-kind",
+        Some(GOOD),
+        &["--preview", "p.exr"],
+        &["--preview", ".png"],
+    );
+    expect_error(
+        "resume-missing",
+        Some(GOOD),
+        &["--resume", "nothing.state"],
+        &["nothing.state"],
+    );
+}
+
 #[test]
 fn bad_budgets_are_input_errors() {
     expect_error("negative-time", Some(GOOD), &["--time=-1"], &["--time"]);
