@@ -242,18 +242,23 @@ impl App {
         live.queue.present(texture);
         self.summary.frames += 1;
         self.summary.spp = live.renderer.samples();
-        // The estimate reads the film back: every 2 s at most.
+        // The estimate reads the film back: every 2 s at most, and once
+        // more when the last sample is in, so the final title is exact.
         let spp = live.renderer.samples();
-        if spp >= crate::ESTIMATE_MIN_SPP && live.last_estimate.is_none_or(|t| t.elapsed() >= Duration::from_secs(2)) {
+        let finished = accumulating && limit.is_some_and(|n| spp >= n);
+        if spp >= crate::ESTIMATE_MIN_SPP
+            && (finished || live.last_estimate.is_none_or(|t| t.elapsed() >= Duration::from_secs(2)))
+        {
             live.estimate = metrics::estimated_rel_mse(&live.renderer.read_back()?);
             live.last_estimate = Some(Instant::now());
         }
-        if live.last_title.elapsed() >= Duration::from_millis(250) {
+        if finished || live.last_title.elapsed() >= Duration::from_millis(250) {
             live.last_title = Instant::now();
             let (w, h) = live.renderer.film_size();
             let rate = f64::from(spp) * f64::from(w) * f64::from(h) / live.started.elapsed().as_secs_f64().max(1e-9);
             live.window.set_title(&format!(
-                "caustica — {spp} spp, {:.2} Msamples/s{}, exposure {} — S save, R restart, E exposure, drag orbit, wheel dolly",
+                "caustica — {spp} spp{}, {:.2} Msamples/s{}, exposure {} — S save, R restart, E exposure, drag orbit, wheel dolly",
+                if finished || !accumulating { " (done)" } else { "" },
                 rate / 1e6,
                 live.estimate.map_or(String::new(), |e| format!(", est. relMSE {e:.2e}")),
                 live.display.exposure()

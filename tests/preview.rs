@@ -2,7 +2,8 @@
 //! frames, and what it saves equals a headless render of the same samples.
 //! The test starts its own Xvfb (Debian's `xvfb`; `.ci/run` installs it)
 //! so it never needs a desktop; without Xvfb it fails, unless
-//! CAUSTICA_SKIP_WINDOW_TESTS=1 (or the GPU tests are skipped).
+//! CAUSTICA_SKIP_WINDOW_TESTS=1 (or the GPU tests are skipped). Input is
+//! sent with xdotool (Debian's `xdotool`).
 #![cfg(feature = "window")]
 
 mod common;
@@ -21,8 +22,10 @@ struct Xvfb {
 
 impl Xvfb {
     fn start() -> Xvfb {
-        // A display number unlikely to be taken, from the process id.
-        let n = 100 + std::process::id() % 800;
+        // A display number unlikely to be taken: from the process id, and
+        // one per server this process starts.
+        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let n = 100 + (std::process::id() % 400) * 4 + NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed) % 4;
         let child = Command::new("Xvfb")
             .args([
                 format!(":{n}").as_str(),
@@ -116,4 +119,148 @@ fn the_window_presents_frames_and_saves_the_headless_image() {
     let png = image::open(dir.path("window.png")).unwrap().to_rgb8();
     let scene = caustica::scene::load(&scene).unwrap();
     assert_eq!(png.into_raw(), a.to_display(scene.film.exposure, scene.film.gamma));
+}
+
+/// Runs `xdotool ARGS` against the test's display; its stdout.
+fn xdotool(x: &Xvfb, args: &[&str]) -> String {
+    let out = Command::new("xdotool")
+        .args(args)
+        .env("DISPLAY", &x.display)
+        .output()
+        .unwrap_or_else(|e| panic!("xdotool ({e}): `apt-get install -y xdotool`, or set CAUSTICA_SKIP_WINDOW_TESTS=1"));
+    assert!(
+        out.status.success(),
+        "xdotool {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).trim().to_owned()
+}
+
+/// Polls the window's title until `pred` holds (20 s at most).
+fn wait_title(x: &Xvfb, window: &str, what: &str, pred: impl Fn(&str) -> bool) -> String {
+    let start = Instant::now();
+    loop {
+        let title = xdotool(x, &["getwindowname", window]);
+        if pred(&title) {
+            return title;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "title never showed {what}: {title}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// Waits until `path` exists and has stopped changing (a save renames it
+/// into place, so once there it is whole).
+fn wait_file(path: &Path) {
+    let start = Instant::now();
+    while !path.exists() {
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "{} never appeared",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The keys and the mouse, sent as real input (XTEST) to the focused
+/// window: S saves what the title says is there, E changes the exposure
+/// shown, a drag orbits (the accumulation restarts and the image changes),
+/// R restarts, Esc quits cleanly.
+#[test]
+fn keys_and_mouse_drive_the_window() {
+    if std::env::var("CAUSTICA_SKIP_WINDOW_TESTS").is_ok_and(|v| v == "1") || common::gpu().is_none() {
+        eprintln!("skipping the window test");
+        return;
+    }
+    let x = Xvfb::start();
+    let dir = common::Dir::new("preview-keys");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/fig7.toml");
+    let size = ["--width", "48", "--height", "36", "--spp", "32"];
+    let mut child = Command::new(env!("CARGO_BIN_EXE_caustica"))
+        .arg("preview")
+        .arg(&scene)
+        .args(size)
+        .arg("-o")
+        .arg(dir.path("k"))
+        .env("DISPLAY", &x.display)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let window = xdotool(&x, &["search", "--sync", "--name", "^caustica"]);
+    let window = window.lines().next().unwrap().to_owned();
+    xdotool(&x, &["windowfocus", "--sync", &window]);
+    let done = |t: &str| t.contains("32 spp (done)");
+    let first = wait_title(&x, &window, "32 spp (done)", done);
+    let exposure = |t: &str| {
+        t.split("exposure ")
+            .nth(1)
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse::<f32>()
+            .unwrap()
+    };
+    let e0 = exposure(&first);
+    // S: PNG + EXR of the 32 spp on screen, equal to a headless render.
+    xdotool(&x, &["key", "s"]);
+    wait_file(&dir.path("k.exr"));
+    wait_file(&dir.path("k.png"));
+    let headless = dir.path("headless.exr");
+    let status = Command::new(env!("CARGO_BIN_EXE_caustica"))
+        .arg("render")
+        .arg(&scene)
+        .args(size)
+        .args(["--quiet", "-o"])
+        .arg(&headless)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let saved = Image::load_exr(&dir.path("k.exr")).unwrap();
+    let reference = Image::load_exr(&headless).unwrap();
+    let close = |a: &Image, b: &Image| {
+        a.pixels
+            .iter()
+            .zip(&b.pixels)
+            .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs() / p[c].abs().max(q[c].abs()).max(1e-3)))
+            .fold(0f32, f32::max)
+    };
+    assert!(close(&saved, &reference) <= 1e-5, "S saved another image than 32 spp");
+    // E: twice the exposure.
+    xdotool(&x, &["key", "e"]);
+    let t = wait_title(&x, &window, "a new exposure", |t| exposure(t) != e0);
+    assert!((exposure(&t) / e0 - 2.0).abs() < 1e-4, "{t}");
+    // A drag orbits: the accumulation restarts, ends at 32 spp again, and
+    // the image is another view.
+    std::fs::remove_file(dir.path("k.exr")).unwrap();
+    xdotool(&x, &["mousemove", "--window", &window, "10", "10", "mousedown", "1"]);
+    xdotool(&x, &["mousemove", "--window", &window, "40", "14", "mouseup", "1"]);
+    wait_title(&x, &window, "32 spp again", done);
+    xdotool(&x, &["key", "s"]);
+    wait_file(&dir.path("k.exr"));
+    let orbited = Image::load_exr(&dir.path("k.exr")).unwrap();
+    assert!(close(&orbited, &reference) > 0.1, "the drag did not move the camera");
+    // R restarts; Esc quits with success.
+    xdotool(&x, &["key", "r"]);
+    wait_title(&x, &window, "32 spp after R", done);
+    xdotool(&x, &["key", "Escape"]);
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "Esc did not close the window"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let out = child.wait_with_output().unwrap();
+    assert!(status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("frames presented"));
 }
