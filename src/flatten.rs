@@ -10,11 +10,12 @@
 use crate::accel::bvh::{self, Aabb, Bvh};
 use crate::gpu::bindings::{self, Binding};
 use crate::gpu::constants::{
-    FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK, MATERIAL_DIFFUSE, MATERIAL_GLASS, MATERIAL_MIRROR, NONE,
-    SHADING_SMOOTH, SHADING_UV,
+    EMIT_TWO_SIDED, FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK, MATERIAL_DIFFUSE, MATERIAL_GLASS, MATERIAL_MIRROR,
+    NONE, PRIM_SPHERE, PRIM_TRIANGLE, SHADING_SMOOTH, SHADING_UV,
 };
 use crate::gpu::{
-    GpuBvhNode, GpuFrame, GpuMaterial, GpuPointLight, GpuSphere, GpuTexture, GpuTriangle, GpuTriangleShading,
+    GpuBvhNode, GpuEmitter, GpuFrame, GpuMaterial, GpuPointLight, GpuSphere, GpuTexture, GpuTriangle,
+    GpuTriangleShading,
 };
 use crate::scene::{CameraBasis, Fresnel, MaterialKind, Scene};
 
@@ -44,6 +45,8 @@ pub struct Flattened {
     pub sphere_root: u32,
     pub textures: Vec<GpuTexture>,
     pub texels: Vec<u32>,
+    /// The area lights with their alias table (empty: none).
+    pub emitters: Vec<GpuEmitter>,
     /// For each flattened triangle, its index in the scene (meshes in order,
     /// triangles in file order): maps GPU hits back for tests and tools.
     pub triangle_order: Vec<u32>,
@@ -68,6 +71,7 @@ impl Flattened {
             n if n == bindings::SHADING.number => part(&self.shading),
             n if n == bindings::TEXTURES.number => part(&self.textures),
             n if n == bindings::TEXELS.number => part(&self.texels),
+            n if n == bindings::EMITTERS.number => part(&self.emitters),
             _ => None,
         }
     }
@@ -104,10 +108,12 @@ pub fn flatten(scene: &Scene) -> Flattened {
             GpuMaterial {
                 albedo: m.albedo.to_array(),
                 kind,
+                emission: m.emission.to_array(),
+                flags: if m.two_sided { EMIT_TWO_SIDED } else { 0 },
                 ior: m.kind.relative_ior(),
                 fresnel,
                 texture: m.texture.unwrap_or(NONE),
-                ..Default::default()
+                _pad0: 0,
             }
         })
         .collect();
@@ -128,6 +134,7 @@ pub fn flatten(scene: &Scene) -> Flattened {
     };
     flatten_triangles(scene, &mut out);
     flatten_spheres(scene, &mut out);
+    flatten_emitters(scene, &mut out);
     let mut offset = 0u32;
     for t in &scene.textures {
         out.textures.push(GpuTexture {
@@ -197,7 +204,7 @@ fn flatten_triangles(scene: &Scene, out: &mut Flattened) {
                 v1: v[1].to_array(),
                 shading,
                 v2: v[2].to_array(),
-                _pad0: 0,
+                emitter: NONE,
             }
         })
         .collect();
@@ -268,11 +275,93 @@ fn flatten_spheres(scene: &Scene, out: &mut Flattened) {
                 center: s.center.to_array(),
                 radius: s.radius,
                 material: s.material,
+                emitter: NONE,
                 ..Default::default()
             }
         })
         .collect();
     out.sphere_order = bvh.order;
+}
+
+/// The area lights: every primitive whose material emits, in the
+/// flattened order, each marked with its emitter index, and the alias
+/// table that picks one in proportion to its power (emitted flux:
+/// luminance × area × π, twice for two-sided emitters).
+fn flatten_emitters(scene: &Scene, out: &mut Flattened) {
+    let emits = |m: u32| scene.materials[m as usize].emits();
+    let power = |m: u32, area: f32| {
+        let mat = &scene.materials[m as usize];
+        let luminance = mat.emission.dot(glam::Vec3::new(0.2126, 0.7152, 0.0722));
+        f64::from(luminance) * f64::from(area) * std::f64::consts::PI * if mat.two_sided { 2.0 } else { 1.0 }
+    };
+    let mut powers = Vec::new();
+    for (i, t) in out.triangles.iter_mut().enumerate() {
+        if emits(t.material) {
+            let (v0, v1, v2) = (glam::Vec3::from(t.v0), glam::Vec3::from(t.v1), glam::Vec3::from(t.v2));
+            let area = 0.5 * (v1 - v0).cross(v2 - v0).length();
+            t.emitter = out.emitters.len() as u32;
+            out.emitters.push(GpuEmitter {
+                prim: i as u32,
+                kind: PRIM_TRIANGLE,
+                area,
+                ..Default::default()
+            });
+            powers.push(power(t.material, area));
+        }
+    }
+    for (i, s) in out.spheres.iter_mut().enumerate() {
+        if emits(s.material) {
+            let area = 4.0 * std::f32::consts::PI * s.radius * s.radius;
+            s.emitter = out.emitters.len() as u32;
+            out.emitters.push(GpuEmitter {
+                prim: i as u32,
+                kind: PRIM_SPHERE,
+                area,
+                ..Default::default()
+            });
+            powers.push(power(s.material, area));
+        }
+    }
+    for (e, (pmf, alias, threshold)) in out.emitters.iter_mut().zip(alias_table(&powers)) {
+        e.pmf = pmf;
+        e.alias_entry = alias;
+        e.threshold = threshold;
+    }
+}
+
+/// Walker's alias method with Vose's construction ("A Linear Algorithm For
+/// Generating Random Numbers With a Given Distribution", IEEE TSE 17(9),
+/// 1991): per entry its probability, its alias and the threshold below which
+/// a uniform pick keeps it. Picking entry i = ⌊u₁n⌋, kept when u₂ <
+/// threshold, else its alias, gives each entry exactly its weight's share.
+/// All weights zero (emitters too dim for f32) falls back to uniform.
+pub fn alias_table(weights: &[f64]) -> Vec<(f32, u32, f32)> {
+    let n = weights.len();
+    let total: f64 = weights.iter().sum();
+    let p: Vec<f64> = if total > 0.0 && total.is_finite() {
+        weights.iter().map(|w| w / total).collect()
+    } else {
+        vec![1.0 / n as f64; n]
+    };
+    let mut scaled: Vec<f64> = p.iter().map(|q| q * n as f64).collect();
+    let mut alias: Vec<u32> = (0..n as u32).collect();
+    let mut threshold = vec![1.0f64; n];
+    let (mut small, mut large): (Vec<usize>, Vec<usize>) = (0..n).partition(|&i| scaled[i] < 1.0);
+    while let (Some(s), Some(&l)) = (small.pop(), large.last()) {
+        threshold[s] = scaled[s];
+        alias[s] = l as u32;
+        scaled[l] -= 1.0 - scaled[s];
+        if scaled[l] < 1.0 {
+            large.pop();
+            small.push(l);
+        }
+    }
+    // What is left (rounding) keeps itself.
+    p.iter()
+        .zip(alias)
+        .zip(threshold)
+        .map(|((&q, a), t)| (q as f32, a, t as f32))
+        .collect()
 }
 
 /// The per-dispatch `Frame` for samples `sample_offset ..
@@ -293,5 +382,42 @@ pub fn frame(scene: &Scene, basis: &CameraBasis, sample_offset: u32, samples_per
         limit_probe: 2,
         skip_stalled: 0,
         _pad0: 0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::alias_table;
+
+    /// The alias table reproduces its weights exactly: the probability of
+    /// each entry, summed over the n columns (kept with its threshold, or
+    /// reached as another column's alias), equals its share.
+    #[test]
+    fn alias_table_reproduces_the_weights() {
+        for weights in [
+            vec![1.0],
+            vec![1.0, 3.0],
+            vec![0.5, 0.0, 2.0, 7.5, 1e-9],
+            vec![2.0; 7],
+            vec![0.0, 0.0],
+        ] {
+            let table = alias_table(&weights);
+            let n = weights.len() as f64;
+            let total: f64 = weights.iter().sum();
+            let mut got = vec![0.0f64; weights.len()];
+            for (i, &(_, alias, threshold)) in table.iter().enumerate() {
+                got[i] += f64::from(threshold) / n;
+                got[alias as usize] += (1.0 - f64::from(threshold)) / n;
+            }
+            for (i, w) in weights.iter().enumerate() {
+                let want = if total > 0.0 { w / total } else { 1.0 / n };
+                assert!(
+                    (got[i] - want).abs() < 1e-6,
+                    "{weights:?}: entry {i} {} vs {want}",
+                    got[i]
+                );
+                assert!((f64::from(table[i].0) - want).abs() < 1e-6);
+            }
+        }
     }
 }

@@ -436,6 +436,8 @@ mod tests {
             look_at: Vec3::new(0.0, 1.0, 0.0),
             up: Vec3::Y,
             vfov: 40.0,
+            aperture: 0.0,
+            focus_distance: 5.0,
         }
     }
 

@@ -9,8 +9,11 @@ use std::borrow::Cow;
 
 use crate::flatten::Flattened;
 use crate::gpu::bindings::{self, Kernel};
-use crate::gpu::constants::{self, FILTER_BOX, FILTER_GAUSSIAN, FILTER_POINT, SAMPLER_INDEPENDENT, SAMPLER_SOBOL};
-use crate::scene::{Filter, MaterialKind, SamplerKind, Scene};
+use crate::gpu::constants::{
+    self, FILTER_BOX, FILTER_GAUSSIAN, FILTER_POINT, LIGHT_SAMPLING_BSDF, LIGHT_SAMPLING_MIS, LIGHT_SAMPLING_NEE,
+    SAMPLER_INDEPENDENT, SAMPLER_SOBOL,
+};
+use crate::scene::{Filter, LightSampling, MaterialKind, SamplerKind, Scene};
 
 /// The shader sources, embedded so the binary runs from any directory.
 /// Two more modules are generated: `constants` (src/gpu/constants.rs) and
@@ -34,7 +37,12 @@ const MODULES: &[(&str, &str)] = &[
     ("limit", include_str!("../shaders/lib/limit.wgsl")),
     ("matched", include_str!("../shaders/lib/matched.wgsl")),
     ("light", include_str!("../shaders/lib/light.wgsl")),
-    ("material", include_str!("../shaders/lib/material.wgsl")),
+    ("bsdf", include_str!("../shaders/lib/bsdf.wgsl")),
+    ("bsdf_diffuse", include_str!("../shaders/lib/bsdf_diffuse.wgsl")),
+    ("bsdf_mirror", include_str!("../shaders/lib/bsdf_mirror.wgsl")),
+    ("bsdf_glass", include_str!("../shaders/lib/bsdf_glass.wgsl")),
+    ("emitter", include_str!("../shaders/lib/emitter.wgsl")),
+    ("integrator", include_str!("../shaders/lib/integrator.wgsl")),
     ("path", include_str!("../shaders/lib/path.wgsl")),
     ("accum", include_str!("../shaders/lib/accum.wgsl")),
 ];
@@ -60,6 +68,11 @@ pub struct Features {
     /// its own: the material lookup it needs on every shadow-ray hit cost
     /// 26% of fig7's speed on lavapipe when compiled into every glass scene.
     pub index_matched: bool,
+    /// Some primitive in use emits light (area lights: next-event
+    /// estimation, MIS, the emitters binding).
+    pub emitters: bool,
+    /// The camera has a lens (aperture > 0).
+    pub thin_lens: bool,
 }
 
 impl Features {
@@ -86,6 +99,8 @@ impl Features {
             mirror: used(|k| matches!(k, MaterialKind::Mirror)),
             glass: used(|k| matches!(k, MaterialKind::Glass { .. })),
             index_matched: used(|k| k.index_matched()),
+            emitters: used_materials.iter().any(|&m| scene.materials[m as usize].emits()),
+            thin_lens: scene.camera.aperture > 0.0,
         }
     }
 
@@ -101,13 +116,15 @@ impl Features {
             mirror: true,
             glass: true,
             index_matched: true,
+            emitters: true,
+            thin_lens: true,
         }
     }
 
-    /// Every consistent combination (shading and textures need triangles),
-    /// for validating every variant in tests.
+    /// Every consistent combination (shading and textures need triangles,
+    /// emitters some geometry), for validating every variant in tests.
     pub fn every_combination() -> impl Iterator<Item = Features> {
-        (0u32..512)
+        (0u32..2048)
             .map(|bits| Features {
                 spheres: bits & 1 != 0,
                 triangles: bits & 2 != 0,
@@ -118,8 +135,14 @@ impl Features {
                 mirror: bits & 64 != 0,
                 glass: bits & 128 != 0,
                 index_matched: bits & 256 != 0,
+                emitters: bits & 512 != 0,
+                thin_lens: bits & 1024 != 0,
             })
-            .filter(|f| (f.triangles || !(f.shading || f.textures)) && (f.glass || !f.index_matched))
+            .filter(|f| {
+                (f.triangles || !(f.shading || f.textures))
+                    && (f.glass || !f.index_matched)
+                    && (f.spheres || f.triangles || !f.emitters)
+            })
     }
 
     /// The bindings `kernel` declares for these features.
@@ -141,6 +164,8 @@ impl Features {
             "MIRROR" => self.mirror,
             "GLASS" => self.glass,
             "INDEX_MATCHED" => self.index_matched,
+            "EMITTERS" => self.emitters,
+            "THIN_LENS" => self.thin_lens,
             _ => return None,
         })
     }
@@ -262,6 +287,16 @@ pub fn overrides(scene: &Scene, flat: &Flattened) -> Vec<(&'static str, f64)> {
         ("INDIRECT", if r.indirect { 1.0 } else { 0.0 }),
         ("FILTER", f64::from(filter)),
         ("FILTER_SIGMA", sigma),
+        ("APERTURE", f64::from(scene.camera.aperture)),
+        ("FOCUS_DISTANCE", f64::from(scene.camera.focus_distance)),
+        (
+            "LIGHT_SAMPLING",
+            f64::from(match r.light_sampling {
+                LightSampling::Mis => LIGHT_SAMPLING_MIS,
+                LightSampling::Nee => LIGHT_SAMPLING_NEE,
+                LightSampling::Bsdf => LIGHT_SAMPLING_BSDF,
+            }),
+        ),
         (
             "SAMPLER",
             f64::from(match r.sampler {

@@ -199,7 +199,7 @@ fn icosphere_furnaces() {
     let Some((device, queue)) = common::gpu() else { return };
     let d = Dir::new("furnace");
     d.write("ico.obj", icosphere(3));
-    let spp = 32;
+    let spp = 128;
     let text = |material: &str, smooth: bool| {
         format!(
             "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nvfov = 40\n[film]\nwidth = 32\nheight = 32\n\
@@ -217,7 +217,8 @@ fn icosphere_furnaces() {
     assert_eq!(acc.nonfinite, 0);
     let img = acc.image();
     let centre = img.get(16, 16)[0];
-    // Every sample of a pixel inside the disk is exactly ρ: f32 sums of 32 equal values.
+    // Every sample of a pixel inside the disk is exactly ρ: running means of
+    // equal values.
     assert!((centre - rho).abs() < 1e-6, "centre {centre}");
     for p in &img.pixels {
         assert!(p[0] >= rho - 1e-6 && p[0] <= 1.0 + 1e-6, "{p:?}");
@@ -228,15 +229,17 @@ fn icosphere_furnaces() {
         assert_eq!(acc.nonfinite, 0, "smooth {smooth}");
         let img = acc.image();
         let mean = img.pixels.iter().map(|p| f64::from(p[1])).sum::<f64>() / img.pixels.len() as f64;
-        // Unlike the analytic sphere (within 1e-3), the faceted one reads
-        // ~0.998 here: light that total internal reflection traps between
-        // facets (a sphere traps none: every internal ray keeps its angle)
-        // survives Russian roulette rarely and with large weights, so the
-        // estimate is right-skewed and approaches 1 slowly (measured 0.9980
-        // at 512 spp, 0.9995 at 16384 spp, any dispatch size). 3e-3 bounds
-        // that at 32 spp.
+        // Unlike the analytic sphere (within 1e-3), the faceted one is
+        // noisier: light that total internal reflection traps between facets
+        // (a sphere traps none: every internal ray keeps its angle) survives
+        // Russian roulette rarely and with large weights, so the estimate is
+        // skewed and approaches 1 slowly (measured with this sampler and
+        // roulette: flat 1.0052 / 1.0024 / 0.9999 / 1.0027 / 1.0007 at 32 /
+        // 64 / 128 / 256 / 512 spp, smooth 0.9991-0.9993). 5e-3 at 128 spp
+        // bounds that; energy lost or gained by a wrong lobe moves it by
+        // percents.
         eprintln!("glass icosphere, smooth {smooth}: mean {mean}");
-        assert!((mean - 1.0).abs() < 3e-3, "smooth {smooth}: mean {mean}");
+        assert!((mean - 1.0).abs() < 5e-3, "smooth {smooth}: mean {mean}");
     }
 }
 

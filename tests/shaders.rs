@@ -61,9 +61,12 @@ fn unused_features_leave_no_code_or_binding() {
     for absent in [
         "var<storage, read> spheres",
         "var<storage, read> lights",
-        "fn scatter_glass",
-        "fn scatter_mirror",
-        "fn scatter_diffuse",
+        "fn glass_sample",
+        "fn mirror_sample",
+        "fn diffuse_sample",
+        "var<storage, read> emitters",
+        "fn sample_area_lights",
+        "APERTURE * sample_concentric_disk",
     ] {
         assert!(!none.contains(absent), "`{absent}` left in a shader for an empty scene");
     }
@@ -71,9 +74,12 @@ fn unused_features_leave_no_code_or_binding() {
     for present in [
         "var<storage, read> spheres",
         "var<storage, read> lights",
-        "fn scatter_glass",
-        "fn scatter_mirror",
-        "fn scatter_diffuse",
+        "fn glass_sample",
+        "fn mirror_sample",
+        "fn diffuse_sample",
+        "var<storage, read> emitters",
+        "fn sample_area_lights",
+        "APERTURE * sample_concentric_disk",
     ] {
         assert!(all.contains(present), "`{present}` missing with every feature on");
     }

@@ -1,5 +1,7 @@
-// Primary rays of the pinhole camera, one sub-pixel position per sample drawn
-// from the pixel filter (FILTER, FILTER_SIGMA are override constants).
+// Primary rays of the camera, one sub-pixel position per sample drawn from
+// the pixel filter (FILTER, FILTER_SIGMA are override constants); a pinhole,
+// or with THIN_LENS a lens of radius APERTURE focused on the plane
+// FOCUS_DISTANCE along the view direction (Mitsuba's `thinlens`).
 
 #import types
 #import scene
@@ -19,9 +21,23 @@ fn camera_ray(pixel: vec2<u32>, rng: ptr<function, Rng>) -> Ray {
     // Screen coordinates in [-1, 1], +y at the top row.
     let sx = 2.0 * film.x / size.x - 1.0;
     let sy = 1.0 - 2.0 * film.y / size.y;
-    let dir = normalize(frame.forward + sx * frame.right + sy * frame.up);
-    return Ray(frame.origin, dir, NONE, 0.0);
+    // frame.forward is unit, so d reaches the focus plane at FOCUS_DISTANCE·d.
+    let d = frame.forward + sx * frame.right + sy * frame.up;
+#ifdef THIN_LENS
+    let lens = APERTURE * sample_concentric_disk(rand2(rng));
+    let origin = frame.origin + lens.x * normalize(frame.right) + lens.y * normalize(frame.up);
+    let focus = frame.origin + FOCUS_DISTANCE * d;
+    let a = abs(origin);
+    // The lens point is rounded: its error bound, for self-intersection tests.
+    return Ray(origin, normalize(focus - origin), NONE, GAMMA5 * max(a.x, max(a.y, a.z)));
+#else
+    return Ray(frame.origin, normalize(d), NONE, 0.0);
+#endif
 }
+
+// The thin lens (`[camera] aperture`, `focus_distance`).
+override APERTURE: f32 = 0.0;
+override FOCUS_DISTANCE: f32 = 1.0;
 
 // Pixel filter (Filter in src/scene/mod.rs): FILTER_POINT, FILTER_BOX or
 // FILTER_GAUSSIAN (src/gpu/constants.rs).

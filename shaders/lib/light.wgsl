@@ -1,28 +1,32 @@
-// Next-event estimation for point lights.
+// Next-event estimation for point lights (delta lights: every one is
+// sampled at every non-delta vertex; no MIS, a BSDF-sampled ray never hits
+// one).
 
 #import scene
 #import offset
 #import intersect
+#import bsdf
+#import integrator
 
 // Shadow rays end at this fraction of the distance to the light.
 const SHADOW_END: f32 = 0.99999952;
 
-// Sum over the lights of the irradiance each delivers at p on a surface of
-// shading normal ns: I·max(ns·ω, 0)/d², with a shadow ray per light unless
-// SHADOWS is off. A diffuse BRDF albedo/π times this is the seed's
-// P·albedo·max(N·ω, 0)/(4π²d²). n is the geometric normal on the lit side:
-// shadow rays leave from there (and skip the primitive `source` they leave,
-// see spawned_from), and lights behind it are not seen.
-fn direct_irradiance(p: vec3<f32>, n: vec3<f32>, ns: vec3<f32>, offset_scale: f32, error: f32, source: u32) -> vec3<f32> {
-    var e = vec3<f32>(0.0);
+// Sum over the lights of f·|cos θ|·I/d², with a shadow ray per light unless
+// SHADOWS is off. For a diffuse surface this is the seed's
+// P·albedo·max(N·ω, 0)/(4π²d²). f.n is the geometric normal on the lit
+// side: shadow rays leave from there (and skip the primitive `source` they
+// leave, see spawned_from), and lights behind it are not seen.
+fn point_lights(p: vec3<f32>, b: Bsdf, f: BsdfFrame, offset_scale: f32, error: f32, source: u32) -> vec3<f32> {
+    var l = vec3<f32>(0.0);
 #ifdef LIGHTS
-    let origin = offset_ray_origin(p, n, offset_scale);
+    let origin = offset_ray_origin(p, f.n, offset_scale);
     for (var i = 0u; i < arrayLength(&lights); i++) {
         let light = lights[i];
         let to_light = light.position - p;
         let d2 = dot(to_light, to_light);
-        let cos_theta = dot(ns, to_light) * inverseSqrt(d2);
-        if cos_theta <= 0.0 || dot(n, to_light) <= 0.0 {
+        let wi = to_light * inverseSqrt(d2);
+        let fcos = bsdf_eval(b, f, wi);
+        if all(fcos == vec3<f32>(0.0)) {
             continue;
         }
         if SHADOWS {
@@ -36,11 +40,11 @@ fn direct_irradiance(p: vec3<f32>, n: vec3<f32>, ns: vec3<f32>, offset_scale: f3
             if all(tr == vec3<f32>(0.0)) {
                 continue;
             }
-            e += light.intensity * tr * (cos_theta / d2);
+            l += fcos * light.intensity * tr / d2;
             continue;
         }
-        e += light.intensity * (cos_theta / d2);
+        l += fcos * light.intensity / d2;
     }
 #endif
-    return e;
+    return l;
 }

@@ -9,22 +9,15 @@
 #import offset
 #import intersect
 #import surface
+#import integrator
+#import bsdf
 #import light
-#import material
+#ifdef EMITTERS
+#import emitter
+#endif
 #ifdef INDEX_MATCHED
 #import matched
 #endif
-#ifdef TEXTURES
-#import texture
-#endif
-
-// Maximum surface interactions on a path (0xffffffff: unbounded, Russian
-// roulette ends paths). Mitsuba's max_depth is this plus one.
-override MAX_BOUNCES: u32 = 4294967295u;
-// Shadow rays on/off (the seed's figure 1 has none).
-override SHADOWS: bool = true;
-// false: a diffuse hit ends the path after direct light (Whitted style).
-override INDIRECT: bool = true;
 
 // Russian roulette from this many bounces on, with survival probability
 // min(RR_SCALE × max throughput, 0.95). Mitsuba 3's path integrator uses
@@ -47,24 +40,30 @@ fn max3(v: vec3<f32>) -> f32 {
     return max(v.x, max(v.y, v.z));
 }
 
-// The state of one path in flight.
+// The state of one path in flight: what the next segment needs, and what
+// multiple importance sampling needs at its end (in the spirit of pbrt-v4's
+// wavefront ray work items).
 struct Path {
     ray: Ray,
     throughput: vec3<f32>,
     // Radiance gathered so far.
     radiance: vec3<f32>,
-    // Product of η² over refractions so far (see Scatter.eta2).
+    // Product of η² over refractions so far (see BsdfSample.eta2).
     eta2: f32,
     // Surface interactions so far.
     bounces: u32,
     // Segments traced so far (bounces plus index-matched crossings).
     segments: u32,
+    // The solid-angle pdf of the BSDF sample that chose `ray`; 0 when no
+    // light sampling could have found what it hits (a camera ray, a delta
+    // bounce), so an emitter it hits counts in full.
+    bsdf_pdf: f32,
 }
 
 // A new camera path for sample `sample` of `pixel`, and its random stream.
 fn path_start(pixel: vec2<u32>, sample: u32, rng: ptr<function, Rng>) -> Path {
     *rng = rng_new(pixel.y * frame.width + pixel.x, sample, frame.seed);
-    return Path(camera_ray(pixel, rng), vec3<f32>(1.0), vec3<f32>(0.0), 1.0, 0u, 0u);
+    return Path(camera_ray(pixel, rng), vec3<f32>(1.0), vec3<f32>(0.0), 1.0, 0u, 0u, 0.0);
 }
 
 // Extends the path by one segment; false once it has ended.
@@ -74,7 +73,9 @@ fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
 
 // Extends the path by the segment that ends at `hit`, the closest hit of
 // its ray (a miss: T_INFINITY): gathers what arrives there and picks the
-// next ray; false once the path has ended.
+// next ray; false once the path has ended. It names no material and no
+// light: surfaces answer through the BSDF seam (bsdf.wgsl), lights through
+// light.wgsl (points) and emitter.wgsl (areas).
 fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> bool {
     let ray = (*path).ray;
     if hit.t == T_INFINITY {
@@ -103,48 +104,53 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
 #endif
     let bounces = (*path).bounces + 1u;
     (*path).bounces = bounces;
+    let surf = surface(ray, hit);
+    let m = materials[surf.material];
+#ifdef EMITTERS
+    // An emitter hit: in full after a camera ray or a delta bounce, else
+    // weighted against the light sample that could have found it.
+    if any(m.emission > vec3<f32>(0.0)) {
+        let le = emitted(m, surf.ng, -ray.dir);
+        var weight = 1.0;
+        if (*path).bsdf_pdf > 0.0 {
+            if LIGHT_SAMPLING == LIGHT_SAMPLING_NEE {
+                weight = 0.0;
+            } else if LIGHT_SAMPLING == LIGHT_SAMPLING_MIS {
+                weight = power_heuristic((*path).bsdf_pdf, emitter_pdf(hit.kind, hit.prim, ray.origin, ray.dir, hit.t, surf.ng));
+            }
+        }
+        (*path).radiance += (*path).throughput * le * weight;
+    }
+#endif
     if bounces > MAX_BOUNCES {
         return false;
     }
-    let surf = surface(ray, hit);
     let p = surf.p;
-    let m = materials[surf.material];
     // Normals on the side the ray came from: diffuse and mirror surfaces
     // act alike on both sides.
     let front = dot(ray.dir, surf.ng) < 0.0;
     let n = select(-surf.ng, surf.ng, front);
     let ns = select(-surf.ns, surf.ns, front);
-    var s = Scatter(ray.dir, vec3<f32>(0.0), n, 1.0);
-#ifdef DIFFUSE
-    if m.kind == MATERIAL_DIFFUSE {
-        var albedo = m.albedo;
-#ifdef TEXTURES
-        if m.texture != NONE {
-            albedo = texture_sample(m.texture, surf.uv);
+    // Glass tells inside from outside by the outward normal, the shading
+    // normal on its side bending the interface.
+    let ns_out = select(-surf.ns, surf.ns, dot(surf.ns, surf.ng) >= 0.0);
+    let f = BsdfFrame(-ray.dir, n, ns, surf.ng, ns_out);
+    let b = bsdf_at(m, surf.uv);
+    if !bsdf_is_delta(b) {
+        let source = spawned_from(hit.kind, hit.prim, dot(n, surf.ng) < 0.0);
+        (*path).radiance += (*path).throughput * point_lights(p, b, f, surf.offset_scale, surf.error, source);
+#ifdef EMITTERS
+        if LIGHT_SAMPLING != LIGHT_SAMPLING_BSDF {
+            let u = rand2(rng);
+            let v = rand2(rng);
+            (*path).radiance += (*path).throughput * sample_area_lights(p, b, f, surf.offset_scale, surf.error, source, u, v);
         }
 #endif
-        (*path).radiance += (*path).throughput * albedo * INV_PI * direct_irradiance(p, n, ns, surf.offset_scale, surf.error, spawned_from(hit.kind, hit.prim, dot(n, surf.ng) < 0.0));
         if !INDIRECT {
             return false;
         }
-        let u = rand2(rng);
-        s = scatter_diffuse(ns, albedo, u.x, u.y);
-        s.side = n;
     }
-#endif
-#ifdef MIRROR
-    if m.kind == MATERIAL_MIRROR {
-        s = scatter_mirror(ray.dir, ns, m);
-        s.side = n;
-    }
-#endif
-#ifdef GLASS
-    if m.kind == MATERIAL_GLASS {
-        // Inside and outside come from the geometric normal; the shading
-        // normal bends the interface.
-        s = scatter_glass(ray.dir, select(-surf.ns, surf.ns, dot(surf.ns, surf.ng) >= 0.0), surf.ng, m, rand(rng));
-    }
-#endif
+    let s = bsdf_sample(b, f, rand2(rng));
     // A shading normal can send a reflection below the geometric surface:
     // end such paths rather than leak light through it.
     if dot(s.dir, s.side) <= 0.0 {
@@ -152,9 +158,14 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
     }
     var throughput = (*path).throughput * s.weight;
     (*path).eta2 *= s.eta2;
-    // Past the last bounce only the background could still arrive.
-    let background_black = all(frame.background == vec3<f32>(0.0));
-    if max3(throughput) <= 0.0 || (bounces == MAX_BOUNCES && background_black) {
+    (*path).bsdf_pdf = select(s.pdf, 0.0, s.delta);
+    // Past the last bounce only the background (and emitters) could still
+    // arrive.
+    var nothing_beyond = all(frame.background == vec3<f32>(0.0));
+#ifdef EMITTERS
+    nothing_beyond = false;
+#endif
+    if max3(throughput) <= 0.0 || (bounces == MAX_BOUNCES && nothing_beyond) {
         return false;
     }
     if bounces >= RR_DEPTH {
@@ -171,4 +182,3 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
     (*path).ray = Ray(offset_ray_origin(p, s.side, surf.offset_scale), s.dir, spawned_from(hit.kind, hit.prim, inward), surf.error);
     return true;
 }
-

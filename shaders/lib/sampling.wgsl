@@ -28,3 +28,38 @@ fn gaussian_pair(u1: f32, u2: f32) -> vec2<f32> {
     let phi = 2.0 * PI * u2;
     return vec2<f32>(r * cos(phi), r * sin(phi));
 }
+
+// A point on the unit disk, uniform in area: Shirley & Chiu's concentric
+// mapping ("A Low Distortion Map Between Disk and Square", JGT 2(3), 1997),
+// which keeps the square's stratification (the lens sample).
+fn sample_concentric_disk(u: vec2<f32>) -> vec2<f32> {
+    let o = 2.0 * u - vec2<f32>(1.0);
+    if o.x == 0.0 && o.y == 0.0 {
+        return vec2<f32>(0.0);
+    }
+    var r: f32;
+    var theta: f32;
+    if abs(o.x) > abs(o.y) {
+        r = o.x;
+        theta = (PI / 4.0) * (o.y / o.x);
+    } else {
+        r = o.y;
+        theta = (PI / 2.0) - (PI / 4.0) * (o.x / o.y);
+    }
+    return r * vec2<f32>(cos(theta), sin(theta));
+}
+
+// Barycentrics (b0, b1, b2) of a point uniform on a triangle: Heitz's
+// low-distortion square-to-triangle map ("A Low-Distortion Map Between
+// Triangle and Square", 2019), as pbrt-v4's SampleUniformTriangle.
+fn sample_uniform_triangle(u: vec2<f32>) -> vec3<f32> {
+    var b: vec2<f32>;
+    if u.x < u.y {
+        b.x = u.x / 2.0;
+        b.y = u.y - b.x;
+    } else {
+        b.y = u.y / 2.0;
+        b.x = u.x - b.y;
+    }
+    return vec3<f32>(b.x, b.y, 1.0 - b.x - b.y);
+}

@@ -45,6 +45,10 @@ struct Frame {
 struct Material {
     albedo: vec3<f32>,
     kind: u32,
+    // Emitted radiance (0: not a light).
+    emission: vec3<f32>,
+    // EMIT_TWO_SIDED.
+    flags: u32,
     // Glass: relative index of refraction, inside over outside (1: the
     // interface is index-matched and only tints).
     ior: f32,
@@ -58,7 +62,8 @@ struct Sphere {
     center: vec3<f32>,
     radius: f32,
     material: u32,
-    _pad0: u32,
+    // Index into `emitters` when it is an area light, else NONE.
+    emitter: u32,
     _pad1: u32,
     _pad2: u32,
 }
@@ -71,7 +76,8 @@ struct Triangle {
     // Index into `shading`, or NONE for a flat, untextured triangle.
     shading: u32,
     v2: vec3<f32>,
-    _pad0: u32,
+    // Index into `emitters` when it is an area light, else NONE.
+    emitter: u32,
 }
 
 // Per-corner normals and texture coordinates of one triangle.
@@ -113,6 +119,25 @@ struct PointLight {
     // Radiant intensity in W/sr: power / (4π).
     intensity: vec3<f32>,
     _pad1: f32,
+}
+
+// An area light: an emitting sphere or triangle, with its entry of the
+// alias table that picks lights in proportion to their power (Walker's
+// alias method, Vose's construction; src/flatten.rs).
+struct Emitter {
+    prim: u32,
+    // PRIM_SPHERE or PRIM_TRIANGLE.
+    kind: u32,
+    // Probability of picking this light.
+    pmf: f32,
+    // A triangle's area (spheres use their radius).
+    area: f32,
+    // Alias table: keep this entry with probability `threshold`, else take
+    // entry `alias_entry`.
+    alias_entry: u32,
+    threshold: f32,
+    _pad0: u32,
+    _pad1: u32,
 }
 
 // One half stream (even- or odd-indexed samples) of one pixel: the running

@@ -211,10 +211,18 @@ pub const VIEW: Binding = Binding {
     access: Access::Uniform,
     used_by: &[(DISPLAY, "")],
 };
+/// The area lights and their alias table (`Emitter`).
+pub const EMITTERS: Binding = Binding {
+    number: 15,
+    name: "emitters",
+    ty: "array<Emitter>",
+    access: Access::Read,
+    used_by: &[(TRACE, "EMITTERS")],
+};
 /// Every binding, by number.
 pub const ALL: &[Binding] = &[
     FRAME, ACCUM, STATS, MATERIALS, SPHERES, LIGHTS, TRIANGLES, NODES, SHADING, TEXTURES, TEXELS, PROBE_RAYS,
-    PROBE_HITS, PROGRESS, VIEW,
+    PROBE_HITS, PROGRESS, VIEW, EMITTERS,
 ];
 
 /// The bindings `kernel` declares in a scene that `has` the features named.

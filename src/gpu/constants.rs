@@ -35,6 +35,17 @@ pub const PRIM_NONE: u32 = 0;
 pub const PRIM_SPHERE: u32 = 1;
 pub const PRIM_TRIANGLE: u32 = 2;
 
+/// `Material.flags` bits: emits from both sides.
+pub const EMIT_TWO_SIDED: u32 = 1;
+
+/// Values of the `LIGHT_SAMPLING` override (`[render] light_sampling`): how
+/// area lights are found. MIS combines next-event estimation and BSDF
+/// sampling by Veach's power heuristic; the other two use one alone (for
+/// tests: all three converge to the same image).
+pub const LIGHT_SAMPLING_MIS: u32 = 0;
+pub const LIGHT_SAMPLING_NEE: u32 = 1;
+pub const LIGHT_SAMPLING_BSDF: u32 = 2;
+
 /// Values of the probe kernel's `PROBE_QUERY` override
 /// ([`crate::probe::Query`]).
 pub const PROBE_BOTH: u32 = 0;
@@ -67,6 +78,10 @@ const SHARED: &[(&str, u32)] = &[
     ("PRIM_NONE", PRIM_NONE),
     ("PRIM_SPHERE", PRIM_SPHERE),
     ("PRIM_TRIANGLE", PRIM_TRIANGLE),
+    ("EMIT_TWO_SIDED", EMIT_TWO_SIDED),
+    ("LIGHT_SAMPLING_MIS", LIGHT_SAMPLING_MIS),
+    ("LIGHT_SAMPLING_NEE", LIGHT_SAMPLING_NEE),
+    ("LIGHT_SAMPLING_BSDF", LIGHT_SAMPLING_BSDF),
     ("PROBE_BOTH", PROBE_BOTH),
     ("PROBE_CLOSEST", PROBE_CLOSEST),
     ("PROBE_ANY", PROBE_ANY),

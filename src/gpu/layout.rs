@@ -32,12 +32,31 @@ pub struct GpuFrame {
 pub struct GpuMaterial {
     pub albedo: [f32; 3],
     pub kind: u32,
+    /// Emitted radiance (0: not a light).
+    pub emission: [f32; 3],
+    /// [`EMIT_TWO_SIDED`](super::constants::EMIT_TWO_SIDED).
+    pub flags: u32,
     /// Glass: the relative index inside / outside ([`MaterialKind::relative_ior`]).
     pub ior: f32,
     pub fresnel: u32,
     /// Index into the textures, or [`NONE`](super::constants::NONE).
     pub texture: u32,
     pub _pad0: u32,
+}
+
+/// Mirror of WGSL `Emitter`: an area light and its alias-table entry.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuEmitter {
+    pub prim: u32,
+    /// `PRIM_SPHERE` or `PRIM_TRIANGLE`.
+    pub kind: u32,
+    pub pmf: f32,
+    pub area: f32,
+    pub alias_entry: u32,
+    pub threshold: f32,
+    pub _pad0: u32,
+    pub _pad1: u32,
 }
 
 /// Mirror of WGSL `Sphere`.
@@ -47,7 +66,9 @@ pub struct GpuSphere {
     pub center: [f32; 3],
     pub radius: f32,
     pub material: u32,
-    pub _pad0: u32,
+    /// Index into the emitters when it is an area light, else
+    /// [`NONE`](super::constants::NONE).
+    pub emitter: u32,
     pub _pad1: u32,
     pub _pad2: u32,
 }
@@ -72,7 +93,9 @@ pub struct GpuTriangle {
     /// Index of its `TriangleShading` record, or [`NONE`](super::constants::NONE) (flat, untextured).
     pub shading: u32,
     pub v2: [f32; 3],
-    pub _pad0: u32,
+    /// Index into the emitters when it is an area light, else
+    /// [`NONE`](super::constants::NONE).
+    pub emitter: u32,
 }
 
 /// Mirror of WGSL `TriangleShading`: vertex normals and texture coordinates.
@@ -220,8 +243,17 @@ pub fn host_layouts() -> Vec<HostLayout> {
                 _pad0
             ]
         ),
-        host_layout!(GpuMaterial, "Material", [albedo, kind, ior, fresnel, texture, _pad0]),
-        host_layout!(GpuTriangle, "Triangle", [v0, material, v1, shading, v2, _pad0]),
+        host_layout!(
+            GpuMaterial,
+            "Material",
+            [albedo, kind, emission, flags, ior, fresnel, texture, _pad0]
+        ),
+        host_layout!(
+            GpuEmitter,
+            "Emitter",
+            [prim, kind, pmf, area, alias_entry, threshold, _pad0, _pad1]
+        ),
+        host_layout!(GpuTriangle, "Triangle", [v0, material, v1, shading, v2, emitter]),
         host_layout!(
             GpuTriangleShading,
             "TriangleShading",
@@ -229,7 +261,7 @@ pub fn host_layouts() -> Vec<HostLayout> {
         ),
         host_layout!(GpuBvhNode, "BvhNode", [min, left_or_first, max, count]),
         host_layout!(GpuTexture, "Texture", [offset, width, height, _pad0]),
-        host_layout!(GpuSphere, "Sphere", [center, radius, material, _pad0, _pad1, _pad2]),
+        host_layout!(GpuSphere, "Sphere", [center, radius, material, emitter, _pad1, _pad2]),
         host_layout!(GpuPointLight, "PointLight", [position, _pad0, intensity, _pad1]),
         host_layout!(GpuStats, "Stats", [nonfinite, truncated, unfinished, skipped]),
         host_layout!(GpuAccumRecord, "AccumRecord", [mean, count]),

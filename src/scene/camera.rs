@@ -1,8 +1,12 @@
-//! The pinhole camera and the image-plane basis the shader uses.
+//! The camera (pinhole, or a thin lens for depth of field) and the
+//! image-plane basis the shader uses.
 
 use glam::Vec3;
 
-/// A pinhole camera with a vertical field of view (Mitsuba's `fov_axis='y'`).
+/// A perspective camera with a vertical field of view (Mitsuba's
+/// `fov_axis='y'`): a pinhole when `aperture` is 0, else a thin lens of that
+/// radius focused at `focus_distance` (Mitsuba's `thinlens` with
+/// `aperture_radius` and `focus_distance`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
     pub position: Vec3,
@@ -10,6 +14,10 @@ pub struct Camera {
     pub up: Vec3,
     /// Vertical field of view in degrees, strictly between 0 and 180.
     pub vfov: f32,
+    /// Radius of the lens in scene units (0: pinhole).
+    pub aperture: f32,
+    /// Distance along the view direction of the plane in focus.
+    pub focus_distance: f32,
 }
 
 /// World-space vectors spanning the image plane at unit distance: a pixel at

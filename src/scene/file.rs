@@ -14,8 +14,8 @@ use toml::Spanned;
 
 use super::mesh::{self, Placement};
 use super::{
-    Camera, Film, Filter, Fresnel, Material, MaterialKind, PointLight, RenderSettings, SamplerKind, Scene, Sphere,
-    Texture,
+    Camera, Film, Filter, Fresnel, LightSampling, Material, MaterialKind, PointLight, RenderSettings, SamplerKind,
+    Scene, Sphere, Texture,
 };
 use crate::error::{Error, Result};
 
@@ -88,6 +88,8 @@ struct CameraDef {
     up: [f32; 3],
     #[serde(default = "default_vfov")]
     vfov: f32,
+    aperture: Option<f32>,
+    focus_distance: Option<f32>,
 }
 
 #[derive(Deserialize, Default)]
@@ -111,6 +113,15 @@ struct RenderDef {
     indirect: Option<bool>,
     shadows: Option<bool>,
     sampler: Option<SamplerName>,
+    light_sampling: Option<LightSamplingName>,
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "lowercase")]
+enum LightSamplingName {
+    Mis,
+    Nee,
+    Bsdf,
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -138,6 +149,8 @@ struct MaterialDef {
     ior: Option<f32>,
     exterior_ior: Option<f32>,
     fresnel: Option<FresnelName>,
+    emission: Option<[f32; 3]>,
+    two_sided: Option<bool>,
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -351,11 +364,36 @@ impl Validator<'_> {
                 format!("must be strictly between 0 and 180 degrees, got {}", d.vfov),
             ));
         }
+        let aperture = d.aperture.unwrap_or(0.0);
+        if !(aperture.is_finite() && aperture >= 0.0) {
+            return Err(self.err(
+                c,
+                "camera.aperture".into(),
+                format!("must be a finite lens radius >= 0 (0: pinhole), got {aperture}"),
+            ));
+        }
+        let focus_distance = d.focus_distance.unwrap_or(view.length());
+        if !(focus_distance.is_finite() && focus_distance > 0.0) {
+            return Err(self.err(
+                c,
+                "camera.focus_distance".into(),
+                format!("must be a finite distance > 0, got {focus_distance}"),
+            ));
+        }
+        if d.focus_distance.is_some() && aperture == 0.0 {
+            return Err(self.err(
+                c,
+                "camera.focus_distance".into(),
+                "only applies to a thin lens (an aperture > 0)".into(),
+            ));
+        }
         Ok(Camera {
             position,
             look_at,
             up,
             vfov: d.vfov,
+            aperture,
+            focus_distance,
         })
     }
 
@@ -428,6 +466,11 @@ impl Validator<'_> {
                 Some(SamplerName::Independent) => SamplerKind::Independent,
                 Some(SamplerName::Sobol) | None => SamplerKind::Sobol,
             },
+            light_sampling: match d.light_sampling {
+                Some(LightSamplingName::Nee) => LightSampling::Nee,
+                Some(LightSamplingName::Bsdf) => LightSampling::Bsdf,
+                Some(LightSamplingName::Mis) | None => LightSampling::Mis,
+            },
         })
     }
 
@@ -489,11 +532,18 @@ impl Validator<'_> {
                 }
             }
         };
+        let emission = self.non_negative3(m, &key("emission"), d.emission.unwrap_or([0.0; 3]))?;
+        if d.two_sided.is_some() && emission.max_element() <= 0.0 {
+            return Err(self.err(
+                m,
+                key("two_sided"),
+                "only applies to an emitting material (a non-zero emission)".into(),
+            ));
+        }
         Ok(Material {
-            name: d.name.clone(),
-            kind,
-            albedo,
-            texture: None,
+            emission,
+            two_sided: d.two_sided.unwrap_or(false),
+            ..Material::new(d.name.clone(), kind, albedo)
         })
     }
 
@@ -578,12 +628,26 @@ impl Validator<'_> {
                     }),
                     None => None,
                 };
+                let emission = mtl.emission.unwrap_or(Vec3::ZERO);
+                if !emission.is_finite() || emission.min_element() < 0.0 {
+                    return Err(Error::Parse {
+                        path: path.clone(),
+                        message: format!(
+                            "material {:?}: Ke must be one or three finite numbers >= 0, got {:?}",
+                            mtl.name,
+                            emission.to_array()
+                        ),
+                    });
+                }
                 textured |= texture.is_some();
                 materials.push(Material {
-                    name: format!("{file_name}/{}", mtl.name),
-                    kind: MaterialKind::Diffuse,
-                    albedo: mtl.diffuse.min(Vec3::ONE),
                     texture,
+                    emission,
+                    ..Material::new(
+                        format!("{file_name}/{}", mtl.name),
+                        MaterialKind::Diffuse,
+                        mtl.diffuse.min(Vec3::ONE),
+                    )
                 });
                 slot_material[slot] = Some((materials.len() - 1) as u32);
             }

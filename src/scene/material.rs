@@ -12,6 +12,33 @@ pub struct Material {
     pub albedo: Vec3,
     /// A diffuse texture (index into `Scene::textures`) replacing `albedo`.
     pub texture: Option<u32>,
+    /// Emitted radiance (W·sr⁻¹·m⁻², per channel, >= 0): a surface with a
+    /// non-zero emission is an area light, sampled by next-event
+    /// estimation. It still scatters light by its `kind`.
+    pub emission: Vec3,
+    /// Whether it emits from both sides; by default only from the front
+    /// (the outside of a sphere, the side a triangle's corners are
+    /// counter-clockwise from), as Mitsuba's `area` emitter.
+    pub two_sided: bool,
+}
+
+impl Material {
+    /// A non-emitting material.
+    pub fn new(name: impl Into<String>, kind: MaterialKind, albedo: Vec3) -> Self {
+        Material {
+            name: name.into(),
+            kind,
+            albedo,
+            texture: None,
+            emission: Vec3::ZERO,
+            two_sided: false,
+        }
+    }
+
+    /// Whether it is an area light.
+    pub fn emits(&self) -> bool {
+        self.emission.max_element() > 0.0
+    }
 }
 
 /// How light scatters off a surface.

@@ -48,13 +48,15 @@ impl Placement {
     }
 }
 
-/// A material found in an OBJ's MTL library: a diffuse colour and maybe a
-/// texture file (path resolved against the OBJ's folder).
+/// A material found in an OBJ's MTL library: a diffuse colour, maybe a
+/// texture file (path resolved against the OBJ's folder) and an emission
+/// (`Ke`, radiance).
 #[derive(Clone, Debug, PartialEq)]
 pub struct MtlMaterial {
     pub name: String,
     pub diffuse: Vec3,
     pub texture: Option<PathBuf>,
+    pub emission: Option<Vec3>,
 }
 
 /// A mesh file as read, in object space, before placement.
@@ -101,6 +103,17 @@ pub fn read(path: &Path) -> Result<RawMesh> {
     Ok(raw)
 }
 
+/// An MTL `Ke` value: three numbers, or one for grey; anything else is
+/// NaN, which the scene loader reports with the material's name.
+fn parse_ke(v: &str) -> Vec3 {
+    let n: Vec<f32> = v.split_whitespace().map(|x| x.parse().unwrap_or(f32::NAN)).collect();
+    match n[..] {
+        [g] => Vec3::splat(g),
+        [r, g, b] => Vec3::new(r, g, b),
+        _ => Vec3::NAN,
+    }
+}
+
 fn read_obj(path: &Path) -> Result<RawMesh> {
     let options = tobj::LoadOptions {
         single_index: true,
@@ -117,6 +130,8 @@ fn read_obj(path: &Path) -> Result<RawMesh> {
             .into_iter()
             .map(|m| MtlMaterial {
                 diffuse: Vec3::from(m.diffuse.unwrap_or([0.8; 3])),
+                // `Ke r g b`: tobj keeps it among the unknown parameters.
+                emission: m.unknown_param.get("Ke").map(|v| parse_ke(v)),
                 texture: m.diffuse_texture.filter(|t| !t.is_empty()).map(|t| dir.join(t)),
                 name: m.name,
             })

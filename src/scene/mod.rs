@@ -77,6 +77,24 @@ pub struct RenderSettings {
     pub shadows: bool,
     /// Where each sample's random numbers come from.
     pub sampler: SamplerKind,
+    /// How paths find area lights.
+    pub light_sampling: LightSampling,
+}
+
+/// How paths find area lights (`[render] light_sampling`). All three
+/// converge to the same image; MIS has the least noise in general.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LightSampling {
+    /// Next-event estimation and BSDF sampling, combined by Veach's power
+    /// heuristic (Veach & Guibas, "Optimally Combining Sampling Techniques
+    /// for Monte Carlo Rendering", SIGGRAPH 1995).
+    #[default]
+    Mis,
+    /// Next-event estimation alone: emitters hit by BSDF-sampled rays count
+    /// only after a specular bounce (or seen by the camera).
+    Nee,
+    /// BSDF sampling alone: no shadow rays to area lights.
+    Bsdf,
 }
 
 /// The sample generator (`[render] sampler`, `--sampler`).

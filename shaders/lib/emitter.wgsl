@@ -1,0 +1,207 @@
+// Area lights: emitting spheres and triangles. Next-event estimation picks
+// one light in proportion to its power (the alias table in `emitters`),
+// samples a point on it (a sphere by the cone of directions it subtends, a
+// triangle uniformly by area) and weighs the result against BSDF sampling
+// by Veach's power heuristic; a BSDF-sampled ray that hits an emitter asks
+// emitter_pdf for the other side of that weight.
+
+#import types
+#import scene
+#import sampling
+#import offset
+#import intersect
+#import bsdf
+#import integrator
+
+// Shadow rays to an area light end this fraction short of the sampled
+// point, so the light's own surface (whose intersection carries a few ulps
+// of error, more for conservative sphere roots) never shadows itself.
+const AREA_SHADOW_END: f32 = 0.99998;
+
+// Below this sin²θmax (about 1.5°) the cone of a far sphere is sampled by
+// small-angle forms, as pbrt-v4 does: 1 − cos θmax loses every digit there.
+const SMALL_CONE_SIN2: f32 = 0.00068523;
+
+// Veach's power heuristic (β = 2) for the technique with pdf a against b.
+fn power_heuristic(a: f32, b: f32) -> f32 {
+    let a2 = a * a;
+    let b2 = b * b;
+    if a2 + b2 == 0.0 {
+        return 0.0;
+    }
+    return a2 / (a2 + b2);
+}
+
+// The radiance a surface of material m with outward normal n_out emits
+// towards w (unit, away from it): one-sided ones only in front.
+fn emitted(m: Material, n_out: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
+    if (m.flags & EMIT_TWO_SIDED) == 0u && dot(n_out, w) <= 0.0 {
+        return vec3<f32>(0.0);
+    }
+    return m.emission;
+}
+
+// A point sampled on a light as seen from a shading point.
+struct LightSample {
+    point: vec3<f32>,
+    // Outward normal at the point.
+    n: vec3<f32>,
+    // Solid-angle pdf from the shading point, the pick included (0: none).
+    pdf: f32,
+    material: u32,
+}
+
+#ifdef SPHERES
+// The solid-angle pdf of cone sampling a sphere from p: uniform over the
+// cone it subtends, 1/(2π(1 − cos θmax)); from inside, area sampling
+// converted to solid angle at the hit (distance t, cosine cos_l).
+fn sphere_light_pdf(s: Sphere, p: vec3<f32>, t: f32, cos_l: f32) -> f32 {
+    let dc2 = dot(s.center - p, s.center - p);
+    let r2 = s.radius * s.radius;
+    if dc2 <= r2 {
+        return t * t / (4.0 * PI * r2 * max(abs(cos_l), 1e-12));
+    }
+    let sin2_max = r2 / dc2;
+    var one_minus_cos = 1.0 - sqrt(max(0.0, 1.0 - sin2_max));
+    if sin2_max < SMALL_CONE_SIN2 {
+        one_minus_cos = 0.5 * sin2_max;
+    }
+    return 1.0 / (2.0 * PI * one_minus_cos);
+}
+
+// A point on sphere s seen from p, uniform in the solid angle of the cone
+// it subtends (pbrt-v4's Sphere::Sample: the direction by cos θ uniform in
+// [cos θmax, 1], then the point where it meets the sphere, by its angle α
+// from the centre). From inside, uniform by area.
+fn sample_sphere_light(s: Sphere, p: vec3<f32>, u: vec2<f32>) -> LightSample {
+    let to_c = s.center - p;
+    let dc2 = dot(to_c, to_c);
+    let r2 = s.radius * s.radius;
+    if dc2 <= r2 {
+        let z = 1.0 - 2.0 * u.x;
+        let rxy = sqrt(max(0.0, 1.0 - z * z));
+        let phi = 2.0 * PI * u.y;
+        let n = vec3<f32>(rxy * cos(phi), rxy * sin(phi), z);
+        let point = s.center + s.radius * n;
+        let d = point - p;
+        let t = length(d);
+        return LightSample(point, n, sphere_light_pdf(s, p, t, dot(n, d / t)), s.material);
+    }
+    let dc = sqrt(dc2);
+    let sin_max = s.radius / dc;
+    let sin2_max = sin_max * sin_max;
+    let cos_max = sqrt(max(0.0, 1.0 - sin2_max));
+    var cos_theta = (cos_max - 1.0) * u.x + 1.0;
+    var sin2_theta = 1.0 - cos_theta * cos_theta;
+    if sin2_max < SMALL_CONE_SIN2 {
+        sin2_theta = sin2_max * u.x;
+        cos_theta = sqrt(1.0 - sin2_theta);
+    }
+    let cos_alpha = sin2_theta / sin_max + cos_theta * sqrt(max(0.0, 1.0 - sin2_theta / sin2_max));
+    let sin_alpha = sqrt(max(0.0, 1.0 - cos_alpha * cos_alpha));
+    let phi = 2.0 * PI * u.y;
+    // The normal at the point, in a frame whose z points from the centre
+    // back towards p.
+    let local = vec3<f32>(sin_alpha * cos(phi), sin_alpha * sin(phi), cos_alpha);
+    let n = normalize(basis_tangent(-to_c / dc) * local);
+    let point = s.center + s.radius * n;
+    return LightSample(point, n, sphere_light_pdf(s, p, 0.0, 0.0), s.material);
+}
+#endif
+
+#ifdef TRIANGLES
+// A point uniform on a triangle light of the given area, with its
+// solid-angle pdf from p: d²/(A·|cos θl|).
+fn sample_triangle_light(tri: Triangle, area: f32, p: vec3<f32>, u: vec2<f32>) -> LightSample {
+    let b = sample_uniform_triangle(u);
+    let point = b.x * tri.v0 + b.y * tri.v1 + b.z * tri.v2;
+    let n = normalize(cross(tri.v1 - tri.v0, tri.v2 - tri.v0));
+    let d = point - p;
+    let d2 = dot(d, d);
+    let cos_l = abs(dot(n, d)) * inverseSqrt(d2);
+    var pdf = 0.0;
+    if cos_l > 0.0 {
+        pdf = d2 / (area * cos_l);
+    }
+    return LightSample(point, n, pdf, tri.material);
+}
+#endif
+
+// One light picked by the alias table (u.x picks the column, u.y its
+// entry), then a point on it (v).
+fn sample_emitter(p: vec3<f32>, u: vec2<f32>, v: vec2<f32>) -> LightSample {
+    let count = arrayLength(&emitters);
+    let column = min(u32(u.x * f32(count)), count - 1u);
+    var e = emitters[column];
+    if u.y >= e.threshold {
+        e = emitters[e.alias_entry];
+    }
+    var ls = LightSample(p, vec3<f32>(0.0, 0.0, 1.0), 0.0, 0u);
+#ifdef SPHERES
+    if e.kind == PRIM_SPHERE {
+        ls = sample_sphere_light(spheres[e.prim], p, v);
+    }
+#endif
+#ifdef TRIANGLES
+    if e.kind == PRIM_TRIANGLE {
+        ls = sample_triangle_light(triangles[e.prim], e.area, p, v);
+    }
+#endif
+    ls.pdf *= e.pmf;
+    return ls;
+}
+
+// The solid-angle pdf with which sample_emitter, from `origin`, picks the
+// point a ray hit at distance t on the primitive (kind, prim); 0 when that
+// primitive is not a light.
+fn emitter_pdf(kind: u32, prim: u32, origin: vec3<f32>, dir: vec3<f32>, t: f32, ng: vec3<f32>) -> f32 {
+    var pdf = 0.0;
+#ifdef SPHERES
+    if kind == PRIM_SPHERE {
+        let s = spheres[prim];
+        if s.emitter != NONE {
+            pdf = emitters[s.emitter].pmf * sphere_light_pdf(s, origin, t, dot(ng, dir));
+        }
+    }
+#endif
+#ifdef TRIANGLES
+    if kind == PRIM_TRIANGLE {
+        let tri = triangles[prim];
+        if tri.emitter != NONE {
+            let e = emitters[tri.emitter];
+            pdf = e.pmf * t * t / (e.area * max(abs(dot(ng, dir)), 1e-12));
+        }
+    }
+#endif
+    return pdf;
+}
+
+// Next-event estimation at a non-delta surface: one light sample's
+// contribution f·|cos|·Le·V/pdf, weighted against BSDF sampling. p is the
+// shading point, the shadow ray leaves from it offset along f.n (skipping
+// the primitive `source`, see spawned_from).
+fn sample_area_lights(p: vec3<f32>, b: Bsdf, f: BsdfFrame, offset_scale: f32, error: f32, source: u32, u: vec2<f32>, v: vec2<f32>) -> vec3<f32> {
+    let ls = sample_emitter(p, u, v);
+    if ls.pdf <= 0.0 {
+        return vec3<f32>(0.0);
+    }
+    let d = ls.point - p;
+    let wi = normalize(d);
+    let le = emitted(materials[ls.material], ls.n, -wi);
+    if all(le == vec3<f32>(0.0)) || dot(wi, f.n) <= 0.0 {
+        return vec3<f32>(0.0);
+    }
+    let fcos = bsdf_eval(b, f, wi);
+    if all(fcos == vec3<f32>(0.0)) {
+        return vec3<f32>(0.0);
+    }
+    var weight = 1.0;
+    if LIGHT_SAMPLING == LIGHT_SAMPLING_MIS {
+        weight = power_heuristic(ls.pdf, bsdf_pdf(b, f, wi));
+    }
+    let origin = offset_ray_origin(p, f.n, offset_scale);
+    let to_light = ls.point - origin;
+    let dist = length(to_light);
+    let tr = transmittance(Ray(origin, to_light / dist, source, error), dist * AREA_SHADOW_END);
+    return fcos * le * tr * (weight / ls.pdf);
+}
