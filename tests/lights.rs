@@ -1,0 +1,242 @@
+//! Area lights against closed forms. A diffuse floor lit by one area light
+//! and nothing else has, per pixel-centre ray, a known radiance: under a
+//! sphere of radiance L (fully above its horizon) the irradiance is
+//! π·L·(r/D)²·cos θ; under a polygon, Lambert's formula
+//! E = L/2 · Σ βᵢ·(n·γ̂ᵢ) (edge angles βᵢ, unit edge-plane normals γ̂ᵢ). The
+//! floor reads ρ/π·E, the light itself L, the rest 0. Each light-sampling
+//! strategy (next-event estimation alone, BSDF sampling alone, both by MIS)
+//! must reach that image within its own noise, and MIS with the least error.
+
+mod common;
+
+use caustica::film::Image;
+use caustica::metrics::{estimated_rel_mse, rel_mse};
+use common::{gpu, Dir};
+
+type V = [f64; 3];
+fn sub(a: V, b: V) -> V {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot(a: V, b: V) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: V, b: V) -> V {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+fn norm(a: V) -> V {
+    let l = dot(a, a).sqrt();
+    [a[0] / l, a[1] / l, a[2] / l]
+}
+fn along(o: V, d: V, t: f64) -> V {
+    [o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]]
+}
+
+const W: u32 = 48;
+const H: u32 = 36;
+const VFOV: f64 = 60.0;
+const RHO: V = [0.5, 0.6, 0.7];
+const L: V = [2.0, 3.0, 4.0];
+/// The floor: y = 0, |x|, |z| <= FLOOR.
+const FLOOR: f64 = 4.0;
+
+/// Pixel-centre rays of the documented camera (forward, right = forward ×
+/// up, true up; vertical fov), in f64.
+fn rays(eye: V, look_at: V) -> Vec<(V, V)> {
+    let fwd = norm(sub(look_at, eye));
+    let right = norm(cross(fwd, [0.0, 1.0, 0.0]));
+    let up = cross(right, fwd);
+    let tan_half = (VFOV.to_radians() / 2.0).tan();
+    let aspect = f64::from(W) / f64::from(H);
+    let mut out = Vec::new();
+    for y in 0..H {
+        for x in 0..W {
+            let sx = (2.0 * (f64::from(x) + 0.5) / f64::from(W) - 1.0) * tan_half * aspect;
+            let sy = (1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(H)) * tan_half;
+            out.push((
+                eye,
+                norm([
+                    fwd[0] + sx * right[0] + sy * up[0],
+                    fwd[1] + sx * right[1] + sy * up[1],
+                    fwd[2] + sx * right[2] + sy * up[2],
+                ]),
+            ));
+        }
+    }
+    out
+}
+
+/// The floor point a ray hits, if any.
+fn floor_hit(o: V, d: V) -> Option<(f64, V)> {
+    if d[1] >= 0.0 {
+        return None;
+    }
+    let t = -o[1] / d[1];
+    let p = along(o, d, t);
+    (p[0].abs() <= FLOOR && p[2].abs() <= FLOOR).then_some((t, p))
+}
+
+fn floor_obj() -> String {
+    format!(
+        "v {f} 0 {f}\nv {f} 0 -{f}\nv -{f} 0 -{f}\nv -{f} 0 {f}\nf 1 2 3\nf 1 3 4\n",
+        f = FLOOR
+    )
+}
+
+/// Renders `scene` (TOML, with `{sampling}` and `{spp}` to fill) and
+/// returns the image and its estimated relMSE.
+fn render(device: &wgpu::Device, queue: &wgpu::Queue, dir: &Dir, text: &str, sampling: &str, spp: u32) -> (Image, f64) {
+    let text = text.replace("{sampling}", sampling).replace("{spp}", &spp.to_string());
+    let path = dir.write("scene.toml", text);
+    let scene = caustica::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let acc = common::render(device, queue, &scene);
+    let estimate = estimated_rel_mse(&acc).unwrap();
+    (acc.image(), estimate)
+}
+
+fn image_of(expected: Vec<V>) -> Image {
+    Image {
+        width: W,
+        height: H,
+        pixels: expected.iter().map(|v| v.map(|c| c as f32)).collect(),
+    }
+}
+
+/// Each strategy reaches the closed form within its own noise: its relMSE
+/// against it over its own reference-free estimate. The estimate's band is
+/// [0.67, 1.5] on real scenes (tests/estimate.rs); [0.4, 2.5] here. A bias
+/// of 5% in the lit pixels adds ~2.5e-3 to the relMSE, against noise of
+/// ~5e-8 (sphere, MIS and NEE at 256 spp) and ~3e-4 (quad at 1024 spp), so
+/// a wrong pdf, pick probability or MIS weight fails by a factor of 10 or
+/// more; BSDF sampling alone (noise 0.1-1) only shows it is unbiased at
+/// its own, far larger, noise. Returns the relMSE per strategy.
+fn check_strategies(device: &wgpu::Device, queue: &wgpu::Queue, dir: &Dir, text: &str, expected: &Image, spp: u32) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    for (k, sampling) in ["mis", "nee", "bsdf"].iter().enumerate() {
+        let (image, estimate) = render(device, queue, dir, text, sampling, spp);
+        let err = rel_mse(&image, expected);
+        let ratio = err / estimate;
+        eprintln!("{sampling}: relMSE {err:.3e}, estimated {estimate:.3e}, ratio {ratio:.2}");
+        assert!((0.4..=2.5).contains(&ratio), "{sampling}: relMSE {err:.3e} against its noise {estimate:.3e}");
+        out[k] = err;
+    }
+    out
+}
+
+#[test]
+fn a_sphere_light_over_a_floor_matches_the_closed_form() {
+    let Some((device, queue)) = gpu() else { return };
+    let dir = Dir::new("sphere-light");
+    dir.write("floor.obj", floor_obj());
+    let (c, r) = ([0.3, 1.2, -0.2], 0.4);
+    let (eye, look_at) = ([0.0, 2.5, 4.0], [0.0, 0.3, 0.0]);
+    let text = format!(
+        "[camera]\nposition = {eye:?}\nlook_at = {look_at:?}\nvfov = {VFOV}\n[film]\nwidth = {W}\nheight = {H}\n\
+         [render]\nspp = {{spp}}\nfilter = \"point\"\nlight_sampling = \"{{sampling}}\"\n\
+         [[material]]\nname = \"floor\"\ntype = \"diffuse\"\nalbedo = {RHO:?}\n\
+         [[material]]\nname = \"lamp\"\ntype = \"diffuse\"\nalbedo = [0, 0, 0]\nemission = {L:?}\n\
+         [[sphere]]\ncenter = {c:?}\nradius = {r}\nmaterial = \"lamp\"\n\
+         [[mesh]]\nfile = \"floor.obj\"\nmaterial = \"floor\"\n"
+    );
+    let expected: Vec<V> = rays(eye, look_at)
+        .into_iter()
+        .map(|(o, d)| {
+            // The sphere first: it emits L towards the camera (outside).
+            let oc = sub(o, c);
+            let b = dot(oc, d);
+            let disc = b * b - (dot(oc, oc) - r * r);
+            let t_sphere = if disc >= 0.0 { -b - disc.sqrt() } else { f64::INFINITY };
+            match floor_hit(o, d) {
+                Some((t, p)) if t < t_sphere => {
+                    let to_c = sub(c, p);
+                    let d2 = dot(to_c, to_c);
+                    let cos = to_c[1] / d2.sqrt();
+                    // ρ/π · π·L·(r²/D²)·cos θ
+                    [0, 1, 2].map(|k| RHO[k] * L[k] * r * r / d2 * cos)
+                }
+                _ if t_sphere.is_finite() => L,
+                _ => [0.0; 3],
+            }
+        })
+        .collect();
+    check_strategies(&device, &queue, &dir, &text, &image_of(expected), 256);
+}
+
+/// Lambert's irradiance at p (normal n) from a convex polygon of radiance
+/// 1, every point above p's horizon.
+fn polygon_irradiance(p: V, n: V, poly: &[V]) -> f64 {
+    let mut sum = 0.0;
+    for i in 0..poly.len() {
+        let a = norm(sub(poly[i], p));
+        let b = norm(sub(poly[(i + 1) % poly.len()], p));
+        let angle = dot(a, b).clamp(-1.0, 1.0).acos();
+        sum += angle * dot(n, norm(cross(a, b)));
+    }
+    0.5 * sum.abs()
+}
+
+/// A large quad light low over the floor, facing down (one-sided): near it
+/// the light fills half the sky (light sampling's weak case), far from it
+/// it is small (BSDF sampling's); MIS has the least error of the three.
+/// Its back, seen from above, is black; two-sided it shows L there too.
+#[test]
+fn a_quad_light_matches_lamberts_formula_and_mis_wins() {
+    let Some((device, queue)) = gpu() else { return };
+    let dir = Dir::new("quad-light");
+    dir.write("floor.obj", floor_obj());
+    // Corners counter-clockwise seen from below: the front faces -y.
+    let (y, half) = (0.35, 1.0);
+    let quad: [V; 4] = [[-half, y, -half], [half, y, -half], [half, y, half], [-half, y, half]];
+    let obj: String = quad
+        .iter()
+        .map(|v| format!("v {} {} {}\n", v[0], v[1], v[2]))
+        .chain(["f 1 2 3\nf 1 3 4\n".to_string()])
+        .collect();
+    dir.write("quad.obj", obj);
+    let (eye, look_at) = ([2.6, 0.25, 2.9], [-0.2, 0.1, 0.0]);
+    let text = |two_sided: bool| {
+        format!(
+            "[camera]\nposition = {eye:?}\nlook_at = {look_at:?}\nvfov = {VFOV}\n[film]\nwidth = {W}\nheight = {H}\n\
+             [render]\nspp = {{spp}}\nfilter = \"point\"\nlight_sampling = \"{{sampling}}\"\n\
+             [[material]]\nname = \"floor\"\ntype = \"diffuse\"\nalbedo = {RHO:?}\n\
+             [[material]]\nname = \"lamp\"\ntype = \"diffuse\"\nalbedo = [0, 0, 0]\nemission = {L:?}\n{}\
+             [[mesh]]\nfile = \"quad.obj\"\nmaterial = \"lamp\"\n\
+             [[mesh]]\nfile = \"floor.obj\"\nmaterial = \"floor\"\n",
+            if two_sided { "two_sided = true\n" } else { "" }
+        )
+    };
+    // The camera is below the light: it sees the lit floor and the light's
+    // front.
+    let expected: Vec<V> = rays(eye, look_at)
+        .into_iter()
+        .map(|(o, d)| {
+            let t_quad = if d[1] != 0.0 { (y - o[1]) / d[1] } else { -1.0 };
+            let q = along(o, d, t_quad);
+            let on_quad = t_quad > 0.0 && q[0].abs() <= half && q[2].abs() <= half;
+            match floor_hit(o, d) {
+                Some((t, p)) if !(on_quad && t_quad < t) => {
+                    let e = polygon_irradiance(p, [0.0, 1.0, 0.0], &quad);
+                    [0, 1, 2].map(|k| RHO[k] / std::f64::consts::PI * L[k] * e)
+                }
+                _ if on_quad => L,
+                _ => [0.0; 3],
+            }
+        })
+        .collect();
+    let expected = image_of(expected);
+    let err = check_strategies(&device, &queue, &dir, &text(false), &expected, 1024);
+    assert!(err[0] < err[1] && err[0] < err[2], "MIS {:.3e} vs NEE {:.3e}, BSDF {:.3e}", err[0], err[1], err[2]);
+
+    // From above: a one-sided light's back is black, a two-sided one's L.
+    let from_above = |two_sided: bool| {
+        let t = text(two_sided)
+            .replace(&format!("position = {eye:?}"), "position = [0, 3, 0.01]")
+            .replace(&format!("look_at = {look_at:?}"), "look_at = [0, 0, 0]");
+        render(&device, &queue, &dir, &t, "mis", 4).0
+    };
+    let centre = |img: &Image| img.get(W / 2, H / 2);
+    assert_eq!(centre(&from_above(false)), [0.0; 3], "the back of a one-sided light");
+    let lit = centre(&from_above(true));
+    for k in 0..3 {
+        assert!((f64::from(lit[k]) - L[k]).abs() < 1e-5 * L[k], "two-sided back: {lit:?}");
+    }
+}
