@@ -1,6 +1,6 @@
 """Build a Mitsuba 3 scene from a caustica TOML scene file (the subset
-caustica renders: spheres, diffuse/mirror/glass, point lights, a uniform
-background, a pinhole camera).
+caustica renders: spheres, diffuse/mirror/glass, point lights, area lights
+(emission), a uniform background, a pinhole or thin-lens camera).
 
 Conventions matched (see README "Comparing with Mitsuba 3"):
 - camera: perspective, fov_axis='y', look_at with the same up vector;
@@ -12,6 +12,9 @@ Conventions matched (see README "Comparing with Mitsuba 3"):
 - glass: dielectric int_ior = ior, ext_ior = exterior_ior (default 1); caustica's 'schlick' and
   'none' Fresnel modes have no Mitsuba counterpart and are rejected;
 - path integrator, max_depth = max_bounces + 1 (-1 when unbounded), rr_depth 5;
+- emission: an `area` emitter of that radiance on the shape (one-sided, as
+  caustica's default; two-sided emitters are refused), MTL `Ke` too;
+- thin lens: `thinlens` with aperture_radius = aperture, the same focus_distance;
 - meshes: Mitsuba's obj/ply shapes with the same scale, rotate (x, then y,
   then z) and translate, face normals unless smooth, diffuse made two-sided.
 """
@@ -38,6 +41,15 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
     import mitsuba as mi
 
     T = mi.ScalarTransform4f
+    sensor_type = "perspective"
+    lens = {}
+    if cam.get("aperture", 0) > 0:
+        sensor_type = "thinlens"
+        d = [cam["look_at"][k] - cam["position"][k] for k in range(3)]
+        lens = {
+            "aperture_radius": float(cam["aperture"]),
+            "focus_distance": float(cam.get("focus_distance", math.sqrt(sum(c * c for c in d)))),
+        }
     scene = {
         "type": "scene",
         "integrator": {
@@ -46,7 +58,8 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             "rr_depth": 5,
         },
         "sensor": {
-            "type": "perspective",
+            "type": sensor_type,
+            **lens,
             "fov_axis": "y",
             "fov": float(cam.get("vfov", 60)),
             "to_world": T().look_at(
@@ -66,8 +79,12 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
     if any(c > 0 for c in bg):
         scene["background"] = {"type": "constant", "radiance": {"type": "rgb", "value": bg}}
 
-    bsdfs = {}
+    bsdfs, emitters = {}, {}
     for m in s.get("material", []):
+        if any(c > 0 for c in m.get("emission", [0, 0, 0])):
+            if m.get("two_sided", False):
+                raise SystemExit(f"{path}: two-sided emitters have no Mitsuba equivalent")
+            emitters[m["name"]] = {"type": "area", "radiance": {"type": "rgb", "value": m["emission"]}}
         albedo = m.get("albedo", [0.8] * 3 if m["type"] == "diffuse" else [1.0] * 3)
         if m["type"] == "diffuse":
             bsdfs[m["name"]] = {"type": "diffuse", "reflectance": {"type": "rgb", "value": albedo}}
@@ -94,6 +111,8 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             "radius": float(sp["radius"]),
             "bsdf": bsdfs[sp["material"]],
         }
+        if sp["material"] in emitters:
+            scene[f"sphere{i}"]["emitter"] = emitters[sp["material"]]
     base = os.path.dirname(os.path.abspath(path))
     meshes = []
     for i, m in enumerate(s.get("mesh", [])):
@@ -102,8 +121,10 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             continue
         # Mitsuba's OBJ loader ignores MTL files: split the OBJ by usemtl
         # into one file per material, each with that material's Kd.
-        for name, (obj, kd) in split_by_material(os.path.join(base, m["file"])).items():
+        for name, (obj, kd, ke) in split_by_material(os.path.join(base, m["file"])).items():
             bsdfs[f"mtl:{name}"] = {"type": "diffuse", "reflectance": {"type": "rgb", "value": [min(c, 1.0) for c in kd]}}
+            if ke and any(c > 0 for c in ke):
+                emitters[f"mtl:{name}"] = {"type": "area", "radiance": {"type": "rgb", "value": ke}}
             meshes.append(dict(m, file=obj, material=f"mtl:{name}"))
     for i, m in enumerate(meshes):
         scale = m.get("scale", 1.0)
@@ -127,6 +148,8 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             if bsdfs[m["material"]]["type"] == "diffuse"
             else bsdfs[m["material"]],
         }
+        if m["material"] in emitters:
+            scene[f"mesh{i}"]["emitter"] = emitters[m["material"]]
     for i, l in enumerate(s.get("light", [])):
         p = l["power"]
         p = [p] * 3 if isinstance(p, (int, float)) else p
@@ -139,11 +162,11 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
 
 
 def split_by_material(obj_path):
-    """Splits a plain OBJ (v/vt/vn/f lines) by usemtl: {name: (path, Kd)}."""
+    """Splits a plain OBJ (v/vt/vn/f lines) by usemtl: {name: (path, Kd, Ke)}."""
     import tempfile
 
     folder = os.path.dirname(obj_path)
-    kd, current_mtl = {}, None
+    kd, ke, current_mtl = {}, {}, None
     verts, groups, current = [], {}, None
     for line in open(obj_path):
         w = line.split()
@@ -156,6 +179,8 @@ def split_by_material(obj_path):
                     current_mtl = x[1]
                 elif x and x[0] == "Kd":
                     kd[current_mtl] = [float(c) for c in x[1:4]]
+                elif x and x[0] == "Ke":
+                    ke[current_mtl] = [float(c) for c in x[1:4]]
         elif w[0] in ("v", "vt", "vn"):
             verts.append(line)
         elif w[0] == "usemtl":
@@ -168,7 +193,7 @@ def split_by_material(obj_path):
         p = os.path.join(tmp, f"{name}.obj")
         with open(p, "w") as f:
             f.writelines(verts + faces)
-        out[name] = (p, kd.get(name, [0.8] * 3))
+        out[name] = (p, kd.get(name, [0.8] * 3), ke.get(name))
     return out
 
 
@@ -183,11 +208,12 @@ if __name__ == "__main__":
     ap.add_argument("--spp", type=int)
     ap.add_argument("--variant", default="scalar_rgb")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--max-bounces", type=int)
     a = ap.parse_args()
     import mitsuba as mi
 
     mi.set_variant(a.variant)
-    scene = mi.load_dict(load(a.scene, a.width, a.height, a.spp))
+    scene = mi.load_dict(load(a.scene, a.width, a.height, a.spp, a.max_bounces))
     img = mi.render(scene, seed=a.seed)
     mi.Bitmap(img).write(a.output)
     print(f"wrote {a.output}", file=sys.stderr)

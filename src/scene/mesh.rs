@@ -103,17 +103,6 @@ pub fn read(path: &Path) -> Result<RawMesh> {
     Ok(raw)
 }
 
-/// An MTL `Ke` value: three numbers, or one for grey; anything else is
-/// NaN, which the scene loader reports with the material's name.
-fn parse_ke(v: &str) -> Vec3 {
-    let n: Vec<f32> = v.split_whitespace().map(|x| x.parse().unwrap_or(f32::NAN)).collect();
-    match n[..] {
-        [g] => Vec3::splat(g),
-        [r, g, b] => Vec3::new(r, g, b),
-        _ => Vec3::NAN,
-    }
-}
-
 fn read_obj(path: &Path) -> Result<RawMesh> {
     let options = tobj::LoadOptions {
         single_index: true,
@@ -130,8 +119,7 @@ fn read_obj(path: &Path) -> Result<RawMesh> {
             .into_iter()
             .map(|m| MtlMaterial {
                 diffuse: Vec3::from(m.diffuse.unwrap_or([0.8; 3])),
-                // `Ke r g b`: tobj keeps it among the unknown parameters.
-                emission: m.unknown_param.get("Ke").map(|v| parse_ke(v)),
+                emission: m.emissive.map(Vec3::from),
                 texture: m.diffuse_texture.filter(|t| !t.is_empty()).map(|t| dir.join(t)),
                 name: m.name,
             })
