@@ -71,7 +71,13 @@ fn in_focus_the_lens_is_a_pinhole() {
     let Some((device, queue)) = gpu() else { return };
     let dir = Dir::new("lens-focus");
     let pinhole = render(&device, &queue, &dir, "", 16);
-    let lens = render(&device, &queue, &dir, &format!("aperture = 0.2\nfocus_distance = {Z}"), 16);
+    let lens = render(
+        &device,
+        &queue,
+        &dir,
+        &format!("aperture = 0.2\nfocus_distance = {Z}"),
+        16,
+    );
     for (i, (a, b)) in pinhole.pixels.iter().zip(&lens.pixels).enumerate() {
         // Each lens ray meets the plane where the pixel's pinhole ray does,
         // up to f32 rounding of the lens point and the intersection.
@@ -90,7 +96,13 @@ fn out_of_focus_an_edge_blurs_over_the_circle_of_confusion() {
     let dir = Dir::new("lens-blur");
     let (aperture, focus) = (0.4, 2.0);
     let radius = aperture * (Z - focus).abs() / focus;
-    let img = render(&device, &queue, &dir, &format!("aperture = {aperture}\nfocus_distance = {focus}"), 256);
+    let img = render(
+        &device,
+        &queue,
+        &dir,
+        &format!("aperture = {aperture}\nfocus_distance = {focus}"),
+        256,
+    );
     let mut blurred = 0;
     for (c, v) in columns(&img).iter().enumerate() {
         let share = share_left(column_x(c as u32), radius);

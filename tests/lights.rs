@@ -21,7 +21,11 @@ fn dot(a: V, b: V) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 fn cross(a: V, b: V) -> V {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn norm(a: V) -> V {
     let l = dot(a, a).sqrt();
@@ -109,14 +113,24 @@ fn image_of(expected: Vec<V>) -> Image {
 /// a wrong pdf, pick probability or MIS weight fails by a factor of 10 or
 /// more; BSDF sampling alone (noise 0.1-1) only shows it is unbiased at
 /// its own, far larger, noise. Returns the relMSE per strategy.
-fn check_strategies(device: &wgpu::Device, queue: &wgpu::Queue, dir: &Dir, text: &str, expected: &Image, spp: u32) -> [f64; 3] {
+fn check_strategies(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    dir: &Dir,
+    text: &str,
+    expected: &Image,
+    spp: u32,
+) -> [f64; 3] {
     let mut out = [0.0; 3];
     for (k, sampling) in ["mis", "nee", "bsdf"].iter().enumerate() {
         let (image, estimate) = render(device, queue, dir, text, sampling, spp);
         let err = rel_mse(&image, expected);
         let ratio = err / estimate;
         eprintln!("{sampling}: relMSE {err:.3e}, estimated {estimate:.3e}, ratio {ratio:.2}");
-        assert!((0.4..=2.5).contains(&ratio), "{sampling}: relMSE {err:.3e} against its noise {estimate:.3e}");
+        assert!(
+            (0.4..=2.5).contains(&ratio),
+            "{sampling}: relMSE {err:.3e} against its noise {estimate:.3e}"
+        );
         out[k] = err;
     }
     out
@@ -224,7 +238,13 @@ fn a_quad_light_matches_lamberts_formula_and_mis_wins() {
         .collect();
     let expected = image_of(expected);
     let err = check_strategies(&device, &queue, &dir, &text(false), &expected, 1024);
-    assert!(err[0] < err[1] && err[0] < err[2], "MIS {:.3e} vs NEE {:.3e}, BSDF {:.3e}", err[0], err[1], err[2]);
+    assert!(
+        err[0] < err[1] && err[0] < err[2],
+        "MIS {:.3e} vs NEE {:.3e}, BSDF {:.3e}",
+        err[0],
+        err[1],
+        err[2]
+    );
 
     // From above: a one-sided light's back is black, a two-sided one's L.
     let from_above = |two_sided: bool| {
@@ -237,6 +257,9 @@ fn a_quad_light_matches_lamberts_formula_and_mis_wins() {
     assert_eq!(centre(&from_above(false)), [0.0; 3], "the back of a one-sided light");
     let lit = centre(&from_above(true));
     for k in 0..3 {
-        assert!((f64::from(lit[k]) - L[k]).abs() < 1e-5 * L[k], "two-sided back: {lit:?}");
+        assert!(
+            (f64::from(lit[k]) - L[k]).abs() < 1e-5 * L[k],
+            "two-sided back: {lit:?}"
+        );
     }
 }
