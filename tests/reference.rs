@@ -96,3 +96,29 @@ fn cornell_box_area_light_matches_mitsuba_reference() {
         assert!((a / r - 1.0).abs() < 5e-3, "channel {c}: mean {a} vs reference {r}");
     }
 }
+
+/// The glass sphere's caustic from the area light (found only by BSDF
+/// sampling through the glass) against Mitsuba's.
+#[test]
+fn cornell_box_caustic_matches_mitsuba_reference() {
+    let Some((device, queue)) = gpu() else { return };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let reference = Image::load_exr(&root.join("tests/reference/cornell-caustic-64-mitsuba.exr")).unwrap();
+    let mut s = caustica::scene::load(&root.join("scenes/cornell-caustic.toml")).unwrap();
+    s.film.width = 64;
+    s.film.height = 64;
+    s.render.spp = 512;
+    let image = render(&device, &queue, &s).image();
+    // At 512 spp the noise gives relMSE 9.7e-3 to 1.03e-2 (seeds 1-2; the
+    // estimate 8.7e-3 to 9.8e-3); 1.4e-2 leaves ~35% for the spread. The
+    // caustic is the noisiest part: a caustic missing or twice as bright
+    // moves the relMSE by far more.
+    let err = compare("cornell-caustic-64", &image, &reference, 1.4e-2);
+    eprintln!("cornell caustic: relMSE {err:.3e}");
+    for c in 0..3 {
+        let mean = |img: &Image| img.pixels.iter().map(|p| f64::from(p[c])).sum::<f64>() / img.pixels.len() as f64;
+        let (a, r) = (mean(&image), mean(&reference));
+        eprintln!("channel {c}: mean {a} vs reference {r}");
+        assert!((a / r - 1.0).abs() < 1e-2, "channel {c}: mean {a} vs reference {r}");
+    }
+}
