@@ -1,36 +1,17 @@
-// Area lights: emitting spheres and triangles. Next-event estimation picks
-// one light in proportion to its power (the alias table in `emitters`),
-// samples a point on it (a sphere by the cone of directions it subtends, a
-// triangle uniformly by area) and weighs the result against BSDF sampling
-// by Veach's power heuristic; a BSDF-sampled ray that hits an emitter asks
-// emitter_pdf for the other side of that weight.
+// Area lights: emitting spheres and triangles. sample_emitter picks one
+// light in proportion to its power (the alias table in `emitters`) and a
+// point on it (a sphere by the cone of directions it subtends, a triangle
+// uniformly by area), with its solid-angle pdf; emitter_pdf gives that pdf
+// for a point a BSDF-sampled ray hit, for the MIS weight. Next-event
+// estimation itself is in light.wgsl.
 
 #import types
 #import scene
 #import sampling
-#import offset
-#import intersect
-#import bsdf
-#import integrator
-
-// Shadow rays to an area light end this fraction short of the sampled
-// point, so the light's own surface (whose intersection carries a few ulps
-// of error, more for conservative sphere roots) never shadows itself.
-const AREA_SHADOW_END: f32 = 0.99998;
 
 // Below this sin²θmax (about 1.5°) the cone of a far sphere is sampled by
 // small-angle forms, as pbrt-v4 does: 1 − cos θmax loses every digit there.
 const SMALL_CONE_SIN2: f32 = 0.00068523;
-
-// Veach's power heuristic (β = 2) for the technique with pdf a against b.
-fn power_heuristic(a: f32, b: f32) -> f32 {
-    let a2 = a * a;
-    let b2 = b * b;
-    if a2 + b2 == 0.0 {
-        return 0.0;
-    }
-    return a2 / (a2 + b2);
-}
 
 // The radiance a surface of material m with outward normal n_out emits
 // towards w (unit, away from it): one-sided ones only in front.
@@ -174,34 +155,4 @@ fn emitter_pdf(kind: u32, prim: u32, origin: vec3<f32>, dir: vec3<f32>, t: f32, 
     }
 #endif
     return pdf;
-}
-
-// Next-event estimation at a non-delta surface: one light sample's
-// contribution f·|cos|·Le·V/pdf, weighted against BSDF sampling. p is the
-// shading point, the shadow ray leaves from it offset along f.n (skipping
-// the primitive `source`, see spawned_from).
-fn sample_area_lights(p: vec3<f32>, b: Bsdf, f: BsdfFrame, offset_scale: f32, error: f32, source: u32, u: vec2<f32>, v: vec2<f32>) -> vec3<f32> {
-    let ls = sample_emitter(p, u, v);
-    if ls.pdf <= 0.0 {
-        return vec3<f32>(0.0);
-    }
-    let d = ls.point - p;
-    let wi = normalize(d);
-    let le = emitted(materials[ls.material], ls.n, -wi);
-    if all(le == vec3<f32>(0.0)) || dot(wi, f.n) <= 0.0 {
-        return vec3<f32>(0.0);
-    }
-    let fcos = bsdf_eval(b, f, wi);
-    if all(fcos == vec3<f32>(0.0)) {
-        return vec3<f32>(0.0);
-    }
-    var weight = 1.0;
-    if LIGHT_SAMPLING == LIGHT_SAMPLING_MIS {
-        weight = power_heuristic(ls.pdf, bsdf_pdf(b, f, wi));
-    }
-    let origin = offset_ray_origin(p, f.n, offset_scale);
-    let to_light = ls.point - origin;
-    let dist = length(to_light);
-    let tr = transmittance(Ray(origin, to_light / dist, source, error), dist * AREA_SHADOW_END);
-    return fcos * le * tr * (weight / ls.pdf);
 }

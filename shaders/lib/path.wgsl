@@ -15,6 +15,7 @@
 #ifdef EMITTERS
 #import emitter
 #endif
+#import sampling
 #ifdef INDEX_MATCHED
 #import matched
 #endif

@@ -63,3 +63,13 @@ fn sample_uniform_triangle(u: vec2<f32>) -> vec3<f32> {
     }
     return vec3<f32>(b.x, b.y, 1.0 - b.x - b.y);
 }
+
+// Veach's power heuristic (β = 2) for the technique with pdf a against b.
+fn power_heuristic(a: f32, b: f32) -> f32 {
+    let a2 = a * a;
+    let b2 = b * b;
+    if a2 + b2 == 0.0 {
+        return 0.0;
+    }
+    return a2 / (a2 + b2);
+}
