@@ -31,6 +31,7 @@ pub mod preview;
 pub mod probe;
 pub mod progress;
 pub mod raybench;
+pub mod sample_test;
 pub mod scene;
 pub mod specialise;
 pub mod state;

@@ -27,6 +27,7 @@ const MODULES: &[(&str, &str)] = &[
     ("texture", include_str!("../shaders/lib/texture.wgsl")),
     ("probe", include_str!("../shaders/probe.wgsl")),
     ("display", include_str!("../shaders/display.wgsl")),
+    ("sampling_kernel", include_str!("../shaders/sampling.wgsl")),
     ("rng", include_str!("../shaders/lib/rng.wgsl")),
     ("sampling", include_str!("../shaders/lib/sampling.wgsl")),
     ("camera", include_str!("../shaders/lib/camera.wgsl")),
@@ -180,7 +181,7 @@ pub fn compose(features: &Features) -> Result<String, String> {
 /// (`trace`, or `probe`, the geometry queries of src/probe.rs).
 pub fn compose_kernel(kernel: Kernel, features: &Features) -> Result<String, String> {
     let mut out = String::new();
-    let entry = kernel.entry();
+    let entry = kernel.module();
     let mut imported = vec![entry];
     expand(entry, kernel, features, &mut imported, &mut out)?;
     Ok(out)

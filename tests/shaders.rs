@@ -2,7 +2,7 @@
 //! parses and validates with naga, and every host-shared struct has the same
 //! size and member offsets as its `Gpu*` mirror in src/gpu/layout.rs.
 
-use caustica::gpu::{display_layouts, host_layouts, probe_layouts, Kernel};
+use caustica::gpu::{display_layouts, host_layouts, probe_layouts, sampling_layouts, Kernel};
 use caustica::specialise::{compose, compose_kernel, validate, Features};
 
 #[test]
@@ -90,6 +90,16 @@ fn gpu_mirrors_match_naga_layouts() {
     check_layouts(Kernel::Trace, host_layouts());
     check_layouts(Kernel::Probe, probe_layouts());
     check_layouts(Kernel::Display, display_layouts());
+    check_layouts(Kernel::Sampling, sampling_layouts());
+}
+
+/// Every specialisation of the sampling test kernel validates too.
+#[test]
+fn every_sampling_kernel_combination_validates() {
+    for features in Features::every_combination() {
+        let source = compose_kernel(Kernel::Sampling, &features).unwrap_or_else(|e| panic!("{features:?}: {e}"));
+        validate(&source).unwrap_or_else(|e| panic!("{features:?}:\n{e}"));
+    }
 }
 
 /// Every probe specialisation validates too.

@@ -108,15 +108,20 @@ fn sample_triangle_light(tri: Triangle, area: f32, p: vec3<f32>, u: vec2<f32>) -
 }
 #endif
 
-// One light picked by the alias table (u.x picks the column, u.y its
-// entry), then a point on it (v).
-fn sample_emitter(p: vec3<f32>, u: vec2<f32>, v: vec2<f32>) -> LightSample {
+// The emitter the alias table picks for u: u.x picks the column, u.y
+// keeps it or takes its alias.
+fn pick_emitter(u: vec2<f32>) -> u32 {
     let count = arrayLength(&emitters);
     let column = min(u32(u.x * f32(count)), count - 1u);
-    var e = emitters[column];
-    if u.y >= e.threshold {
-        e = emitters[e.alias_entry];
+    if u.y >= emitters[column].threshold {
+        return emitters[column].alias_entry;
     }
+    return column;
+}
+
+// One light picked by the alias table (u), then a point on it (v).
+fn sample_emitter(p: vec3<f32>, u: vec2<f32>, v: vec2<f32>) -> LightSample {
+    let e = emitters[pick_emitter(u)];
     var ls = LightSample(p, vec3<f32>(0.0, 0.0, 1.0), 0.0, 0u);
 #ifdef SPHERES
     if e.kind == PRIM_SPHERE {

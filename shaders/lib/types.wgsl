@@ -162,6 +162,25 @@ struct View {
     _pad0: u32,
 }
 
+// What the sampling test kernel (shaders/sampling.wgsl) draws.
+struct SampleQuery {
+    // SAMPLE_* (src/gpu/constants.rs).
+    routine: u32,
+    count: u32,
+    seed: u32,
+    // SAMPLE_BSDF: the material.
+    material: u32,
+    // SAMPLE_EMITTER: the shading point.
+    p: vec3<f32>,
+    _pad0: u32,
+    // The normal (SAMPLE_COSINE, SAMPLE_BSDF) and the outgoing direction
+    // (SAMPLE_BSDF), unit.
+    n: vec3<f32>,
+    _pad1: u32,
+    wo: vec3<f32>,
+    _pad2: u32,
+}
+
 // Counters the host reads back after each dispatch.
 struct Stats {
     // Samples whose radiance was NaN or infinite, dropped from the average.

@@ -18,15 +18,28 @@ pub enum Kernel {
     /// shaders/display.wgsl: the live view's tone map (a render pipeline,
     /// entry points `display_vertex` and `display_fragment`).
     Display,
+    /// `sampling` in shaders/sampling.wgsl: draws from the sampling
+    /// routines for their tests ([`crate::sample_test`]).
+    Sampling,
 }
 
 impl Kernel {
-    /// Its WGSL module and entry point name.
+    /// Its entry point's name.
     pub fn entry(self) -> &'static str {
         match self {
             Kernel::Trace => "trace",
             Kernel::Probe => "probe",
             Kernel::Display => "display",
+            Kernel::Sampling => "sampling",
+        }
+    }
+
+    /// Its WGSL module (under shaders/): the entry point's name, except
+    /// where a library module already has it.
+    pub fn module(self) -> &'static str {
+        match self {
+            Kernel::Sampling => "sampling_kernel",
+            k => k.entry(),
         }
     }
 
@@ -87,6 +100,7 @@ impl Binding {
 const TRACE: Kernel = Kernel::Trace;
 const PROBE: Kernel = Kernel::Probe;
 const DISPLAY: Kernel = Kernel::Display;
+const SAMPLING: Kernel = Kernel::Sampling;
 
 /// The per-dispatch constants (`Frame`). A storage buffer, not a uniform:
 /// lavapipe inlines uniform values that steer loops and branches into the
@@ -124,14 +138,14 @@ pub const MATERIALS: Binding = Binding {
     access: Access::Read,
     // Any-hit queries pass index-matched glass, so the probe needs
     // materials only where the scene has it.
-    used_by: &[(TRACE, ""), (PROBE, "INDEX_MATCHED")],
+    used_by: &[(TRACE, ""), (PROBE, "INDEX_MATCHED"), (SAMPLING, "")],
 };
 pub const SPHERES: Binding = Binding {
     number: 4,
     name: "spheres",
     ty: "array<Sphere>",
     access: Access::Read,
-    used_by: &[(TRACE, "SPHERES"), (PROBE, "SPHERES")],
+    used_by: &[(TRACE, "SPHERES"), (PROBE, "SPHERES"), (SAMPLING, "SPHERES")],
 };
 pub const LIGHTS: Binding = Binding {
     number: 5,
@@ -145,7 +159,7 @@ pub const TRIANGLES: Binding = Binding {
     name: "triangles",
     ty: "array<Triangle>",
     access: Access::Read,
-    used_by: &[(TRACE, "TRIANGLES"), (PROBE, "TRIANGLES")],
+    used_by: &[(TRACE, "TRIANGLES"), (PROBE, "TRIANGLES"), (SAMPLING, "TRIANGLES")],
 };
 /// Triangle BVH (root 0) then sphere BVH (root `SPHERE_ROOT`).
 pub const NODES: Binding = Binding {
@@ -168,7 +182,7 @@ pub const TEXTURES: Binding = Binding {
     name: "textures",
     ty: "array<Texture>",
     access: Access::Read,
-    used_by: &[(TRACE, "TEXTURES")],
+    used_by: &[(TRACE, "TEXTURES"), (SAMPLING, "TEXTURES")],
 };
 /// RGBA8 sRGB texels of every texture.
 pub const TEXELS: Binding = Binding {
@@ -176,7 +190,7 @@ pub const TEXELS: Binding = Binding {
     name: "texels",
     ty: "array<u32>",
     access: Access::Read,
-    used_by: &[(TRACE, "TEXTURES")],
+    used_by: &[(TRACE, "TEXTURES"), (SAMPLING, "TEXTURES")],
 };
 pub const PROBE_RAYS: Binding = Binding {
     number: 11,
@@ -217,12 +231,44 @@ pub const EMITTERS: Binding = Binding {
     name: "emitters",
     ty: "array<Emitter>",
     access: Access::Read,
-    used_by: &[(TRACE, "EMITTERS")],
+    used_by: &[(TRACE, "EMITTERS"), (SAMPLING, "EMITTERS")],
+};
+/// The sampling test kernel's query (`SampleQuery`).
+pub const SAMPLE_QUERY: Binding = Binding {
+    number: 16,
+    name: "sample_query",
+    ty: "SampleQuery",
+    access: Access::Read,
+    used_by: &[(SAMPLING, "")],
+};
+/// What it drew: three vec4s per sample.
+pub const SAMPLE_OUT: Binding = Binding {
+    number: 17,
+    name: "sample_out",
+    ty: "array<vec4<f32>>",
+    access: Access::ReadWrite,
+    used_by: &[(SAMPLING, "")],
 };
 /// Every binding, by number.
 pub const ALL: &[Binding] = &[
-    FRAME, ACCUM, STATS, MATERIALS, SPHERES, LIGHTS, TRIANGLES, NODES, SHADING, TEXTURES, TEXELS, PROBE_RAYS,
-    PROBE_HITS, PROGRESS, VIEW, EMITTERS,
+    FRAME,
+    ACCUM,
+    STATS,
+    MATERIALS,
+    SPHERES,
+    LIGHTS,
+    TRIANGLES,
+    NODES,
+    SHADING,
+    TEXTURES,
+    TEXELS,
+    PROBE_RAYS,
+    PROBE_HITS,
+    PROGRESS,
+    VIEW,
+    EMITTERS,
+    SAMPLE_QUERY,
+    SAMPLE_OUT,
 ];
 
 /// The bindings `kernel` declares in a scene that `has` the features named.

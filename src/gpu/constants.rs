@@ -46,6 +46,14 @@ pub const LIGHT_SAMPLING_MIS: u32 = 0;
 pub const LIGHT_SAMPLING_NEE: u32 = 1;
 pub const LIGHT_SAMPLING_BSDF: u32 = 2;
 
+/// `SampleQuery.routine`: what the sampling test kernel draws
+/// ([`crate::sample_test`]).
+pub const SAMPLE_COSINE: u32 = 0;
+pub const SAMPLE_DISK: u32 = 1;
+pub const SAMPLE_TRIANGLE: u32 = 2;
+pub const SAMPLE_EMITTER: u32 = 3;
+pub const SAMPLE_BSDF: u32 = 4;
+
 /// Values of the probe kernel's `PROBE_QUERY` override
 /// ([`crate::probe::Query`]).
 pub const PROBE_BOTH: u32 = 0;
@@ -82,6 +90,11 @@ const SHARED: &[(&str, u32)] = &[
     ("LIGHT_SAMPLING_MIS", LIGHT_SAMPLING_MIS),
     ("LIGHT_SAMPLING_NEE", LIGHT_SAMPLING_NEE),
     ("LIGHT_SAMPLING_BSDF", LIGHT_SAMPLING_BSDF),
+    ("SAMPLE_COSINE", SAMPLE_COSINE),
+    ("SAMPLE_DISK", SAMPLE_DISK),
+    ("SAMPLE_TRIANGLE", SAMPLE_TRIANGLE),
+    ("SAMPLE_EMITTER", SAMPLE_EMITTER),
+    ("SAMPLE_BSDF", SAMPLE_BSDF),
     ("PROBE_BOTH", PROBE_BOTH),
     ("PROBE_CLOSEST", PROBE_CLOSEST),
     ("PROBE_ANY", PROBE_ANY),

@@ -201,6 +201,23 @@ pub struct GpuView {
     pub _pad0: u32,
 }
 
+/// Mirror of WGSL `SampleQuery`: what the sampling test kernel draws
+/// (shaders/sampling.wgsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuSampleQuery {
+    pub routine: u32,
+    pub count: u32,
+    pub seed: u32,
+    pub material: u32,
+    pub p: [f32; 3],
+    pub _pad0: u32,
+    pub n: [f32; 3],
+    pub _pad1: u32,
+    pub wo: [f32; 3],
+    pub _pad2: u32,
+}
+
 /// Size and member offsets of one `Gpu*` mirror, for the layout test.
 #[derive(Debug)]
 pub struct HostLayout {
@@ -283,6 +300,15 @@ pub fn display_layouts() -> Vec<HostLayout> {
             srgb_target,
             _pad0
         ]
+    )]
+}
+
+/// The layouts of the sampling test kernel's own struct.
+pub fn sampling_layouts() -> Vec<HostLayout> {
+    vec![host_layout!(
+        GpuSampleQuery,
+        "SampleQuery",
+        [routine, count, seed, material, p, _pad0, n, _pad1, wo, _pad2]
     )]
 }
 
