@@ -31,7 +31,7 @@ from caustica_to_mitsuba import load  # noqa: E402
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 # fig6 is the seed's Whitted-style figure (direct light at diffuse surfaces
 # only), which Mitsuba cannot express: it is compared with indirect light on.
-SCENES = ["fig7", "fig6", "cornell-box", "fig10", "dragon"]
+SCENES = ["fig7", "fig6", "cornell-box", "fig10", "dragon", "cornell-area", "cornell-caustic"]
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--scenes", nargs="*", default=SCENES)
