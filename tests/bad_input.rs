@@ -410,3 +410,52 @@ fn bench_rays_checks_input_and_counts_hits_like_brute_force() {
         assert!(hits > 0 && row[4].parse::<f64>().unwrap() > 0.0, "{csv}");
     }
 }
+
+/// The area-light, light-sampling and lens keys: bad values are errors
+/// naming the key, before any work.
+#[test]
+fn bad_emission_light_sampling_and_lens_values() {
+    let cases: [(&str, String, &[&str]); 7] = [
+        (
+            "negative-emission",
+            GOOD.replace("type = \"diffuse\"", "type = \"diffuse\"\nemission = [1, -1, 1]"),
+            &["material[0].emission", ">= 0"],
+        ),
+        (
+            "nan-emission",
+            GOOD.replace("type = \"diffuse\"", "type = \"diffuse\"\nemission = [nan, 1, 1]"),
+            &["material[0].emission"],
+        ),
+        (
+            "two-sided-without-emission",
+            GOOD.replace("type = \"diffuse\"", "type = \"diffuse\"\ntwo_sided = true"),
+            &["material[0].two_sided", "emitting"],
+        ),
+        (
+            "unknown-light-sampling",
+            format!("{GOOD}\n[render]\nlight_sampling = \"sometimes\"\n"),
+            &["light_sampling"],
+        ),
+        (
+            "negative-aperture",
+            GOOD.replace("look_at = [0, 0, 0]", "look_at = [0, 0, 0]\naperture = -0.1"),
+            &["camera.aperture"],
+        ),
+        (
+            "zero-focus",
+            GOOD.replace(
+                "look_at = [0, 0, 0]",
+                "look_at = [0, 0, 0]\naperture = 0.1\nfocus_distance = 0",
+            ),
+            &["camera.focus_distance", "> 0"],
+        ),
+        (
+            "focus-without-lens",
+            GOOD.replace("look_at = [0, 0, 0]", "look_at = [0, 0, 0]\nfocus_distance = 3"),
+            &["camera.focus_distance", "aperture"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        expect_error(name, Some(&text), &[], needles);
+    }
+}

@@ -125,12 +125,18 @@ fn check_strategies(
     for (k, sampling) in ["mis", "nee", "bsdf"].iter().enumerate() {
         let (image, estimate) = render(device, queue, dir, text, sampling, spp);
         let err = rel_mse(&image, expected);
-        let ratio = err / estimate;
-        eprintln!("{sampling}: relMSE {err:.3e}, estimated {estimate:.3e}, ratio {ratio:.2}");
-        assert!(
-            (0.4..=2.5).contains(&ratio),
-            "{sampling}: relMSE {err:.3e} against its noise {estimate:.3e}"
-        );
+        eprintln!("{sampling}: relMSE {err:.3e}, estimated {estimate:.3e}");
+        if estimate < 1e-12 {
+            // Noise-free (every sample exact, e.g. BSDF sampling under a
+            // light that fills the sky): exact to f32 rounding.
+            assert!(err < 1e-10, "{sampling}: noise-free but relMSE {err:.3e}");
+        } else {
+            let ratio = err / estimate;
+            assert!(
+                (0.4..=2.5).contains(&ratio),
+                "{sampling}: relMSE {err:.3e} against its noise {estimate:.3e}"
+            );
+        }
         out[k] = err;
     }
     out
@@ -262,4 +268,33 @@ fn a_quad_light_matches_lamberts_formula_and_mis_wins() {
             "two-sided back: {lit:?}"
         );
     }
+}
+
+/// A floor inside a two-sided emissive sphere that fills its whole sky:
+/// its irradiance is π·L, so it reads ρ·L everywhere (the sphere, black,
+/// reflects nothing; the camera, inside too, sees L beyond the floor).
+/// Exercises sampling from inside a sphere light (by area, converted to
+/// solid angle) under all three strategies.
+#[test]
+fn a_floor_inside_an_emitting_sphere_reads_albedo_times_radiance() {
+    let Some((device, queue)) = gpu() else { return };
+    let dir = Dir::new("inside-light");
+    dir.write("floor.obj", floor_obj());
+    let (eye, look_at) = ([0.0, 2.0, 3.0], [0.0, 0.0, 0.0]);
+    let text = format!(
+        "[camera]\nposition = {eye:?}\nlook_at = {look_at:?}\nvfov = {VFOV}\n[film]\nwidth = {W}\nheight = {H}\n\
+         [render]\nspp = {{spp}}\nfilter = \"point\"\nlight_sampling = \"{{sampling}}\"\n\
+         [[material]]\nname = \"floor\"\ntype = \"diffuse\"\nalbedo = {RHO:?}\n\
+         [[material]]\nname = \"sky\"\ntype = \"diffuse\"\nalbedo = [0, 0, 0]\nemission = {L:?}\ntwo_sided = true\n\
+         [[sphere]]\ncenter = [0, 0, 0]\nradius = 10\nmaterial = \"sky\"\n\
+         [[mesh]]\nfile = \"floor.obj\"\nmaterial = \"floor\"\n"
+    );
+    let expected: Vec<V> = rays(eye, look_at)
+        .into_iter()
+        .map(|(o, d)| match floor_hit(o, d) {
+            Some(_) => [0, 1, 2].map(|k| RHO[k] * L[k]),
+            None => L,
+        })
+        .collect();
+    check_strategies(&device, &queue, &dir, &text, &image_of(expected), 256);
 }

@@ -82,13 +82,7 @@ fn wait_for(path: &Path) {
 /// leaves room for hundreds of merges, while one sample more or less in a
 /// pixel moves it by ~1/spp ≈ 1e-3).
 fn assert_same(a: &Image, b: &Image, what: &str) {
-    assert_eq!((a.width, a.height), (b.width, b.height));
-    let worst = a
-        .pixels
-        .iter()
-        .zip(&b.pixels)
-        .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs() / p[c].abs().max(q[c].abs()).max(1e-3)))
-        .fold(0f32, f32::max);
+    let worst = common::max_relative_difference(a, b);
     assert!(worst <= 1e-5, "{what}: relative difference {worst}");
 }
 

@@ -108,12 +108,7 @@ fn the_window_presents_frames_and_saves_the_headless_image() {
     // The same samples, averaged over other dispatch boundaries (the
     // window paces to 100 ms, the render to 250 ms): equal to f32 rounding
     // (see tests/long_render.rs for the bound).
-    let worst = a
-        .pixels
-        .iter()
-        .zip(&b.pixels)
-        .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs() / p[c].abs().max(q[c].abs()).max(1e-3)))
-        .fold(0f32, f32::max);
+    let worst = common::max_relative_difference(&a, &b);
     assert!(worst <= 1e-5, "window vs headless: relative difference {worst}");
     // The PNG is the EXR tone-mapped with the scene's exposure.
     let png = image::open(dir.path("window.png")).unwrap().to_rgb8();
@@ -223,13 +218,7 @@ fn keys_and_mouse_drive_the_window() {
     assert!(status.success());
     let saved = Image::load_exr(&dir.path("k.exr")).unwrap();
     let reference = Image::load_exr(&headless).unwrap();
-    let close = |a: &Image, b: &Image| {
-        a.pixels
-            .iter()
-            .zip(&b.pixels)
-            .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs() / p[c].abs().max(q[c].abs()).max(1e-3)))
-            .fold(0f32, f32::max)
-    };
+    let close = common::max_relative_difference;
     assert!(close(&saved, &reference) <= 1e-5, "S saved another image than 32 spp");
     // E: twice the exposure.
     xdotool(&x, &["key", "e"]);

@@ -74,12 +74,7 @@ fn a_slurm_job_array_and_merge_equal_one_render() {
         Image::load_exr(&whole).unwrap(),
     );
     // Equal to f32 rounding (the bound of tests/long_render.rs).
-    let worst = a
-        .pixels
-        .iter()
-        .zip(&b.pixels)
-        .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs() / p[c].abs().max(q[c].abs()).max(1e-3)))
-        .fold(0f32, f32::max);
+    let worst = common::max_relative_difference(&a, &b);
     assert!(worst <= 1e-5, "merged vs one render: relative difference {worst}");
     if !was_up {
         let _ = Command::new("bash")

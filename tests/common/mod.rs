@@ -49,6 +49,19 @@ pub fn render(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) -> Accu
     acc
 }
 
+/// The largest per-channel difference between two images of the same
+/// size, relative to the larger value (values below 1e-3 count as 1e-3).
+/// Renders of the same samples merged at other dispatch or part
+/// boundaries differ by f32 rounding alone: a few 1e-7.
+pub fn max_relative_difference(a: &caustica::Image, b: &caustica::Image) -> f32 {
+    assert_eq!((a.width, a.height), (b.width, b.height), "image sizes differ");
+    a.pixels
+        .iter()
+        .zip(&b.pixels)
+        .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs() / p[c].abs().max(q[c].abs()).max(1e-3)))
+        .fold(0f32, f32::max)
+}
+
 /// A temporary directory for a test's files, removed when dropped.
 pub struct Dir(pub PathBuf);
 
