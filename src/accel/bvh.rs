@@ -4,7 +4,7 @@
 //! its right child index is stored), and a CPU twin of the shader's traversal
 //! used by tests to check the GPU against brute force.
 
-use glam::{Vec3, Vec3A};
+use glam::{Vec3, Vec4};
 
 use crate::gpu::GpuBvhNode;
 
@@ -73,15 +73,34 @@ pub struct Bvh {
     pub order: Vec<u32>,
 }
 
-/// One primitive as the builder moves it: its box, centroid and index, in
-/// one contiguous record, partitioned in place (no indirection through an
-/// index array while binning).
+/// One primitive as the builder moves it: its box and index in one
+/// contiguous 32-byte record (the index in the min corner's unused fourth
+/// lane, its bits as an f32), partitioned in place: no indirection through
+/// an index array while binning, and half the bytes of a record that also
+/// stores its centroid (recomputed from the corners where needed).
 #[derive(Clone, Copy, Debug)]
 struct Prim {
-    min: Vec3A,
-    max: Vec3A,
-    centroid: Vec3A,
-    index: u32,
+    min: Vec4,
+    max: Vec4,
+}
+
+impl Prim {
+    fn new(b: &Aabb, index: u32) -> Prim {
+        Prim {
+            min: b.min.extend(f32::from_bits(index)),
+            max: b.max.extend(0.0),
+        }
+    }
+
+    fn index(&self) -> u32 {
+        self.min.w.to_bits()
+    }
+
+    /// Twice the centroid (the factor cancels in every use: bins and
+    /// partitions compare centroids against centroid bounds built alike).
+    fn centroid2(&self) -> Vec4 {
+        self.min + self.max
+    }
 }
 
 /// Subtrees over more primitives than this are built in parallel (rayon),
@@ -90,18 +109,18 @@ struct Prim {
 const PARALLEL_MIN: usize = 16_384;
 
 /// Per axis, per bin: primitive count and their boxes' union (SIMD
-/// vectors: a union is two instructions).
+/// vectors: a union is two instructions; the fourth lane is ignored).
 #[derive(Clone, Copy)]
 struct Bin {
     count: usize,
-    min: Vec3A,
-    max: Vec3A,
+    min: Vec4,
+    max: Vec4,
 }
 
 const EMPTY_BIN: Bin = Bin {
     count: 0,
-    min: Vec3A::INFINITY,
-    max: Vec3A::NEG_INFINITY,
+    min: Vec4::INFINITY,
+    max: Vec4::NEG_INFINITY,
 };
 
 impl Bin {
@@ -121,8 +140,8 @@ impl Bin {
 
     fn bounds(&self) -> Aabb {
         Aabb {
-            min: self.min.into(),
-            max: self.max.into(),
+            min: self.min.truncate(),
+            max: self.max.truncate(),
         }
     }
 }
@@ -148,30 +167,22 @@ impl Bvh {
     /// same order whatever the thread count.
     pub fn build(bounds: &[Aabb], max_leaf: usize) -> Bvh {
         assert!(!bounds.is_empty(), "a BVH needs at least one primitive");
-        let mut prims: Vec<Prim> = bounds
-            .iter()
-            .enumerate()
-            .map(|(i, b)| Prim {
-                min: b.min.into(),
-                max: b.max.into(),
-                centroid: b.center().into(),
-                index: i as u32,
-            })
-            .collect();
+        let mut prims: Vec<Prim> = bounds.iter().enumerate().map(|(i, b)| Prim::new(b, i as u32)).collect();
+        // Centroids are kept doubled (min + max) throughout.
         let (all, centroids) = prims.iter().fold((Aabb::EMPTY, Aabb::EMPTY), |(b, c), p| {
             (
                 b.union(Aabb {
-                    min: p.min.into(),
-                    max: p.max.into(),
+                    min: p.min.truncate(),
+                    max: p.max.truncate(),
                 }),
-                c.grow(p.centroid.into()),
+                c.grow(p.centroid2().truncate()),
             )
         });
         let mut nodes = Vec::with_capacity(bounds.len());
         build_node(&mut prims, 0, all, centroids, 0, max_leaf.max(1), &mut nodes);
         Bvh {
             nodes,
-            order: prims.iter().map(|p| p.index).collect(),
+            order: prims.iter().map(Prim::index).collect(),
         }
     }
 
@@ -236,7 +247,7 @@ fn build_node(
         axis => {
             let scale = BINS as f32 / (centroids.max[axis] - centroids.min[axis]);
             partition(prims, |p| {
-                bin_of(p.centroid[axis], centroids.min[axis], scale) < split.bin
+                bin_of(p.centroid2()[axis], centroids.min[axis], scale) < split.bin
             })
         }
     };
@@ -310,7 +321,7 @@ fn find_split(prims: &[Prim], bounds: Aabb, centroids: Aabb, max_leaf: usize) ->
     let bin_all = |chunk: &[Prim]| {
         let mut bins = [[EMPTY_BIN; BINS]; 3];
         for p in chunk {
-            let k = ((p.centroid - Vec3A::from(centroids.min)) * Vec3A::from(scale)).as_uvec3();
+            let k = ((p.centroid2() - centroids.min.extend(0.0)) * scale.extend(0.0)).as_uvec4();
             for axis in 0..3 {
                 bins[axis][(k[axis] as usize).min(BINS - 1)].add(p);
             }
@@ -381,11 +392,11 @@ fn find_split(prims: &[Prim], bounds: Aabb, centroids: Aabb, max_leaf: usize) ->
 fn partition(prims: &mut [Prim], left: impl Fn(&Prim) -> bool) -> (usize, Aabb, Aabb) {
     let mut k = 0;
     let (mut cl, mut cr) = (
-        (Vec3A::INFINITY, Vec3A::NEG_INFINITY),
-        (Vec3A::INFINITY, Vec3A::NEG_INFINITY),
+        (Vec4::INFINITY, Vec4::NEG_INFINITY),
+        (Vec4::INFINITY, Vec4::NEG_INFINITY),
     );
     for i in 0..prims.len() {
-        let c = prims[i].centroid;
+        let c = prims[i].centroid2();
         if left(&prims[i]) {
             prims.swap(i, k);
             k += 1;
@@ -394,9 +405,9 @@ fn partition(prims: &mut [Prim], left: impl Fn(&Prim) -> bool) -> (usize, Aabb, 
             cr = (cr.0.min(c), cr.1.max(c));
         }
     }
-    let aabb = |(min, max): (Vec3A, Vec3A)| Aabb {
-        min: min.into(),
-        max: max.into(),
+    let aabb = |(min, max): (Vec4, Vec4)| Aabb {
+        min: min.truncate(),
+        max: max.truncate(),
     };
     (k, aabb(cl), aabb(cr))
 }
