@@ -295,31 +295,27 @@ fn flatten_emitters(scene: &Scene, out: &mut Flattened) {
         f64::from(luminance) * f64::from(area) * std::f64::consts::PI * if mat.two_sided { 2.0 } else { 1.0 }
     };
     let mut powers = Vec::new();
+    let mut add = |emitters: &mut Vec<GpuEmitter>, kind: u32, prim: usize, material: u32, area: f32| {
+        powers.push(power(material, area));
+        emitters.push(GpuEmitter {
+            prim: prim as u32,
+            kind,
+            area,
+            ..Default::default()
+        });
+        (emitters.len() - 1) as u32
+    };
     for (i, t) in out.triangles.iter_mut().enumerate() {
         if emits(t.material) {
             let (v0, v1, v2) = (glam::Vec3::from(t.v0), glam::Vec3::from(t.v1), glam::Vec3::from(t.v2));
             let area = 0.5 * (v1 - v0).cross(v2 - v0).length();
-            t.emitter = out.emitters.len() as u32;
-            out.emitters.push(GpuEmitter {
-                prim: i as u32,
-                kind: PRIM_TRIANGLE,
-                area,
-                ..Default::default()
-            });
-            powers.push(power(t.material, area));
+            t.emitter = add(&mut out.emitters, PRIM_TRIANGLE, i, t.material, area);
         }
     }
     for (i, s) in out.spheres.iter_mut().enumerate() {
         if emits(s.material) {
             let area = 4.0 * std::f32::consts::PI * s.radius * s.radius;
-            s.emitter = out.emitters.len() as u32;
-            out.emitters.push(GpuEmitter {
-                prim: i as u32,
-                kind: PRIM_SPHERE,
-                area,
-                ..Default::default()
-            });
-            powers.push(power(s.material, area));
+            s.emitter = add(&mut out.emitters, PRIM_SPHERE, i, s.material, area);
         }
     }
     for (e, (pmf, alias, threshold)) in out.emitters.iter_mut().zip(alias_table(&powers)) {

@@ -456,19 +456,9 @@ fn render(
     let (device, queue, info) = caustica::device::create_device()?;
     let mut renderer = Renderer::new(&device, &queue, &scene)?;
     if let (Some(state), Some(p)) = (&resumed, &long.resume) {
-        let refuse = |message: String| Error::State {
+        renderer.resume(state).map_err(|message| Error::State {
             path: p.clone(),
             message,
-        };
-        renderer.resume(state).map_err(|m| {
-            refuse(if m.starts_with("was rendered") {
-                format!(
-                    "{m} than {}",
-                    path.map_or("the default scene".into(), |p| p.display().to_string())
-                )
-            } else {
-                m
-            })
         })?;
     }
     if let Some((from, _)) = range {

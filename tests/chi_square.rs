@@ -91,6 +91,29 @@ fn bin_directions(
     counts
 }
 
+/// Points on a triangle binned by barycentrics b1 and s = b2/(1 − b1),
+/// 10 × 10 bins: the bin of (b1, b2).
+fn triangle_bin(b1: f64, b2: f64) -> usize {
+    let s = if b1 < 1.0 {
+        (b2 / (1.0 - b1)).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    ((b1 * 10.0) as usize).min(9) * 10 + ((s * 10.0) as usize).min(9)
+}
+
+/// The expected counts of `total` uniform points in triangle_bin's bins:
+/// bin [a, b] × [c, d] has area (d − c)((1 − a)² − (1 − b)²)/2 of the
+/// triangle's 1/2.
+fn triangle_expected(total: f64) -> Vec<f64> {
+    (0..100)
+        .map(|k| {
+            let (a, b) = ((k / 10) as f64 / 10.0, (k / 10 + 1) as f64 / 10.0);
+            total * 2.0 * 0.1 * ((1.0 - a).powi(2) - (1.0 - b).powi(2)) / 2.0
+        })
+        .collect()
+}
+
 fn v3(a: [f32; 4]) -> Vec3 {
     Vec3::new(a[0], a[1], a[2])
 }
@@ -137,9 +160,7 @@ fn cosine_hemisphere_disk_and_triangle_follow_their_pdfs() {
     }
     chi2("concentric disk", &counts, &vec![f64::from(N) / 160.0; 160]);
 
-    // The triangle: barycentrics uniform over the triangle. Bins of b1 and
-    // s = b2/(1 − b1): bin [a, b] × [c, d] has area (d − c)((1 − a)² −
-    // (1 − b)²)/2 of the triangle's 1/2.
+    // The triangle: barycentrics uniform over the triangle.
     let out = draw(&device, &queue, &s, &query(SAMPLE_TRIANGLE)).unwrap();
     let mut counts = vec![0.0; 100];
     for o in &out {
@@ -147,17 +168,9 @@ fn cosine_hemisphere_disk_and_triangle_follow_their_pdfs() {
         assert!(
             b.iter().take(3).all(|&x| (-1e-6..=1.0 + 1e-6).contains(&x)) && (b[0] + b[1] + b[2] - 1.0).abs() < 1e-5
         );
-        let (b1, b2) = (f64::from(b[1]), f64::from(b[2]));
-        let sv = if b1 < 1.0 { b2 / (1.0 - b1) } else { 0.0 };
-        counts[((b1 * 10.0) as usize).min(9) * 10 + ((sv * 10.0) as usize).min(9)] += 1.0;
+        counts[triangle_bin(f64::from(b[1]), f64::from(b[2]))] += 1.0;
     }
-    let expected: Vec<f64> = (0..100)
-        .map(|k| {
-            let (a, b) = ((k / 10) as f64 / 10.0, (k / 10 + 1) as f64 / 10.0);
-            f64::from(N) * 2.0 * 0.1 * ((1.0 - a).powi(2) - (1.0 - b).powi(2)) / 2.0
-        })
-        .collect();
-    chi2("uniform triangle", &counts, &expected);
+    chi2("uniform triangle", &counts, &triangle_expected(f64::from(N)));
 }
 
 /// One emissive sphere seen from the origin: directions uniform in the
@@ -327,12 +340,7 @@ fn the_light_picker_follows_power_and_triangles_their_area() {
                 b1 > -1e-4 && b2 > -1e-4 && b1 + b2 < 1.0 + 1e-4,
                 "point off its triangle"
             );
-            let sv = if b1 < 1.0 {
-                (b2 / (1.0 - b1)).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            bins[((b1 * 10.0) as usize).min(9) * 10 + ((sv * 10.0) as usize).min(9)] += 1.0;
+            bins[triangle_bin(b1, b2)] += 1.0;
             total_k += 1.0;
             let d2 = f64::from(p.length_squared());
             let cos_l = f64::from(n.dot(v3(o[0])).abs());
@@ -348,13 +356,7 @@ fn the_light_picker_follows_power_and_triangles_their_area() {
                 o[2][0]
             );
         }
-        let expected: Vec<f64> = (0..100)
-            .map(|k| {
-                let (a, b) = ((k / 10) as f64 / 10.0, (k / 10 + 1) as f64 / 10.0);
-                total_k * 2.0 * 0.1 * ((1.0 - a).powi(2) - (1.0 - b).powi(2)) / 2.0
-            })
-            .collect();
-        chi2("triangle light", &bins, &expected);
+        chi2("triangle light", &bins, &triangle_expected(total_k));
     }
 }
 

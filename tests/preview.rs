@@ -21,6 +21,16 @@ struct Xvfb {
 }
 
 impl Xvfb {
+    /// A server for a window test, or `None` (with a note) when window or
+    /// GPU tests are to be skipped.
+    fn for_test() -> Option<Xvfb> {
+        if std::env::var("CAUSTICA_SKIP_WINDOW_TESTS").is_ok_and(|v| v == "1") || common::gpu().is_none() {
+            eprintln!("skipping the window test");
+            return None;
+        }
+        Some(Xvfb::start())
+    }
+
     fn start() -> Xvfb {
         // A display number unlikely to be taken: from the process id, and
         // one per server this process starts.
@@ -63,11 +73,7 @@ impl Drop for Xvfb {
 
 #[test]
 fn the_window_presents_frames_and_saves_the_headless_image() {
-    if std::env::var("CAUSTICA_SKIP_WINDOW_TESTS").is_ok_and(|v| v == "1") || common::gpu().is_none() {
-        eprintln!("skipping the window test");
-        return;
-    }
-    let x = Xvfb::start();
+    let Some(x) = Xvfb::for_test() else { return };
     let dir = common::Dir::new("preview");
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/fig7.toml");
     let size = ["--width", "48", "--height", "36", "--spp", "96"];
@@ -167,11 +173,7 @@ fn wait_file(path: &Path) {
 /// R restarts, Esc quits cleanly.
 #[test]
 fn keys_and_mouse_drive_the_window() {
-    if std::env::var("CAUSTICA_SKIP_WINDOW_TESTS").is_ok_and(|v| v == "1") || common::gpu().is_none() {
-        eprintln!("skipping the window test");
-        return;
-    }
-    let x = Xvfb::start();
+    let Some(x) = Xvfb::for_test() else { return };
     let dir = common::Dir::new("preview-keys");
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/fig7.toml");
     let size = ["--width", "48", "--height", "36", "--spp", "32"];

@@ -7,10 +7,7 @@ use caustica::specialise::{compose, compose_kernel, validate, Features};
 
 #[test]
 fn every_feature_combination_validates() {
-    for features in Features::every_combination() {
-        let source = compose(&features).unwrap_or_else(|e| panic!("{features:?}: {e}"));
-        validate(&source).unwrap_or_else(|e| panic!("{features:?}:\n{e}"));
-    }
+    every_combination_validates(Kernel::Trace);
 }
 
 /// The SPIR-V that wgpu's Vulkan backend would get, for every feature
@@ -55,33 +52,26 @@ fn every_specialisation_translates_to_spirv() {
     }
 }
 
+/// Code and bindings that exist only for a feature: gone from an empty
+/// scene's shader, present with every feature on.
+const FEATURE_ONLY: &[&str] = &[
+    "var<storage, read> spheres",
+    "var<storage, read> lights",
+    "fn glass_sample",
+    "fn mirror_sample",
+    "fn diffuse_sample",
+    "var<storage, read> emitters",
+    "fn sample_area_lights",
+    "APERTURE * sample_concentric_disk",
+];
+
 #[test]
 fn unused_features_leave_no_code_or_binding() {
     let none = compose(&Features::default()).unwrap();
-    for absent in [
-        "var<storage, read> spheres",
-        "var<storage, read> lights",
-        "fn glass_sample",
-        "fn mirror_sample",
-        "fn diffuse_sample",
-        "var<storage, read> emitters",
-        "fn sample_area_lights",
-        "APERTURE * sample_concentric_disk",
-    ] {
-        assert!(!none.contains(absent), "`{absent}` left in a shader for an empty scene");
-    }
     let all = compose(&Features::all()).unwrap();
-    for present in [
-        "var<storage, read> spheres",
-        "var<storage, read> lights",
-        "fn glass_sample",
-        "fn mirror_sample",
-        "fn diffuse_sample",
-        "var<storage, read> emitters",
-        "fn sample_area_lights",
-        "APERTURE * sample_concentric_disk",
-    ] {
-        assert!(all.contains(present), "`{present}` missing with every feature on");
+    for code in FEATURE_ONLY {
+        assert!(!none.contains(code), "`{code}` left in a shader for an empty scene");
+        assert!(all.contains(code), "`{code}` missing with every feature on");
     }
 }
 
@@ -93,22 +83,24 @@ fn gpu_mirrors_match_naga_layouts() {
     check_layouts(Kernel::Sampling, sampling_layouts());
 }
 
-/// Every specialisation of the sampling test kernel validates too.
-#[test]
-fn every_sampling_kernel_combination_validates() {
+/// Every specialisation of `kernel` parses and validates.
+fn every_combination_validates(kernel: Kernel) {
     for features in Features::every_combination() {
-        let source = compose_kernel(Kernel::Sampling, &features).unwrap_or_else(|e| panic!("{features:?}: {e}"));
-        validate(&source).unwrap_or_else(|e| panic!("{features:?}:\n{e}"));
+        let source = compose_kernel(kernel, &features).unwrap_or_else(|e| panic!("{kernel:?} {features:?}: {e}"));
+        validate(&source).unwrap_or_else(|e| panic!("{kernel:?} {features:?}:\n{e}"));
     }
 }
 
 /// Every probe specialisation validates too.
 #[test]
 fn every_probe_combination_validates() {
-    for features in Features::every_combination() {
-        let source = compose_kernel(Kernel::Probe, &features).unwrap_or_else(|e| panic!("{features:?}: {e}"));
-        validate(&source).unwrap_or_else(|e| panic!("{features:?}:\n{e}"));
-    }
+    every_combination_validates(Kernel::Probe);
+}
+
+/// And every specialisation of the sampling test kernel.
+#[test]
+fn every_sampling_kernel_combination_validates() {
+    every_combination_validates(Kernel::Sampling);
 }
 
 fn check_layouts(kernel: Kernel, layouts: Vec<caustica::gpu::HostLayout>) {

@@ -42,7 +42,12 @@ fn sphere_light_pdf(s: Sphere, p: vec3<f32>, t: f32, cos_l: f32) -> f32 {
     if dc2 <= r2 {
         return t * t / (4.0 * PI * r2 * max(abs(cos_l), 1e-12));
     }
-    let sin2_max = r2 / dc2;
+    return cone_pdf(r2 / dc2);
+}
+
+// The solid-angle pdf of directions uniform in a cone of half-angle θmax,
+// from sin²θmax.
+fn cone_pdf(sin2_max: f32) -> f32 {
     var one_minus_cos = 1.0 - sqrt(max(0.0, 1.0 - sin2_max));
     if sin2_max < SMALL_CONE_SIN2 {
         one_minus_cos = 0.5 * sin2_max;
@@ -86,7 +91,7 @@ fn sample_sphere_light(s: Sphere, p: vec3<f32>, u: vec2<f32>) -> LightSample {
     let local = vec3<f32>(sin_alpha * cos(phi), sin_alpha * sin(phi), cos_alpha);
     let n = normalize(basis_tangent(-to_c / dc) * local);
     let point = s.center + s.radius * n;
-    return LightSample(point, n, sphere_light_pdf(s, p, 0.0, 0.0), s.material);
+    return LightSample(point, n, cone_pdf(sin2_max), s.material);
 }
 #endif
 
