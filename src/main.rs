@@ -534,19 +534,20 @@ fn render(
     if let Some(p) = &long.preview {
         image.save(p, scene.film.exposure, scene.film.gamma)?;
     }
-    let mut states = Vec::new();
-    for p in [&long.checkpoint, &long.state_out].into_iter().flatten() {
-        states.push(p.display().to_string());
-    }
-    if !states.is_empty() {
+    let state_paths: Vec<&PathBuf> = [&long.checkpoint, &long.state_out].into_iter().flatten().collect();
+    if !state_paths.is_empty() {
         let state = state_of(acc.clone(), fingerprint);
-        for p in [&long.checkpoint, &long.state_out].into_iter().flatten() {
+        for p in &state_paths {
             state.write(p)?;
         }
     }
     let samples = f64::from(acc.samples - resumed_spp) * f64::from(acc.width) * f64::from(acc.height);
     let estimate = caustica::metrics::estimated_rel_mse(&acc).map_or("n/a (1 spp)".to_string(), |e| format!("{e:.3e}"));
-    let written: Vec<String> = outputs.iter().map(|o| o.display().to_string()).chain(states).collect();
+    let written: Vec<String> = outputs
+        .iter()
+        .chain(state_paths)
+        .map(|o| o.display().to_string())
+        .collect();
     println!(
         "{}x{} {} spp in {seconds:.2} s ({:.2} Msamples/s on {}), estimated relMSE {estimate}, {} non-finite samples dropped{}{} -> {}",
         acc.width,
