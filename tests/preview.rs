@@ -31,32 +31,41 @@ impl Xvfb {
         Some(Xvfb::start())
     }
 
+    /// Starts Xvfb on a display it picks itself (`-displayfd`: the first
+    /// free one, stale locks of dead servers cleared) and waits until it
+    /// reports that display, which it does once it accepts connections.
+    /// Choosing the number here would race other servers and trust socket
+    /// files a killed server leaves behind (CI once met one: both window
+    /// tests failed in 0.3 s on "Can't open display").
     fn start() -> Xvfb {
-        // A display number unlikely to be taken: from the process id, and
-        // one per server this process starts.
-        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-        let n = 100 + (std::process::id() % 400) * 4 + NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed) % 4;
-        let child = Command::new("Xvfb")
-            .args([
-                format!(":{n}").as_str(),
-                "-screen",
-                "0",
-                "800x600x24",
-                "-nolisten",
-                "tcp",
-            ])
-            .stdout(Stdio::null())
+        use std::io::BufRead;
+        let mut child = Command::new("Xvfb")
+            .args(["-displayfd", "1", "-screen", "0", "800x600x24", "-nolisten", "tcp"])
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
             .unwrap_or_else(|e| {
                 panic!("cannot start Xvfb ({e}): `apt-get install -y xvfb`, or set CAUSTICA_SKIP_WINDOW_TESTS=1")
             });
-        let socket = format!("/tmp/.X11-unix/X{n}");
-        let start = Instant::now();
-        while !Path::new(&socket).exists() {
-            assert!(start.elapsed() < Duration::from_secs(20), "Xvfb :{n} did not start");
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        // The display number arrives on the pipe; a reader thread keeps the
+        // wait bounded even if Xvfb hangs before writing it.
+        let stdout = child.stdout.take().unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let mut line = String::new();
+            let _ = std::io::BufReader::new(stdout).read_line(&mut line);
+            let _ = tx.send(line);
+        });
+        let line = rx.recv_timeout(Duration::from_secs(30)).unwrap_or_default();
+        let n: u32 = match line.trim().parse() {
+            Ok(n) => n,
+            Err(_) => {
+                let _ = child.kill();
+                let status = child.wait().ok();
+                panic!("Xvfb reported no display (printed {line:?}, exit {status:?})");
+            }
+        };
         Xvfb {
             child,
             display: format!(":{n}"),
@@ -65,7 +74,19 @@ impl Xvfb {
 }
 
 impl Drop for Xvfb {
+    /// SIGTERM, so the server removes its socket and lock file (SIGKILL
+    /// would leave both behind); SIGKILL only if it does not go in 5 s.
     fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-TERM", &self.child.id().to_string()])
+            .status();
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(5) {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
