@@ -10,6 +10,7 @@
 //                    [emitter_pdf of that point, 0, 0, 0]
 //   SAMPLE_BSDF      [dir, pdf] [weight, delta] [bsdf_eval, bsdf_pdf] for
 //                    material sample_query.material at wo, n
+//   SAMPLE_ENVIRONMENT [dir, pdf] [radiance, env_pdf(dir)]
 
 #import types
 #import bindings
@@ -19,6 +20,9 @@
 #import bsdf
 #ifdef EMITTERS
 #import emitter
+#endif
+#ifdef ENVIRONMENT
+#import environment
 #endif
 
 @compute @workgroup_size(PROBE_WORKGROUP)
@@ -44,11 +48,18 @@ fn sampling(@builtin(global_invocation_id) gid: vec3<u32>) {
     } else if q.routine == SAMPLE_BSDF {
         let b = bsdf_at(materials[q.material], vec2<f32>(0.0));
         let f = BsdfFrame(q.wo, q.n, q.n, q.n, q.n);
-        let s = bsdf_sample(b, f, u);
+        let s = bsdf_sample(b, f, u, v.x);
         out0 = vec4<f32>(s.dir, s.pdf);
         out1 = vec4<f32>(s.weight, select(0.0, 1.0, s.delta));
         out2 = vec4<f32>(bsdf_eval(b, f, s.dir), bsdf_pdf(b, f, s.dir));
     }
+#ifdef ENVIRONMENT
+    if q.routine == SAMPLE_ENVIRONMENT {
+        let es = env_sample(u, v);
+        out0 = vec4<f32>(es.dir, es.pdf);
+        out1 = vec4<f32>(es.radiance, env_pdf(es.dir));
+    }
+#endif
 #ifdef EMITTERS
     if q.routine == SAMPLE_EMITTER {
         let picked = pick_emitter(u);

@@ -562,6 +562,8 @@ impl SceneBuffers {
         // without objects still binds one (unused) record since bindings
         // can't be empty.
         let fallback = [GpuMaterial::default()];
+        // Likewise the tables of a rough scene without a rough plastic.
+        let no_tables = [0.0f32];
         let limits = device.limits();
         let mut buffers = Vec::new();
         for binding in bindings::ALL {
@@ -570,6 +572,9 @@ impl SceneBuffers {
             };
             if bytes.is_empty() && binding.number == bindings::MATERIALS.number {
                 (bytes, count) = (bytemuck::cast_slice(&fallback), 1);
+            }
+            if bytes.is_empty() && binding.number == bindings::TABLES.number {
+                (bytes, count) = (bytemuck::cast_slice(&no_tables), 1);
             }
             if bytes.is_empty() {
                 continue;

@@ -10,14 +10,16 @@
 use crate::accel::bvh::{self, Aabb, Bvh};
 use crate::gpu::bindings::{self, Binding};
 use crate::gpu::constants::{
-    EMIT_TWO_SIDED, FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK, MATERIAL_DIFFUSE, MATERIAL_GLASS, MATERIAL_MIRROR,
-    NONE, PRIM_SPHERE, PRIM_TRIANGLE, SHADING_SMOOTH, SHADING_UV,
+    CONDUCTOR_PERFECT, EMIT_TWO_SIDED, FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK, MATERIAL_CONDUCTOR,
+    MATERIAL_DIFFUSE, MATERIAL_GLASS, MATERIAL_MIRROR, MATERIAL_PLASTIC, NONE, PRIM_SPHERE, PRIM_TRIANGLE,
+    SHADING_SMOOTH, SHADING_UV,
 };
 use crate::gpu::{
-    GpuBvhNode, GpuEmitter, GpuFrame, GpuMaterial, GpuPointLight, GpuSphere, GpuTexture, GpuTriangle,
-    GpuTriangleShading,
+    GpuBvhNode, GpuEmitter, GpuEnvCell, GpuEnvironment, GpuFrame, GpuMaterial, GpuPointLight, GpuSphere, GpuTexture,
+    GpuTriangle, GpuTriangleShading,
 };
-use crate::scene::{CameraBasis, Fresnel, MaterialKind, Scene};
+use crate::microfacet;
+use crate::scene::{CameraBasis, Environment, Fresnel, Material, MaterialKind, Scene};
 
 /// Up to this many spheres form a single leaf: a sphere test is cheap next to
 /// a traversal step, so a root box test and a plain loop beat a tree.
@@ -34,6 +36,9 @@ pub const TRIANGLE_LIST_MAX: usize = 32;
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Flattened {
     pub materials: Vec<GpuMaterial>,
+    /// Precomputed BSDF tables (rough plastics' coat transmittance), each
+    /// material's at its `table` offset.
+    pub tables: Vec<f32>,
     /// In sphere-BVH leaf order.
     pub spheres: Vec<GpuSphere>,
     pub lights: Vec<GpuPointLight>,
@@ -45,6 +50,11 @@ pub struct Flattened {
     pub sphere_root: u32,
     pub textures: Vec<GpuTexture>,
     pub texels: Vec<u32>,
+    /// The environment map's header (one, or none), its texels (scale
+    /// applied) and its cells' alias table.
+    pub environment: Vec<GpuEnvironment>,
+    pub env_texels: Vec<[f32; 4]>,
+    pub env_cells: Vec<GpuEnvCell>,
     /// The area lights with their alias table (empty: none).
     pub emitters: Vec<GpuEmitter>,
     /// For each flattened triangle, its index in the scene (meshes in order,
@@ -64,6 +74,10 @@ impl Flattened {
         }
         match binding.number {
             n if n == bindings::MATERIALS.number => part(&self.materials),
+            n if n == bindings::TABLES.number => part(&self.tables),
+            n if n == bindings::ENVIRONMENT.number => part(&self.environment),
+            n if n == bindings::ENV_TEXELS.number => part(&self.env_texels),
+            n if n == bindings::ENV_CELLS.number => part(&self.env_cells),
             n if n == bindings::SPHERES.number => part(&self.spheres),
             n if n == bindings::LIGHTS.number => part(&self.lights),
             n if n == bindings::TRIANGLES.number => part(&self.triangles),
@@ -87,35 +101,73 @@ impl Flattened {
     }
 }
 
+/// One material's GPU record; a rough plastic's transmittance table is
+/// appended to `tables` (an identical one already there is shared).
+fn flatten_material(m: &Material, tables: &mut Vec<f32>) -> GpuMaterial {
+    let mut g = GpuMaterial {
+        albedo: m.albedo.to_array(),
+        emission: m.emission.to_array(),
+        flags: if m.two_sided { EMIT_TWO_SIDED } else { 0 },
+        ior: m.kind.relative_ior(),
+        fresnel: FRESNEL_EXACT,
+        texture: m.texture.unwrap_or(NONE),
+        alpha: m.kind.alpha(),
+        table: NONE,
+        ..Default::default()
+    };
+    match m.kind {
+        MaterialKind::Diffuse => g.kind = MATERIAL_DIFFUSE,
+        MaterialKind::Mirror => g.kind = MATERIAL_MIRROR,
+        MaterialKind::Glass { fresnel, .. } => {
+            g.kind = MATERIAL_GLASS;
+            g.fresnel = match fresnel {
+                Fresnel::Exact => FRESNEL_EXACT,
+                Fresnel::Schlick => FRESNEL_SCHLICK,
+                Fresnel::None => FRESNEL_NONE,
+            };
+        }
+        MaterialKind::Conductor { index, .. } => {
+            g.kind = MATERIAL_CONDUCTOR;
+            match index {
+                Some(i) => (g.eta, g.k) = (i.eta.to_array(), i.k.to_array()),
+                None => g.flags |= CONDUCTOR_PERFECT,
+            }
+        }
+        MaterialKind::Plastic { alpha, .. } => {
+            g.kind = MATERIAL_PLASTIC;
+            let eta = f64::from(g.ior);
+            // Mitsuba's weight of the specular lobe in sampling: the mean
+            // specular reflectance (1) against the mean diffuse one.
+            let d_mean = f64::from(m.albedo.x + m.albedo.y + m.albedo.z) / 3.0;
+            g.specular_weight = (1.0 / (d_mean + 1.0)) as f32;
+            let internal = if alpha == 0.0 {
+                microfacet::fresnel_diffuse_reflectance(1.0 / eta)
+            } else {
+                let (table, internal) = microfacet::rough_plastic_tables(f64::from(alpha), eta);
+                let start = tables
+                    .chunks_exact(table.len())
+                    .position(|c| c == table.as_slice())
+                    .map(|i| i * table.len())
+                    .unwrap_or_else(|| {
+                        tables.extend_from_slice(&table);
+                        tables.len() - table.len()
+                    });
+                g.table = start as u32;
+                internal
+            };
+            g.diffuse_scale = (1.0 / (1.0 - internal)) as f32;
+        }
+    }
+    g
+}
+
 /// Packs a validated scene: builds the BVHs and reorders primitives.
 pub fn flatten(scene: &Scene) -> Flattened {
+    let mut tables: Vec<f32> = Vec::new();
     let materials = scene
         .materials
         .iter()
-        .map(|m| {
-            let (kind, fresnel) = match m.kind {
-                MaterialKind::Diffuse => (MATERIAL_DIFFUSE, FRESNEL_EXACT),
-                MaterialKind::Mirror => (MATERIAL_MIRROR, FRESNEL_EXACT),
-                MaterialKind::Glass { fresnel, .. } => (
-                    MATERIAL_GLASS,
-                    match fresnel {
-                        Fresnel::Exact => FRESNEL_EXACT,
-                        Fresnel::Schlick => FRESNEL_SCHLICK,
-                        Fresnel::None => FRESNEL_NONE,
-                    },
-                ),
-            };
-            GpuMaterial {
-                albedo: m.albedo.to_array(),
-                kind,
-                emission: m.emission.to_array(),
-                flags: if m.two_sided { EMIT_TWO_SIDED } else { 0 },
-                ior: m.kind.relative_ior(),
-                fresnel,
-                texture: m.texture.unwrap_or(NONE),
-                _pad0: 0,
-            }
-        })
+        .map(|m| flatten_material(m, &mut tables))
         .collect();
     let lights = scene
         .lights
@@ -129,12 +181,16 @@ pub fn flatten(scene: &Scene) -> Flattened {
 
     let mut out = Flattened {
         materials,
+        tables,
         lights,
         ..Default::default()
     };
     flatten_triangles(scene, &mut out);
     flatten_spheres(scene, &mut out);
     flatten_emitters(scene, &mut out);
+    if let Some(env) = &scene.environment {
+        flatten_environment(env, &mut out);
+    }
     let mut offset = 0u32;
     for t in &scene.textures {
         out.textures.push(GpuTexture {
@@ -323,6 +379,54 @@ fn flatten_emitters(scene: &Scene, out: &mut Flattened) {
         e.alias_entry = alias;
         e.threshold = threshold;
     }
+}
+
+/// The environment map's records: texels scaled, and the alias table of
+/// its W × (H − 1) cells between texel centres, each weighted by its mean
+/// corner luminance times sin θ at its centre (see
+/// shaders/lib/environment.wgsl). A black map gets no cells' weight: its
+/// table is all zero pmfs, and the shader then never draws from it.
+fn flatten_environment(env: &Environment, out: &mut Flattened) {
+    let (w, h) = (env.width as usize, env.height as usize);
+    out.env_texels = env
+        .texels
+        .iter()
+        .map(|t| (*t * env.scale).extend(0.0).to_array())
+        .collect();
+    let luminance = |x: usize, y: usize| {
+        let t = env.texels[y * w + x % w] * env.scale;
+        f64::from(0.2126 * t.x + 0.7152 * t.y + 0.0722 * t.z)
+    };
+    let weights: Vec<f64> = (0..h - 1)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let theta = std::f64::consts::PI * (y as f64 + 0.5) / (h - 1) as f64;
+            0.25 * (luminance(x, y) + luminance(x + 1, y) + luminance(x, y + 1) + luminance(x + 1, y + 1)) * theta.sin()
+        })
+        .collect();
+    out.env_cells = if weights.iter().sum::<f64>() > 0.0 {
+        let table = alias_table(&weights);
+        table
+            .iter()
+            .map(|&(pmf, alias, threshold)| GpuEnvCell {
+                threshold,
+                alias_cell: alias,
+                pmf,
+                alias_pmf: table[alias as usize].0,
+            })
+            .collect()
+    } else {
+        vec![GpuEnvCell::default(); weights.len()]
+    };
+    let to_local = env.rotation.transpose();
+    out.environment = vec![GpuEnvironment {
+        to_local_x: to_local.row(0).to_array(),
+        width: env.width,
+        to_local_y: to_local.row(1).to_array(),
+        height: env.height,
+        to_local_z: to_local.row(2).to_array(),
+        cells: weights.len() as u32,
+    }];
 }
 
 /// Walker's alias method with Vose's construction ("A Linear Algorithm For

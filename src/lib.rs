@@ -25,6 +25,7 @@ pub mod film;
 pub mod flatten;
 pub mod gpu;
 pub mod metrics;
+pub mod microfacet;
 pub mod plot;
 #[cfg(feature = "window")]
 pub mod preview;

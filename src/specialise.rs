@@ -42,6 +42,11 @@ const MODULES: &[(&str, &str)] = &[
     ("bsdf_diffuse", include_str!("../shaders/lib/bsdf_diffuse.wgsl")),
     ("bsdf_mirror", include_str!("../shaders/lib/bsdf_mirror.wgsl")),
     ("bsdf_glass", include_str!("../shaders/lib/bsdf_glass.wgsl")),
+    ("bsdf_conductor", include_str!("../shaders/lib/bsdf_conductor.wgsl")),
+    ("bsdf_plastic", include_str!("../shaders/lib/bsdf_plastic.wgsl")),
+    ("fresnel", include_str!("../shaders/lib/fresnel.wgsl")),
+    ("microfacet", include_str!("../shaders/lib/microfacet.wgsl")),
+    ("environment", include_str!("../shaders/lib/environment.wgsl")),
     ("emitter", include_str!("../shaders/lib/emitter.wgsl")),
     ("integrator", include_str!("../shaders/lib/integrator.wgsl")),
     ("path", include_str!("../shaders/lib/path.wgsl")),
@@ -74,6 +79,14 @@ pub struct Features {
     pub emitters: bool,
     /// The camera has a lens (aperture > 0).
     pub thin_lens: bool,
+    pub conductor: bool,
+    pub plastic: bool,
+    /// Some material in use is rough (alpha > 0): GGX, the rough glass
+    /// branch, the tables binding.
+    pub microfacet: bool,
+    /// An environment map lights the scene (its bindings, its light
+    /// sampling).
+    pub environment: bool,
 }
 
 impl Features {
@@ -102,6 +115,10 @@ impl Features {
             index_matched: used(|k| k.index_matched()),
             emitters: used_materials.iter().any(|&m| scene.materials[m as usize].emits()),
             thin_lens: scene.camera.aperture > 0.0,
+            conductor: used(|k| matches!(k, MaterialKind::Conductor { .. })),
+            plastic: used(|k| matches!(k, MaterialKind::Plastic { .. })),
+            microfacet: used(|k| k.alpha() > 0.0 && !k.index_matched()),
+            environment: scene.environment.is_some(),
         }
     }
 
@@ -119,31 +136,46 @@ impl Features {
             index_matched: true,
             emitters: true,
             thin_lens: true,
+            conductor: true,
+            plastic: true,
+            microfacet: true,
+            environment: true,
         }
     }
 
-    /// Every consistent combination (shading and textures need triangles,
-    /// emitters some geometry), for validating every variant in tests.
+    /// Consistent combinations for validating every variant in tests
+    /// (shading and textures need triangles, emitters some geometry, rough
+    /// materials a material that can be rough): every combination of the
+    /// first eleven features, each with the last four set from a mix of its
+    /// bits (so each of those is on in about half of them, beside any
+    /// other), plus all sixteen of the last four over no and every other
+    /// feature.
     pub fn every_combination() -> impl Iterator<Item = Features> {
-        (0u32..2048)
-            .map(|bits| Features {
-                spheres: bits & 1 != 0,
-                triangles: bits & 2 != 0,
-                shading: bits & 4 != 0,
-                textures: bits & 8 != 0,
-                lights: bits & 16 != 0,
-                diffuse: bits & 32 != 0,
-                mirror: bits & 64 != 0,
-                glass: bits & 128 != 0,
-                index_matched: bits & 256 != 0,
-                emitters: bits & 512 != 0,
-                thin_lens: bits & 1024 != 0,
-            })
-            .filter(|f| {
-                (f.triangles || !(f.shading || f.textures))
-                    && (f.glass || !f.index_matched)
-                    && (f.spheres || f.triangles || !f.emitters)
-            })
+        let make = |bits: u32, late: u32| Features {
+            spheres: bits & 1 != 0,
+            triangles: bits & 2 != 0,
+            shading: bits & 4 != 0,
+            textures: bits & 8 != 0,
+            lights: bits & 16 != 0,
+            diffuse: bits & 32 != 0,
+            mirror: bits & 64 != 0,
+            glass: bits & 128 != 0,
+            index_matched: bits & 256 != 0,
+            emitters: bits & 512 != 0,
+            thin_lens: bits & 1024 != 0,
+            conductor: late & 1 != 0,
+            plastic: late & 2 != 0,
+            microfacet: late & 4 != 0,
+            environment: late & 8 != 0,
+        };
+        let mixed = (0u32..2048).map(move |bits| make(bits, (bits.wrapping_mul(0x9e37_79b9) >> 28) & 15));
+        let late = (0u32..16).flat_map(move |late| [make(0, late), make(2047, late)]);
+        mixed.chain(late).filter(|f| {
+            (f.triangles || !(f.shading || f.textures))
+                && (f.glass || !f.index_matched)
+                && (f.spheres || f.triangles || !f.emitters)
+                && (f.glass || f.conductor || f.plastic || !f.microfacet)
+        })
     }
 
     /// The bindings `kernel` declares for these features.
@@ -167,6 +199,10 @@ impl Features {
             "INDEX_MATCHED" => self.index_matched,
             "EMITTERS" => self.emitters,
             "THIN_LENS" => self.thin_lens,
+            "CONDUCTOR" => self.conductor,
+            "PLASTIC" => self.plastic,
+            "MICROFACET" => self.microfacet,
+            "ENVIRONMENT" => self.environment,
             _ => return None,
         })
     }

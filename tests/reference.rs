@@ -1,8 +1,8 @@
-//! Reference images: fig7 (the seed's three spheres, every effect) and the
-//! Cornell box with its area light at 64x64 against Mitsuba 3's renders of
-//! the same scenes (path tracer, 16384 spp, box filter; made by
-//! benches/mitsuba/caustica_to_mitsuba.py: fig7 with scalar_rgb, the
-//! Cornell box with llvm_ad_rgb). A failing run writes `-actual` and
+//! Reference images: fig7 (the seed's three spheres, every effect), the
+//! Cornell box with its area light and the rough materials under an HDR sky
+//! at 64x64 against Mitsuba 3's renders of the same scenes (path tracer,
+//! 16384 spp, box filter; made by benches/mitsuba/caustica_to_mitsuba.py:
+//! fig7 with scalar_rgb, the others with llvm_ad_rgb). A failing run writes `-actual` and
 //! `-diff` EXRs to the target tmp dir.
 
 mod common;
@@ -92,4 +92,18 @@ fn cornell_box_caustic_matches_mitsuba_reference() {
     // moves the relMSE by far more. Channel means measured within 0.04-0.11%
     // of Mitsuba's; 1% allows for the caustic's fireflies at 512 spp.
     check_against_mitsuba("cornell-caustic", 512, 1.4e-2, 1e-2);
+}
+
+#[test]
+fn rough_materials_under_a_sky_match_mitsuba_reference() {
+    // scenes/materials-sky.toml: a rough gold conductor, rough glass and a
+    // rough plastic under an HDR sky with a small sun (the sun's caustic
+    // through the glass on the ground included), Mitsuba 3 llvm_ad_rgb at
+    // 16384 spp. At 1024 spp the noise alone gives relMSE 2.6e-3 to 3.1e-3
+    // (seeds 0-2 measured on lavapipe; caustica's own estimate 2.1e-3 to
+    // 2.8e-3, so no bias shows above the noise); 4.2e-3 leaves ~35% for the
+    // seed-to-seed spread, so a lost caustic (which gave 7.6e-3) or a lobe
+    // a few percent off fails. Channel means measured within 0.06% of the
+    // reference's; 0.5% allowed.
+    check_against_mitsuba("materials-sky", 1024, 4.2e-3, 5e-3);
 }

@@ -10,7 +10,13 @@ Conventions matched (see README "Comparing with Mitsuba 3"):
   for surfaces seen from outside, as in every scene compared here;
 - mirror: conductor with material 'none' (reflectance 1) times the albedo;
 - glass: dielectric int_ior = ior, ext_ior = exterior_ior (default 1); caustica's 'schlick' and
-  'none' Fresnel modes have no Mitsuba counterpart and are rejected;
+  'none' Fresnel modes have no Mitsuba counterpart and are rejected; alpha > 0:
+  roughdielectric (GGX, sample_visible);
+- conductor: conductor / roughconductor with eta, k (absent: material 'none'), albedo as
+  specular_reflectance;
+- plastic: plastic / roughplastic, nonlinear = false, albedo as diffuse_reflectance,
+  int_ior = ior (default 1.49), ext_ior = exterior_ior (default 1);
+- environment: envmap with the same file, scale and rotation (x, then y, then z);
 - path integrator, max_depth = max_bounces + 1 (-1 when unbounded), rr_depth 5;
 - emission: an `area` emitter of that radiance on the shape (one-sided, as
   caustica's default; two-sided emitters are refused), MTL `Ke` too;
@@ -76,7 +82,16 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
         },
     }
     bg = render.get("background", [0, 0, 0])
-    if any(c > 0 for c in bg):
+    env = s.get("environment")
+    if env:
+        rx, ry, rz = env.get("rotate", [0, 0, 0])
+        scene["environment"] = {
+            "type": "envmap",
+            "filename": os.path.join(os.path.dirname(os.path.abspath(path)), env["file"]),
+            "scale": float(env.get("scale", 1.0)),
+            "to_world": T().rotate([0, 0, 1], rz) @ T().rotate([0, 1, 0], ry) @ T().rotate([1, 0, 0], rx),
+        }
+    elif any(c > 0 for c in bg):
         scene["background"] = {"type": "constant", "radiance": {"type": "rgb", "value": bg}}
 
     bsdfs, emitters = {}, {}
@@ -85,7 +100,9 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             if m.get("two_sided", False):
                 raise SystemExit(f"{path}: two-sided emitters have no Mitsuba equivalent")
             emitters[m["name"]] = {"type": "area", "radiance": {"type": "rgb", "value": m["emission"]}}
-        albedo = m.get("albedo", [0.8] * 3 if m["type"] == "diffuse" else [1.0] * 3)
+        albedo = m.get("albedo", {"diffuse": [0.8] * 3, "plastic": [0.5] * 3}.get(m["type"], [1.0] * 3))
+        alpha = float(m.get("alpha", 0.0))
+        rough = {"distribution": "ggx", "alpha": alpha, "sample_visible": True} if alpha > 0 else {}
         if m["type"] == "diffuse":
             bsdfs[m["name"]] = {"type": "diffuse", "reflectance": {"type": "rgb", "value": albedo}}
         elif m["type"] == "mirror":
@@ -98,11 +115,34 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             if m.get("fresnel", "exact") != "exact":
                 raise SystemExit(f"{path}: Fresnel mode {m['fresnel']} has no Mitsuba equivalent")
             bsdfs[m["name"]] = {
-                "type": "dielectric",
+                "type": "roughdielectric" if alpha > 0 else "dielectric",
+                **rough,
                 "int_ior": float(m.get("ior", 1.5)),
                 "ext_ior": float(m.get("exterior_ior", 1.0)),
                 "specular_reflectance": {"type": "rgb", "value": albedo},
                 "specular_transmittance": {"type": "rgb", "value": albedo},
+            }
+        elif m["type"] == "conductor":
+            index = {"material": "none"}
+            if "eta" in m or "k" in m:
+                index = {
+                    "eta": {"type": "rgb", "value": m.get("eta", [1.0] * 3)},
+                    "k": {"type": "rgb", "value": m.get("k", [0.0] * 3)},
+                }
+            bsdfs[m["name"]] = {
+                "type": "roughconductor" if alpha > 0 else "conductor",
+                **rough,
+                **index,
+                "specular_reflectance": {"type": "rgb", "value": albedo},
+            }
+        elif m["type"] == "plastic":
+            bsdfs[m["name"]] = {
+                "type": "roughplastic" if alpha > 0 else "plastic",
+                **rough,
+                "int_ior": float(m.get("ior", 1.49)),
+                "ext_ior": float(m.get("exterior_ior", 1.0)),
+                "nonlinear": False,
+                "diffuse_reflectance": {"type": "rgb", "value": albedo},
             }
     for i, sp in enumerate(s.get("sphere", [])):
         scene[f"sphere{i}"] = {

@@ -4,11 +4,12 @@
 // flag; this module only dispatches on the kind. Adding a BSDF is a module,
 // a tag (src/gpu/constants.rs) and a line in each function below.
 //
-//   bsdf_sample(b, f, u)   a direction with weight f·|cos|/pdf, its pdf,
-//                          and whether it is a delta (specular) lobe
-//   bsdf_eval(b, f, wi)    f·|cos θi| for a direction (0 for delta lobes)
-//   bsdf_pdf(b, f, wi)     the solid-angle pdf bsdf_sample has for wi
-//                          (0 for delta lobes)
+//   bsdf_sample(b, f, u, u_lobe)  a direction with weight f·|cos|/pdf, its
+//                          pdf, and whether it came from a delta lobe
+//                          (u_lobe picks the lobe of a layered BSDF)
+//   bsdf_eval_pdf(b, f, wi)  f·|cos θi| for a direction and the solid-angle
+//                          pdf bsdf_sample has for it (both 0 for delta
+//                          lobes); bsdf_eval and bsdf_pdf are its halves
 //
 // Directions point away from the surface; `f.wo` towards where the path
 // came from.
@@ -28,14 +29,32 @@
 #ifdef GLASS
 #import bsdf_glass
 #endif
+#ifdef CONDUCTOR
+#import bsdf_conductor
+#endif
+#ifdef PLASTIC
+#import bsdf_plastic
+#endif
 
 // A material evaluated at a hit (its texture looked up).
 struct Bsdf {
     albedo: vec3<f32>,
     kind: u32,
-    // Glass: relative index inside / outside; its Fresnel mode.
+    // Glass and plastic: relative index inside / outside; glass' Fresnel
+    // mode.
     ior: f32,
     fresnel: u32,
+    // GGX roughness (0: smooth).
+    alpha: f32,
+    flags: u32,
+    // Conductor: the complex index.
+    eta: vec3<f32>,
+    k: vec3<f32>,
+    // Plastic: its transmittance table, the specular lobe's sampling
+    // weight and its base's scale (see Material).
+    table: u32,
+    specular_weight: f32,
+    diffuse_scale: f32,
 }
 
 // The local frame at a hit.
@@ -66,6 +85,12 @@ struct BsdfSample {
     eta2: f32,
 }
 
+// f·|cos θ| towards a direction, and the pdf of sampling it.
+struct BsdfEval {
+    fcos: vec3<f32>,
+    pdf: f32,
+}
+
 fn bsdf_at(m: Material, uv: vec2<f32>) -> Bsdf {
     var albedo = m.albedo;
 #ifdef TEXTURES
@@ -73,15 +98,15 @@ fn bsdf_at(m: Material, uv: vec2<f32>) -> Bsdf {
         albedo = texture_sample(m.texture, uv);
     }
 #endif
-    return Bsdf(albedo, m.kind, m.ior, m.fresnel);
+    return Bsdf(albedo, m.kind, m.ior, m.fresnel, m.alpha, m.flags, m.eta, m.k, m.table, m.specular_weight, m.diffuse_scale);
 }
 
 // Whether every lobe is a delta (no light sampling can reach it).
 fn bsdf_is_delta(b: Bsdf) -> bool {
-    return b.kind != MATERIAL_DIFFUSE;
+    return (b.kind == MATERIAL_MIRROR) || ((b.kind == MATERIAL_GLASS || b.kind == MATERIAL_CONDUCTOR) && b.alpha == 0.0);
 }
 
-fn bsdf_sample(b: Bsdf, f: BsdfFrame, u: vec2<f32>) -> BsdfSample {
+fn bsdf_sample(b: Bsdf, f: BsdfFrame, u: vec2<f32>, u_lobe: f32) -> BsdfSample {
     var s = BsdfSample(f.n, vec3<f32>(0.0), 0.0, true, f.n, 1.0);
 #ifdef DIFFUSE
     if b.kind == MATERIAL_DIFFUSE {
@@ -95,26 +120,53 @@ fn bsdf_sample(b: Bsdf, f: BsdfFrame, u: vec2<f32>) -> BsdfSample {
 #endif
 #ifdef GLASS
     if b.kind == MATERIAL_GLASS {
-        s = glass_sample(b, f, u.x);
+        s = glass_sample(b, f, u, u_lobe);
+    }
+#endif
+#ifdef CONDUCTOR
+    if b.kind == MATERIAL_CONDUCTOR {
+        s = conductor_sample(b, f, u);
+    }
+#endif
+#ifdef PLASTIC
+    if b.kind == MATERIAL_PLASTIC {
+        s = plastic_sample(b, f, u, u_lobe);
     }
 #endif
     return s;
 }
 
-fn bsdf_eval(b: Bsdf, f: BsdfFrame, wi: vec3<f32>) -> vec3<f32> {
+fn bsdf_eval_pdf(b: Bsdf, f: BsdfFrame, wi: vec3<f32>) -> BsdfEval {
+    var e = BsdfEval(vec3<f32>(0.0), 0.0);
 #ifdef DIFFUSE
     if b.kind == MATERIAL_DIFFUSE {
-        return diffuse_eval(b, f, wi);
+        e = BsdfEval(diffuse_eval(b, f, wi), diffuse_pdf(f, wi));
     }
 #endif
-    return vec3<f32>(0.0);
+#ifdef MICROFACET
+#ifdef GLASS
+    if b.kind == MATERIAL_GLASS {
+        e = glass_eval_pdf(b, f, wi);
+    }
+#endif
+#endif
+#ifdef CONDUCTOR
+    if b.kind == MATERIAL_CONDUCTOR {
+        e = conductor_eval_pdf(b, f, wi);
+    }
+#endif
+#ifdef PLASTIC
+    if b.kind == MATERIAL_PLASTIC {
+        e = plastic_eval_pdf(b, f, wi);
+    }
+#endif
+    return e;
+}
+
+fn bsdf_eval(b: Bsdf, f: BsdfFrame, wi: vec3<f32>) -> vec3<f32> {
+    return bsdf_eval_pdf(b, f, wi).fcos;
 }
 
 fn bsdf_pdf(b: Bsdf, f: BsdfFrame, wi: vec3<f32>) -> f32 {
-#ifdef DIFFUSE
-    if b.kind == MATERIAL_DIFFUSE {
-        return diffuse_pdf(f, wi);
-    }
-#endif
-    return 0.0;
+    return bsdf_eval_pdf(b, f, wi).pdf;
 }

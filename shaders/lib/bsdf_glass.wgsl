@@ -1,28 +1,21 @@
-// A smooth dielectric interface (a delta lobe each way): reflect or
-// refract, chosen with probability equal to the Fresnel reflectance.
-// Scene keys: `type = "glass"`, `ior` (inside, default 1.5),
-// `exterior_ior` (default 1), `fresnel = "exact" | "schlick" | "none"`,
-// `albedo` (tint of both lobes, default 1).
+// A dielectric interface. Smooth: a delta lobe each way, reflect or
+// refract chosen with probability equal to the Fresnel reflectance. Rough
+// (alpha > 0): GGX microfacets, each reflecting or refracting by its own
+// Fresnel term (Walter, Marschner, Li, Torrance, "Microfacet Models for
+// Refraction through Rough Surfaces", EGSR 2007), normals drawn from the
+// visible ones (Mitsuba 3's roughdielectric, sample_visible = true).
+// Scene keys: `type = "glass"`, `ior` (inside, default 1.5), `exterior_ior`
+// (default 1), `fresnel = "exact" | "schlick" | "none"` (smooth only),
+// `alpha` (GGX roughness, default 0), `albedo` (tint of both lobes,
+// default 1).
 
 #import types
+#import sampling
+#import fresnel
+#ifdef MICROFACET
+#import microfacet
+#endif
 #import bsdf
-
-// Unpolarised Fresnel reflectance of a dielectric interface for incidence
-// cosine cos_i >= 0 and cos_t of the refracted ray, eta = η_t/η_i.
-fn fresnel_exact(cos_i: f32, cos_t: f32, eta: f32) -> f32 {
-    let rs = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
-    let rp = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
-    return 0.5 * (rs * rs + rp * rp);
-}
-
-// Schlick's approximation, with the cosine taken on the side of the lower
-// index so it stays valid when leaving the denser medium.
-fn fresnel_schlick(cos_i: f32, cos_t: f32, eta: f32) -> f32 {
-    let r0 = (eta - 1.0) / (eta + 1.0);
-    let c = select(cos_t, cos_i, eta >= 1.0);
-    let k = 1.0 - c;
-    return r0 * r0 + (1.0 - r0 * r0) * (k * k * k * k * k);
-}
 
 // Smooth glass: reflect with probability F, refract otherwise, so the weight
 // is the tint alone (F/F); total internal reflection when sin²θ_t >= 1.
@@ -30,7 +23,13 @@ fn fresnel_schlick(cos_i: f32, cos_t: f32, eta: f32) -> f32 {
 // Veach's thesis §5.2), which cancels on leaving. The geometric normal ng_out
 // (outward) says whether the ray enters or leaves; the shading normal ns_out
 // (outward too) orients the interface.
-fn glass_sample(b: Bsdf, f: BsdfFrame, u: f32) -> BsdfSample {
+fn glass_sample(b: Bsdf, f: BsdfFrame, uv: vec2<f32>, u_lobe: f32) -> BsdfSample {
+#ifdef MICROFACET
+    if b.alpha > 0.0 {
+        return rough_glass_sample(b, f, uv, u_lobe);
+    }
+#endif
+    let u = uv.x;
     let dir = -f.wo;
     let ns_out = f.ns_out;
     let ng_out = f.ng_out;
@@ -58,3 +57,91 @@ fn glass_sample(b: Bsdf, f: BsdfFrame, u: f32) -> BsdfSample {
     let t = normalize(dir / eta + (cos_i / eta - cos_t) * n);
     return BsdfSample(t, b.albedo / (eta * eta), 0.0, true, -side, eta * eta);
 }
+
+#ifdef MICROFACET
+// A rough interface in the frame of the outward shading normal: wi (towards
+// the viewer) may be inside (wi.z < 0); the visible normals are drawn for
+// wi flipped to the outside, and each one's Fresnel term picks reflection
+// or refraction. The weight is G1(wo, m) (·1/η² across, radiance
+// compression as for smooth glass); the pdf D_wi(m) times the Jacobian of
+// the half-vector map (Walter et al. eqs. 14 and 17).
+fn rough_glass_sample(b: Bsdf, f: BsdfFrame, u: vec2<f32>, u_lobe: f32) -> BsdfSample {
+    let none = BsdfSample(f.n, vec3<f32>(0.0), 0.0, false, f.n, 1.0);
+    let to_world = basis_tangent(f.ns_out);
+    let wi = f.wo * to_world;
+    if wi.z == 0.0 {
+        return none;
+    }
+    let sgn = select(-1.0, 1.0, wi.z > 0.0);
+    let wi_up = wi * sgn;
+    let m = ggx_sample_visible(b.alpha, wi_up, u);
+    let cos_im = dot(wi_up, m);
+    // η_t/η_i for light arriving from wi's side.
+    let eta = select(1.0 / b.ior, b.ior, wi.z > 0.0);
+    let fr = fresnel_dielectric(cos_im, eta);
+    let d_vis = ggx_pdf_visible(b.alpha, wi_up, m);
+    // The side of the geometric surface wo is on: reflection stays there.
+    let side = select(-f.ng_out, f.ng_out, dot(f.wo, f.ng_out) > 0.0);
+    if u_lobe < fr {
+        let wo = 2.0 * dot(wi, m) * m - wi;
+        if wo.z * wi.z <= 0.0 {
+            return none;
+        }
+        let pdf = fr * d_vis / (4.0 * abs(dot(wo, m)));
+        return BsdfSample(to_world * wo, b.albedo * ggx_g1(b.alpha, wo, m), pdf, false, side, 1.0);
+    }
+    let cos_t = sqrt(max(0.0, 1.0 - (1.0 - cos_im * cos_im) / (eta * eta)));
+    // Refracted about m (on wi_up's side), then flipped back with wi.
+    let wo_up = m * (cos_im / eta - cos_t) - wi_up / eta;
+    let wo = wo_up * sgn;
+    if wo.z * wi.z >= 0.0 {
+        return none;
+    }
+    let denom = dot(wi, m) + eta * dot(wo, m);
+    let pdf = (1.0 - fr) * d_vis * eta * eta * abs(dot(wo, m)) / (denom * denom);
+    let weight = b.albedo * (ggx_g1(b.alpha, wo, m) / (eta * eta));
+    return BsdfSample(to_world * wo, weight, pdf, false, -side, eta * eta);
+}
+
+// f·|cos| and the pdf of rough_glass_sample for a direction: the half
+// vector of reflection (wi + wo) or refraction (wi + η wo), turned outward.
+fn glass_eval_pdf(b: Bsdf, f: BsdfFrame, dir: vec3<f32>) -> BsdfEval {
+    let zero = BsdfEval(vec3<f32>(0.0), 0.0);
+    if b.alpha == 0.0 {
+        return zero;
+    }
+    let to_world = basis_tangent(f.ns_out);
+    let wi = f.wo * to_world;
+    let wo = dir * to_world;
+    if wi.z == 0.0 || wo.z == 0.0 {
+        return zero;
+    }
+    let reflect = wi.z * wo.z > 0.0;
+    // The geometric surface must agree: reflection stays on wo's side of
+    // it, refraction crosses it (shading normals could say otherwise).
+    if reflect != (dot(dir, f.ng_out) * dot(f.wo, f.ng_out) > 0.0) {
+        return zero;
+    }
+    let eta = select(1.0 / b.ior, b.ior, wi.z > 0.0);
+    var m = normalize(wi + wo * select(eta, 1.0, reflect));
+    m *= select(-1.0, 1.0, m.z > 0.0);
+    // Microfacets seen from behind by either direction contribute nothing.
+    if dot(wi, m) * wi.z <= 0.0 || dot(wo, m) * wo.z <= 0.0 {
+        return zero;
+    }
+    let sgn = select(-1.0, 1.0, wi.z > 0.0);
+    let d = ggx_d(b.alpha, m);
+    let g = ggx_g1(b.alpha, wi, m) * ggx_g1(b.alpha, wo, m);
+    let fr = fresnel_dielectric(abs(dot(wi, m)), eta);
+    let d_vis = ggx_pdf_visible(b.alpha, wi * sgn, m);
+    if reflect {
+        let fcos = b.albedo * (fr * d * g / (4.0 * abs(wi.z)));
+        return BsdfEval(fcos, fr * d_vis / (4.0 * abs(dot(wo, m))));
+    }
+    let denom = dot(wi, m) + eta * dot(wo, m);
+    // Radiance mode: Walter's η² and the 1/η² of radiance compression cancel.
+    let fcos = b.albedo * abs((1.0 - fr) * d * g * dot(wi, m) * dot(wo, m) / (wi.z * denom * denom));
+    let pdf = abs((1.0 - fr) * d_vis * eta * eta * dot(wo, m) / (denom * denom));
+    return BsdfEval(fcos, pdf);
+}
+#endif

@@ -11,19 +11,59 @@
 #ifdef EMITTERS
 #import emitter
 #endif
+#ifdef ENVIRONMENT
+#import environment
+#endif
 
 // Shadow rays end at this fraction of the distance to the light.
 const SHADOW_END: f32 = 0.99999952;
 
+// Where shadow rays leave a surface point p: offset along the geometric
+// normal to the side of the light (a rough dielectric is lit through from
+// behind), skipping the primitive (kind, prim) they leave.
+struct ShadowOrigin {
+    p: vec3<f32>,
+    // The geometric normal on the viewer's side, and the outward one.
+    n: vec3<f32>,
+    ng_out: vec3<f32>,
+    offset_scale: f32,
+    error: f32,
+    kind: u32,
+    prim: u32,
+}
+
+// A shadow ray's origin and self-exclusion tag towards point `to`,
+// its direction and distance.
+struct ShadowRay {
+    ray: Ray,
+    dist: f32,
+}
+
+fn shadow_ray_to(o: ShadowOrigin, to: vec3<f32>) -> ShadowRay {
+    let side = select(-o.n, o.n, dot(to - o.p, o.n) > 0.0);
+    let origin = offset_ray_origin(o.p, side, o.offset_scale);
+    let d = to - origin;
+    let dist = length(d);
+    let source = spawned_from(o.kind, o.prim, dot(side, o.ng_out) < 0.0);
+    return ShadowRay(Ray(origin, d / dist, source, o.error), dist);
+}
+
+// A shadow ray along direction `dir` (to infinity).
+fn shadow_ray_along(o: ShadowOrigin, dir: vec3<f32>) -> Ray {
+    let side = select(-o.n, o.n, dot(dir, o.n) > 0.0);
+    let source = spawned_from(o.kind, o.prim, dot(side, o.ng_out) < 0.0);
+    return Ray(offset_ray_origin(o.p, side, o.offset_scale), dir, source, o.error);
+}
+
 // Sum over the lights of f·|cos θ|·I/d², with a shadow ray per light unless
 // SHADOWS is off. For a diffuse surface this is the seed's
-// P·albedo·max(N·ω, 0)/(4π²d²). f.n is the geometric normal on the lit
-// side: shadow rays leave from there (and skip the primitive `source` they
-// leave, see spawned_from), and lights behind it are not seen.
-fn point_lights(p: vec3<f32>, b: Bsdf, f: BsdfFrame, offset_scale: f32, error: f32, source: u32) -> vec3<f32> {
+// P·albedo·max(N·ω, 0)/(4π²d²). The BSDF says which side it takes light
+// from (reflectors only the viewer's); shadow rays leave towards the light
+// (see ShadowOrigin).
+fn point_lights(b: Bsdf, f: BsdfFrame, o: ShadowOrigin) -> vec3<f32> {
     var l = vec3<f32>(0.0);
 #ifdef LIGHTS
-    let origin = offset_ray_origin(p, f.n, offset_scale);
+    let p = o.p;
     for (var i = 0u; i < arrayLength(&lights); i++) {
         let light = lights[i];
         let to_light = light.position - p;
@@ -38,9 +78,8 @@ fn point_lights(p: vec3<f32>, b: Bsdf, f: BsdfFrame, offset_scale: f32, error: f
             // 2^-21), so the rounding of a surface through the light itself
             // does not shadow it, while a wall 1e-5 in front of a light still
             // does (a fixed 1e-5 of the distance let light leak through it).
-            let to_light_o = light.position - origin;
-            let dist = length(to_light_o);
-            let tr = transmittance(Ray(origin, to_light_o / dist, source, error), dist * SHADOW_END);
+            let sr = shadow_ray_to(o, light.position);
+            let tr = transmittance(sr.ray, sr.dist * SHADOW_END);
             if all(tr == vec3<f32>(0.0)) {
                 continue;
             }
@@ -60,10 +99,10 @@ fn point_lights(p: vec3<f32>, b: Bsdf, f: BsdfFrame, offset_scale: f32, error: f
 const AREA_SHADOW_END: f32 = 0.99998;
 
 // Next-event estimation at a non-delta surface: one light sample's
-// contribution f·|cos|·Le·V/pdf, weighted against BSDF sampling. p is the
-// shading point, the shadow ray leaves from it offset along f.n (skipping
-// the primitive `source`, see spawned_from).
-fn sample_area_lights(p: vec3<f32>, b: Bsdf, f: BsdfFrame, offset_scale: f32, error: f32, source: u32, u: vec2<f32>, v: vec2<f32>) -> vec3<f32> {
+// contribution f·|cos|·Le·V/pdf, weighted against BSDF sampling. The shadow
+// ray leaves towards the light (see ShadowOrigin).
+fn sample_area_lights(b: Bsdf, f: BsdfFrame, o: ShadowOrigin, u: vec2<f32>, v: vec2<f32>) -> vec3<f32> {
+    let p = o.p;
     let ls = sample_emitter(p, u, v);
     if ls.pdf <= 0.0 {
         return vec3<f32>(0.0);
@@ -71,21 +110,42 @@ fn sample_area_lights(p: vec3<f32>, b: Bsdf, f: BsdfFrame, offset_scale: f32, er
     let d = ls.point - p;
     let wi = normalize(d);
     let le = emitted(materials[ls.material], ls.n, -wi);
-    if all(le == vec3<f32>(0.0)) || dot(wi, f.n) <= 0.0 {
+    if all(le == vec3<f32>(0.0)) {
         return vec3<f32>(0.0);
     }
-    let fcos = bsdf_eval(b, f, wi);
+    let e = bsdf_eval_pdf(b, f, wi);
+    let fcos = e.fcos;
     if all(fcos == vec3<f32>(0.0)) {
         return vec3<f32>(0.0);
     }
     var weight = 1.0;
     if LIGHT_SAMPLING == LIGHT_SAMPLING_MIS {
-        weight = power_heuristic(ls.pdf, bsdf_pdf(b, f, wi));
+        weight = power_heuristic(ls.pdf, e.pdf);
     }
-    let origin = offset_ray_origin(p, f.n, offset_scale);
-    let to_light = ls.point - origin;
-    let dist = length(to_light);
-    let tr = transmittance(Ray(origin, to_light / dist, source, error), dist * AREA_SHADOW_END);
+    let sr = shadow_ray_to(o, ls.point);
+    let tr = transmittance(sr.ray, sr.dist * AREA_SHADOW_END);
     return fcos * le * tr * (weight / ls.pdf);
+}
+#endif
+
+#ifdef ENVIRONMENT
+// Next-event estimation of the environment: one direction from its
+// distribution, its shadow ray to infinity, weighted against BSDF sampling
+// by the power heuristic (the escape in path.wgsl takes the other weight).
+fn sample_environment_light(b: Bsdf, f: BsdfFrame, o: ShadowOrigin, u: vec2<f32>, v: vec2<f32>) -> vec3<f32> {
+    let es = env_sample(u, v);
+    if es.pdf <= 0.0 || all(es.radiance == vec3<f32>(0.0)) {
+        return vec3<f32>(0.0);
+    }
+    let e = bsdf_eval_pdf(b, f, es.dir);
+    if all(e.fcos == vec3<f32>(0.0)) {
+        return vec3<f32>(0.0);
+    }
+    var weight = 1.0;
+    if LIGHT_SAMPLING == LIGHT_SAMPLING_MIS {
+        weight = power_heuristic(es.pdf, e.pdf);
+    }
+    let tr = transmittance(shadow_ray_along(o, es.dir), T_INFINITY);
+    return e.fcos * es.radiance * tr * (weight / es.pdf);
 }
 #endif

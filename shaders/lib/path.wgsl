@@ -19,6 +19,9 @@
 #ifdef INDEX_MATCHED
 #import matched
 #endif
+#ifdef ENVIRONMENT
+#import environment
+#endif
 
 // Russian roulette from this many bounces on, with survival probability
 // min(RR_SCALE × max throughput, 0.95). Mitsuba 3's path integrator uses
@@ -80,7 +83,23 @@ fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
 fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> bool {
     let ray = (*path).ray;
     if hit.t == T_INFINITY {
+#ifdef ENVIRONMENT
+        // The environment: in full after a camera ray or a delta bounce,
+        // else weighted against its light sample (light.wgsl).
+        var weight = 1.0;
+        if (*path).bsdf_pdf > 0.0 {
+            if LIGHT_SAMPLING == LIGHT_SAMPLING_NEE {
+                weight = 0.0;
+            } else if LIGHT_SAMPLING == LIGHT_SAMPLING_MIS {
+                weight = power_heuristic((*path).bsdf_pdf, env_pdf(ray.dir));
+            }
+        }
+        if weight > 0.0 {
+            (*path).radiance += (*path).throughput * env_radiance(ray.dir) * weight;
+        }
+#else
         (*path).radiance += (*path).throughput * frame.background;
+#endif
         return false;
     }
     (*path).segments += 1u;
@@ -138,20 +157,38 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
     let f = BsdfFrame(-ray.dir, n, ns, surf.ng, ns_out);
     let b = bsdf_at(m, surf.uv);
     if !bsdf_is_delta(b) {
-        let source = spawned_from(hit.kind, hit.prim, dot(n, surf.ng) < 0.0);
-        (*path).radiance += (*path).throughput * point_lights(p, b, f, surf.offset_scale, surf.error, source);
+        let o = ShadowOrigin(p, n, surf.ng, surf.offset_scale, surf.error, hit.kind, hit.prim);
+        (*path).radiance += (*path).throughput * point_lights(b, f, o);
 #ifdef EMITTERS
         if LIGHT_SAMPLING != LIGHT_SAMPLING_BSDF {
             let u = rand2(rng);
             let v = rand2(rng);
-            (*path).radiance += (*path).throughput * sample_area_lights(p, b, f, surf.offset_scale, surf.error, source, u, v);
+            (*path).radiance += (*path).throughput * sample_area_lights(b, f, o, u, v);
+        }
+#endif
+#ifdef ENVIRONMENT
+        if LIGHT_SAMPLING != LIGHT_SAMPLING_BSDF {
+            let u = rand2(rng);
+            let v = rand2(rng);
+            (*path).radiance += (*path).throughput * sample_environment_light(b, f, o, u, v);
         }
 #endif
         if !INDIRECT {
             return false;
         }
     }
-    let s = bsdf_sample(b, f, rand2(rng));
+    let u_bsdf = rand2(rng);
+    // The lobe choice of a layered or rough dielectric BSDF (smooth glass
+    // decides by u_bsdf.x, so scenes without these draw nothing more).
+    var u_lobe = 0.0;
+#ifdef MICROFACET
+    u_lobe = rand(rng);
+#else
+#ifdef PLASTIC
+    u_lobe = rand(rng);
+#endif
+#endif
+    let s = bsdf_sample(b, f, u_bsdf, u_lobe);
     // A shading normal can send a reflection below the geometric surface:
     // end such paths rather than leak light through it.
     if dot(s.dir, s.side) <= 0.0 {
@@ -164,6 +201,9 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
     // arrive.
     var nothing_beyond = all(frame.background == vec3<f32>(0.0));
 #ifdef EMITTERS
+    nothing_beyond = false;
+#endif
+#ifdef ENVIRONMENT
     nothing_beyond = false;
 #endif
     if max3(throughput) <= 0.0 || (bounces == MAX_BOUNCES && nothing_beyond) {

@@ -47,15 +47,28 @@ struct Material {
     kind: u32,
     // Emitted radiance (0: not a light).
     emission: vec3<f32>,
-    // EMIT_TWO_SIDED.
+    // EMIT_TWO_SIDED | CONDUCTOR_PERFECT.
     flags: u32,
-    // Glass: relative index of refraction, inside over outside (1: the
-    // interface is index-matched and only tints).
+    // Glass and plastic: relative index of refraction, inside over outside
+    // (glass of 1: the interface is index-matched and only tints).
     ior: f32,
     fresnel: u32,
     // Index into `textures` replacing albedo, or NONE.
     texture: u32,
+    // GGX roughness (0: smooth).
+    alpha: f32,
+    // Conductor: the complex index eta + i·k (CONDUCTOR_PERFECT: F = 1).
+    eta: vec3<f32>,
+    // Rough plastic: where its transmittance table starts in `tables`.
+    table: u32,
+    k: vec3<f32>,
+    // Plastic: the probability weight of the specular lobe.
+    specular_weight: f32,
+    // Plastic: 1/(1 − the coat's internal diffuse reflectance).
+    diffuse_scale: f32,
     _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 struct Sphere {
@@ -144,6 +157,27 @@ struct Emitter {
 // mean of its accepted samples and their number. A mean, not a sum, so a
 // constant pixel stays exactly constant at any sample count (see
 // accumulate_record in accum.wgsl).
+// The environment map's header (environment.wgsl): the rows of the
+// world-to-map rotation, the map's size and cell count.
+struct Environment {
+    to_local_x: vec3<f32>,
+    width: u32,
+    to_local_y: vec3<f32>,
+    height: u32,
+    to_local_z: vec3<f32>,
+    cells: u32,
+}
+
+// One alias-table entry of the environment's cell distribution: keep this
+// cell when the coin is below `threshold`, else take `alias_cell`; each
+// one's probability, so a draw needs no second lookup.
+struct EnvCell {
+    threshold: f32,
+    alias_cell: u32,
+    pmf: f32,
+    alias_pmf: f32,
+}
+
 struct AccumRecord {
     mean: vec3<f32>,
     count: u32,

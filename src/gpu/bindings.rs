@@ -249,6 +249,38 @@ pub const SAMPLE_OUT: Binding = Binding {
     access: Access::ReadWrite,
     used_by: &[(SAMPLING, "")],
 };
+/// Precomputed BSDF tables (a rough plastic's coat transmittance).
+pub const TABLES: Binding = Binding {
+    number: 18,
+    name: "tables",
+    ty: "array<f32>",
+    access: Access::Read,
+    used_by: &[(TRACE, "MICROFACET"), (SAMPLING, "MICROFACET")],
+};
+/// The environment map's header (`Environment`).
+pub const ENVIRONMENT: Binding = Binding {
+    number: 19,
+    name: "environment",
+    ty: "Environment",
+    access: Access::Read,
+    used_by: &[(TRACE, "ENVIRONMENT"), (SAMPLING, "ENVIRONMENT")],
+};
+/// Its texels, linear RGB (scale applied), rows from the top.
+pub const ENV_TEXELS: Binding = Binding {
+    number: 20,
+    name: "env_texels",
+    ty: "array<vec4<f32>>",
+    access: Access::Read,
+    used_by: &[(TRACE, "ENVIRONMENT"), (SAMPLING, "ENVIRONMENT")],
+};
+/// Its cells' alias table (`EnvCell`).
+pub const ENV_CELLS: Binding = Binding {
+    number: 21,
+    name: "env_cells",
+    ty: "array<EnvCell>",
+    access: Access::Read,
+    used_by: &[(TRACE, "ENVIRONMENT"), (SAMPLING, "ENVIRONMENT")],
+};
 /// Every binding, by number.
 pub const ALL: &[Binding] = &[
     FRAME,
@@ -269,6 +301,10 @@ pub const ALL: &[Binding] = &[
     EMITTERS,
     SAMPLE_QUERY,
     SAMPLE_OUT,
+    TABLES,
+    ENVIRONMENT,
+    ENV_TEXELS,
+    ENV_CELLS,
 ];
 
 /// The bindings `kernel` declares in a scene that `has` the features named.

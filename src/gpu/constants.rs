@@ -11,6 +11,8 @@ pub const NONE: u32 = u32::MAX;
 pub const MATERIAL_DIFFUSE: u32 = 0;
 pub const MATERIAL_MIRROR: u32 = 1;
 pub const MATERIAL_GLASS: u32 = 2;
+pub const MATERIAL_CONDUCTOR: u32 = 3;
+pub const MATERIAL_PLASTIC: u32 = 4;
 
 /// `Material.fresnel` tags ([`crate::scene::Fresnel::tag`]).
 pub const FRESNEL_EXACT: u32 = 0;
@@ -35,8 +37,14 @@ pub const PRIM_NONE: u32 = 0;
 pub const PRIM_SPHERE: u32 = 1;
 pub const PRIM_TRIANGLE: u32 = 2;
 
-/// `Material.flags` bits: emits from both sides.
+/// `Material.flags` bits: emits from both sides; a conductor without an
+/// index (F = 1).
 pub const EMIT_TWO_SIDED: u32 = 1;
+pub const CONDUCTOR_PERFECT: u32 = 2;
+
+/// Entries of a rough plastic's transmittance table (over cos θ in [0, 1],
+/// Mitsuba's MI_ROUGH_TRANSMITTANCE_RES).
+pub const PLASTIC_TABLE_SIZE: u32 = 64;
 
 /// Values of the `LIGHT_SAMPLING` override (`[render] light_sampling`): how
 /// area lights are found. MIS combines next-event estimation and BSDF
@@ -53,6 +61,7 @@ pub const SAMPLE_DISK: u32 = 1;
 pub const SAMPLE_TRIANGLE: u32 = 2;
 pub const SAMPLE_EMITTER: u32 = 3;
 pub const SAMPLE_BSDF: u32 = 4;
+pub const SAMPLE_ENVIRONMENT: u32 = 5;
 
 /// Values of the probe kernel's `PROBE_QUERY` override
 /// ([`crate::probe::Query`]).
@@ -73,6 +82,8 @@ const SHARED: &[(&str, u32)] = &[
     ("MATERIAL_DIFFUSE", MATERIAL_DIFFUSE),
     ("MATERIAL_MIRROR", MATERIAL_MIRROR),
     ("MATERIAL_GLASS", MATERIAL_GLASS),
+    ("MATERIAL_CONDUCTOR", MATERIAL_CONDUCTOR),
+    ("MATERIAL_PLASTIC", MATERIAL_PLASTIC),
     ("FRESNEL_EXACT", FRESNEL_EXACT),
     ("FRESNEL_SCHLICK", FRESNEL_SCHLICK),
     ("FRESNEL_NONE", FRESNEL_NONE),
@@ -87,6 +98,8 @@ const SHARED: &[(&str, u32)] = &[
     ("PRIM_SPHERE", PRIM_SPHERE),
     ("PRIM_TRIANGLE", PRIM_TRIANGLE),
     ("EMIT_TWO_SIDED", EMIT_TWO_SIDED),
+    ("CONDUCTOR_PERFECT", CONDUCTOR_PERFECT),
+    ("PLASTIC_TABLE_SIZE", PLASTIC_TABLE_SIZE),
     ("LIGHT_SAMPLING_MIS", LIGHT_SAMPLING_MIS),
     ("LIGHT_SAMPLING_NEE", LIGHT_SAMPLING_NEE),
     ("LIGHT_SAMPLING_BSDF", LIGHT_SAMPLING_BSDF),
@@ -95,6 +108,7 @@ const SHARED: &[(&str, u32)] = &[
     ("SAMPLE_TRIANGLE", SAMPLE_TRIANGLE),
     ("SAMPLE_EMITTER", SAMPLE_EMITTER),
     ("SAMPLE_BSDF", SAMPLE_BSDF),
+    ("SAMPLE_ENVIRONMENT", SAMPLE_ENVIRONMENT),
     ("PROBE_BOTH", PROBE_BOTH),
     ("PROBE_CLOSEST", PROBE_CLOSEST),
     ("PROBE_ANY", PROBE_ANY),

@@ -41,7 +41,44 @@ pub struct GpuMaterial {
     pub fresnel: u32,
     /// Index into the textures, or [`NONE`](super::constants::NONE).
     pub texture: u32,
+    /// GGX roughness (0: smooth).
+    pub alpha: f32,
+    /// Conductor: the complex index eta + i·k.
+    pub eta: [f32; 3],
+    /// Rough plastic: where its transmittance table starts in `tables`.
+    pub table: u32,
+    pub k: [f32; 3],
+    /// Plastic: the probability weight of the specular lobe.
+    pub specular_weight: f32,
+    /// Plastic: 1/(1 − the coat's internal diffuse reflectance).
+    pub diffuse_scale: f32,
     pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+/// Mirror of WGSL `Environment`: the environment map's header.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuEnvironment {
+    /// Rows of the world-to-map rotation.
+    pub to_local_x: [f32; 3],
+    pub width: u32,
+    pub to_local_y: [f32; 3],
+    pub height: u32,
+    pub to_local_z: [f32; 3],
+    /// width × (height − 1).
+    pub cells: u32,
+}
+
+/// Mirror of WGSL `EnvCell`: an alias-table entry of the map's cells.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuEnvCell {
+    pub threshold: f32,
+    pub alias_cell: u32,
+    pub pmf: f32,
+    pub alias_pmf: f32,
 }
 
 /// Mirror of WGSL `Emitter`: an area light and its alias-table entry.
@@ -263,8 +300,31 @@ pub fn host_layouts() -> Vec<HostLayout> {
         host_layout!(
             GpuMaterial,
             "Material",
-            [albedo, kind, emission, flags, ior, fresnel, texture, _pad0]
+            [
+                albedo,
+                kind,
+                emission,
+                flags,
+                ior,
+                fresnel,
+                texture,
+                alpha,
+                eta,
+                table,
+                k,
+                specular_weight,
+                diffuse_scale,
+                _pad0,
+                _pad1,
+                _pad2
+            ]
         ),
+        host_layout!(
+            GpuEnvironment,
+            "Environment",
+            [to_local_x, width, to_local_y, height, to_local_z, cells]
+        ),
+        host_layout!(GpuEnvCell, "EnvCell", [threshold, alias_cell, pmf, alias_pmf]),
         host_layout!(
             GpuEmitter,
             "Emitter",

@@ -14,8 +14,8 @@ use toml::Spanned;
 
 use super::mesh::{self, Placement};
 use super::{
-    Camera, Film, Filter, Fresnel, LightSampling, Material, MaterialKind, PointLight, RenderSettings, SamplerKind,
-    Scene, Sphere, Texture,
+    Camera, ConductorIndex, Environment, Film, Filter, Fresnel, LightSampling, Material, MaterialKind, PointLight,
+    RenderSettings, SamplerKind, Scene, Sphere, Texture,
 };
 use crate::error::{Error, Result};
 
@@ -77,6 +77,16 @@ struct SceneDef {
     mesh: Vec<Spanned<MeshDef>>,
     #[serde(default)]
     light: Vec<Spanned<LightDef>>,
+    #[serde(default)]
+    environment: Option<Spanned<EnvironmentDef>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EnvironmentDef {
+    file: String,
+    scale: Option<f32>,
+    rotate: Option<[f32; 3]>,
 }
 
 #[derive(Deserialize)]
@@ -151,6 +161,9 @@ struct MaterialDef {
     fresnel: Option<FresnelName>,
     emission: Option<[f32; 3]>,
     two_sided: Option<bool>,
+    alpha: Option<f32>,
+    eta: Option<[f32; 3]>,
+    k: Option<[f32; 3]>,
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -159,6 +172,8 @@ enum MaterialName {
     Diffuse,
     Mirror,
     Glass,
+    Conductor,
+    Plastic,
 }
 
 #[derive(Deserialize, Clone, Copy)]
@@ -294,6 +309,11 @@ impl Validator<'_> {
             meshes.push(self.mesh(i, m, &mut materials, &mut textures, &mut warnings)?);
         }
 
+        let environment = match &def.environment {
+            Some(e) => Some(self.environment(e, &render)?),
+            None => None,
+        };
+
         Ok(Scene {
             camera,
             film,
@@ -303,9 +323,31 @@ impl Validator<'_> {
             meshes,
             textures,
             lights,
+            environment,
             warnings,
             origin: self.world_origin,
         })
+    }
+
+    fn environment(&self, e: &Spanned<EnvironmentDef>, render: &RenderSettings) -> Result<Environment> {
+        let d = e.get_ref();
+        let scale = d.scale.unwrap_or(1.0);
+        if !scale.is_finite() || scale < 0.0 {
+            return Err(self.err(
+                e,
+                "environment.scale".into(),
+                format!("must be a finite number >= 0, got {scale}"),
+            ));
+        }
+        if render.background != Vec3::ZERO {
+            return Err(self.err(
+                e,
+                "environment".into(),
+                "replaces render.background: give one of the two".into(),
+            ));
+        }
+        let rotate = self.finite3(e, "environment.rotate", d.rotate.unwrap_or([0.0; 3]))?;
+        Environment::load(&self.base.join(&d.file), scale, rotate)
     }
 
     fn finite3<T>(&self, at: &Spanned<T>, key: &str, v: [f32; 3]) -> Result<Vec3> {
@@ -480,10 +522,11 @@ impl Validator<'_> {
         if d.name.is_empty() {
             return Err(self.err(m, key("name"), "must not be empty".into()));
         }
-        let default_albedo = if d.kind == MaterialName::Diffuse {
-            [0.8; 3]
-        } else {
-            [1.0; 3]
+        // Mitsuba's plastic defaults its diffuse_reflectance to 0.5.
+        let default_albedo = match d.kind {
+            MaterialName::Diffuse => [0.8; 3],
+            MaterialName::Plastic => [0.5; 3],
+            _ => [1.0; 3],
         };
         let albedo = self.non_negative3(m, &key("albedo"), d.albedo.unwrap_or(default_albedo))?;
         if albedo.max_element() > 1.0 {
@@ -496,28 +539,58 @@ impl Validator<'_> {
                 ),
             ));
         }
-        if d.kind != MaterialName::Glass {
-            if d.ior.is_some() {
-                return Err(self.err(m, key("ior"), "only applies to type = \"glass\"".into()));
-            }
-            if d.exterior_ior.is_some() {
-                return Err(self.err(m, key("exterior_ior"), "only applies to type = \"glass\"".into()));
-            }
-            if d.fresnel.is_some() {
-                return Err(self.err(m, key("fresnel"), "only applies to type = \"glass\"".into()));
+        // Each key only where its material kind reads it.
+        let allowed: &[&str] = match d.kind {
+            MaterialName::Diffuse | MaterialName::Mirror => &[],
+            MaterialName::Glass => &["ior", "exterior_ior", "fresnel", "alpha"],
+            MaterialName::Conductor => &["eta", "k", "alpha"],
+            MaterialName::Plastic => &["ior", "exterior_ior", "alpha"],
+        };
+        let given = [
+            ("ior", d.ior.is_some()),
+            ("exterior_ior", d.exterior_ior.is_some()),
+            ("fresnel", d.fresnel.is_some()),
+            ("alpha", d.alpha.is_some()),
+            ("eta", d.eta.is_some()),
+            ("k", d.k.is_some()),
+        ];
+        for (name, is_given) in given {
+            if is_given && !allowed.contains(&name) {
+                let kinds: Vec<&str> = [
+                    ("glass", "ior exterior_ior fresnel alpha"),
+                    ("conductor", "eta k alpha"),
+                    ("plastic", "ior exterior_ior alpha"),
+                ]
+                .iter()
+                .filter(|(_, keys)| keys.split(' ').any(|k| k == name))
+                .map(|(kind, _)| *kind)
+                .collect();
+                return Err(self.err(
+                    m,
+                    key(name),
+                    format!("only applies to type = \"{}\"", kinds.join("\" or \"")),
+                ));
             }
         }
+        let index = |name: &str, value: f32| {
+            if value.is_finite() && value > 0.0 {
+                Ok(value)
+            } else {
+                Err(self.err(m, key(name), format!("must be a finite number > 0, got {value}")))
+            }
+        };
+        // GGX roughness: 0 is smooth; past 1 the microfacets are steeper than
+        // any measured surface and the tables Mitsuba and we precompute lose
+        // their accuracy, so the range is Mitsuba's practical one.
+        let alpha = match d.alpha {
+            None => 0.0,
+            Some(a) if a.is_finite() && (0.0..=1.0).contains(&a) => a,
+            Some(a) => return Err(self.err(m, key("alpha"), format!("must be in [0, 1] (GGX roughness), got {a}"))),
+        };
         let kind = match d.kind {
             MaterialName::Diffuse => MaterialKind::Diffuse,
             MaterialName::Mirror => MaterialKind::Mirror,
             MaterialName::Glass => {
-                let index = |name: &str, value: f32| {
-                    if value.is_finite() && value > 0.0 {
-                        Ok(value)
-                    } else {
-                        Err(self.err(m, key(name), format!("must be a finite number > 0, got {value}")))
-                    }
-                };
                 let ior = index("ior", d.ior.unwrap_or(1.5))?;
                 let exterior_ior = index("exterior_ior", d.exterior_ior.unwrap_or(1.0))?;
                 let fresnel = match d.fresnel.unwrap_or(FresnelName::Exact) {
@@ -525,12 +598,40 @@ impl Validator<'_> {
                     FresnelName::Schlick => Fresnel::Schlick,
                     FresnelName::None => Fresnel::None,
                 };
+                if alpha > 0.0 && d.fresnel.is_some_and(|f| !matches!(f, FresnelName::Exact)) {
+                    return Err(self.err(
+                        m,
+                        key("fresnel"),
+                        "a rough glass (alpha > 0) uses the exact Fresnel equations".into(),
+                    ));
+                }
                 MaterialKind::Glass {
                     ior,
                     exterior_ior,
                     fresnel,
+                    alpha,
                 }
             }
+            MaterialName::Conductor => {
+                let index = match (d.eta, d.k) {
+                    (None, None) => None,
+                    (eta, k) => {
+                        let eta = self.non_negative3(m, &key("eta"), eta.unwrap_or([1.0; 3]))?;
+                        let k = self.non_negative3(m, &key("k"), k.unwrap_or([0.0; 3]))?;
+                        // eta = k = 0 in a channel has no defined reflectance.
+                        if (0..3).any(|c| eta[c] == 0.0 && k[c] == 0.0) {
+                            return Err(self.err(m, key("eta"), "eta and k must not both be 0 in a channel".into()));
+                        }
+                        Some(ConductorIndex { eta, k })
+                    }
+                };
+                MaterialKind::Conductor { index, alpha }
+            }
+            MaterialName::Plastic => MaterialKind::Plastic {
+                ior: index("ior", d.ior.unwrap_or(1.49))?,
+                exterior_ior: index("exterior_ior", d.exterior_ior.unwrap_or(1.0))?,
+                alpha,
+            },
         };
         let emission = self.non_negative3(m, &key("emission"), d.emission.unwrap_or([0.0; 3]))?;
         if d.two_sided.is_some() && emission.max_element() <= 0.0 {
@@ -779,7 +880,8 @@ mod tests {
             MaterialKind::Glass {
                 ior: 1.33,
                 exterior_ior: 1.0,
-                fresnel: Fresnel::Schlick
+                fresnel: Fresnel::Schlick,
+                alpha: 0.0
             }
         );
         assert_eq!(s.materials[0].albedo, Vec3::ONE);

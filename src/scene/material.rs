@@ -1,4 +1,5 @@
-//! Surface materials: the seed's three (diffuse, mirror, glass), made exact.
+//! Surface materials: the seed's three (diffuse, mirror, glass), made exact,
+//! and the microfacet ones (rough glass, conductors, plastic) Mitsuba 3 has.
 
 use glam::Vec3;
 
@@ -58,7 +59,28 @@ pub enum MaterialKind {
         ior: f32,
         exterior_ior: f32,
         fresnel: Fresnel,
+        /// GGX roughness (Mitsuba's `alpha`); > 0 makes it a rough
+        /// dielectric (Walter et al. 2007), which always uses the exact
+        /// Fresnel equations.
+        alpha: f32,
     },
+    /// A metal: reflectance of the complex index `eta + i·k` relative to
+    /// the outside (`None`: F = 1, a perfect mirror), tinted by `albedo`;
+    /// smooth when `alpha` is 0, else GGX microfacets (Mitsuba's
+    /// `conductor` / `roughconductor`).
+    Conductor { index: Option<ConductorIndex>, alpha: f32 },
+    /// A diffuse base under a smooth or rough (GGX `alpha`) dielectric coat
+    /// of index `ior` (outside `exterior_ior`): Mitsuba's `plastic` /
+    /// `roughplastic` with `nonlinear = false`; `albedo` is its
+    /// `diffuse_reflectance`.
+    Plastic { ior: f32, exterior_ior: f32, alpha: f32 },
+}
+
+/// A conductor's complex index of refraction per channel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConductorIndex {
+    pub eta: Vec3,
+    pub k: Vec3,
 }
 
 /// Which reflectance a glass interface uses to pick reflection or refraction.
@@ -77,13 +99,26 @@ impl MaterialKind {
     /// other kinds).
     pub fn relative_ior(self) -> f32 {
         match self {
-            MaterialKind::Glass { ior, exterior_ior, .. } => ior / exterior_ior,
+            MaterialKind::Glass { ior, exterior_ior, .. } | MaterialKind::Plastic { ior, exterior_ior, .. } => {
+                ior / exterior_ior
+            }
             _ => 1.0,
         }
     }
 
-    /// Glass whose two indices are equal: light crosses it unchanged.
+    /// Glass whose two indices are equal: light crosses it unchanged (a
+    /// rough one too: with η = 1 every microfacet refracts straight on).
     pub fn index_matched(self) -> bool {
         matches!(self, MaterialKind::Glass { ior, exterior_ior, .. } if ior == exterior_ior)
+    }
+
+    /// The GGX roughness (0: smooth, or not a microfacet material).
+    pub fn alpha(self) -> f32 {
+        match self {
+            MaterialKind::Glass { alpha, .. }
+            | MaterialKind::Conductor { alpha, .. }
+            | MaterialKind::Plastic { alpha, .. } => alpha,
+            _ => 0.0,
+        }
     }
 }

@@ -8,6 +8,7 @@
 //! are given by their power P in watts, radiant intensity P/(4π).
 
 pub mod camera;
+pub mod environment;
 pub mod file;
 pub mod material;
 pub mod mesh;
@@ -16,8 +17,9 @@ pub mod texture;
 use glam::{DVec3, Vec3};
 
 pub use camera::{Camera, CameraBasis};
+pub use environment::Environment;
 pub use file::{load, parse, parse_in, DEFAULT_SCENE};
-pub use material::{Fresnel, Material, MaterialKind};
+pub use material::{ConductorIndex, Fresnel, Material, MaterialKind};
 pub use mesh::Mesh;
 pub use texture::Texture;
 
@@ -34,6 +36,9 @@ pub struct Scene {
     /// Textures that materials refer to by index.
     pub textures: Vec<Texture>,
     pub lights: Vec<PointLight>,
+    /// The environment map lighting the scene from infinity (replaces
+    /// `render.background`).
+    pub environment: Option<Environment>,
     /// Things the loader fixed or dropped (e.g. degenerate triangles), for
     /// the user to read; the scene is still valid.
     pub warnings: Vec<String>,

@@ -1,0 +1,254 @@
+//! The host twin of shaders/lib/microfacet.wgsl and fresnel.wgsl: GGX,
+//! Smith masking, visible-normal sampling and dielectric Fresnel in f64,
+//! for what the shader reads from tables (a rough plastic's coat
+//! transmittance and internal reflectance, as Mitsuba 3's `roughplastic`
+//! precomputes them) and for the tests' closed forms (the single-scattering
+//! albedo a white furnace must show).
+
+use std::f64::consts::PI;
+
+use glam::DVec3;
+
+use crate::gpu::constants::PLASTIC_TABLE_SIZE;
+
+/// GGX D(m) in the local frame (+z the macro normal).
+pub fn ggx_d(alpha: f64, m: DVec3) -> f64 {
+    if m.z <= 0.0 {
+        return 0.0;
+    }
+    let a2 = alpha * alpha;
+    let t = m.z * m.z * (a2 - 1.0) + 1.0;
+    a2 / (PI * t * t)
+}
+
+/// Smith's G1 for direction `v` on microfacet `m` (0 on the back).
+pub fn ggx_g1(alpha: f64, v: DVec3, m: DVec3) -> f64 {
+    if v.dot(m) * v.z <= 0.0 {
+        return 0.0;
+    }
+    let z2 = v.z * v.z;
+    let t = alpha * alpha * (1.0 - z2).max(0.0) / z2;
+    2.0 / (1.0 + (1.0 + t).sqrt())
+}
+
+/// The density of visible normals from `wi` (wi.z > 0), per solid angle.
+pub fn ggx_pdf_visible(alpha: f64, wi: DVec3, m: DVec3) -> f64 {
+    if wi.z <= 0.0 {
+        return 0.0;
+    }
+    ggx_g1(alpha, wi, m) * wi.dot(m).abs() * ggx_d(alpha, m) / wi.z
+}
+
+/// A visible normal from `wi` (wi.z > 0) for uniform `u` (Heitz 2018), the
+/// same mapping as the shader's `ggx_sample_visible`.
+pub fn ggx_sample_visible(alpha: f64, wi: DVec3, u: [f64; 2]) -> DVec3 {
+    let wh = DVec3::new(alpha * wi.x, alpha * wi.y, wi.z).normalize();
+    let len2 = wh.x * wh.x + wh.y * wh.y;
+    let t1 = if len2 > 0.0 {
+        DVec3::new(-wh.y, wh.x, 0.0) / len2.sqrt()
+    } else {
+        DVec3::X
+    };
+    let t2 = wh.cross(t1);
+    let r = u[0].sqrt();
+    let phi = 2.0 * PI * u[1];
+    let p1 = r * phi.cos();
+    let s = 0.5 * (1.0 + wh.z);
+    let p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * r * phi.sin();
+    let nh = p1 * t1 + p2 * t2 + (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt() * wh;
+    DVec3::new(alpha * nh.x, alpha * nh.y, nh.z.max(1e-6)).normalize()
+}
+
+/// Exact unpolarised dielectric reflectance for cos_i >= 0, eta = η_t/η_i,
+/// and the refracted cosine (0 under total internal reflection, F = 1).
+pub fn fresnel_dielectric(cos_i: f64, eta: f64) -> (f64, f64) {
+    let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
+    if sin2_t >= 1.0 {
+        return (1.0, 0.0);
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    let rs = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    let rp = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    (0.5 * (rs * rs + rp * rp), cos_t)
+}
+
+/// The diffuse Fresnel reflectance F_dr(η): what fraction of uniformly
+/// diffuse light a smooth interface reflects. The fits Mitsuba 3 uses
+/// (Egan and Hilgeman 1973 below η = 1, d'Eon and Irving 2011 above), so
+/// a smooth plastic weighs its base exactly as Mitsuba's does.
+pub fn fresnel_diffuse_reflectance(eta: f64) -> f64 {
+    let inv = 1.0 / eta;
+    if eta < 1.0 {
+        0.0636 * inv + eta * (eta * -1.4399 + 0.7099) + 0.6681
+    } else {
+        let c = [0.919317, -3.4793, 6.75335, -7.80989, 4.98554, -1.36881];
+        c.iter().rev().fold(0.0, |acc, &ci| acc * inv + ci)
+    }
+}
+
+/// Gauss-Legendre nodes and weights on [-1, 1] (Newton on the Legendre
+/// recurrence).
+pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut nodes = vec![0.0; n];
+    let mut weights = vec![0.0; n];
+    for i in 0..n.div_ceil(2) {
+        let mut x = (PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+        let mut dp = 1.0;
+        for _ in 0..100 {
+            let (mut p0, mut p1) = (1.0, x);
+            for k in 2..=n {
+                let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
+                p0 = p1;
+                p1 = p2;
+            }
+            let p = if n == 0 { 1.0 } else { p1 };
+            let pm1 = p0;
+            dp = n as f64 * (x * p - pm1) / (x * x - 1.0);
+            let step = p / dp;
+            x -= step;
+            if step.abs() < 1e-15 {
+                break;
+            }
+        }
+        nodes[i] = -x;
+        nodes[n - 1 - i] = x;
+        let w = 2.0 / ((1.0 - x * x) * dp * dp);
+        weights[i] = w;
+        weights[n - 1 - i] = w;
+    }
+    (nodes, weights)
+}
+
+/// The directional integrals of a rough dielectric interface seen from
+/// cos θ = mu on the side where it has relative index `eta`: (reflected,
+/// transmitted) energy of the single-scattering microfacet lobes, from a
+/// Gauss-Legendre product rule over the visible-normal sampling square
+/// (each sample weighs F·G1(wo) or (1 − F)·G1(wo)).
+pub fn rough_dielectric_albedo(alpha: f64, eta: f64, mu: f64, n: usize) -> (f64, f64) {
+    let mu = mu.clamp(1e-6, 1.0);
+    let wi = DVec3::new((1.0 - mu * mu).sqrt(), 0.0, mu);
+    let (nodes, weights) = gauss_legendre(n);
+    let (mut r, mut t) = (0.0, 0.0);
+    for (x, wx) in nodes.iter().zip(&weights) {
+        for (y, wy) in nodes.iter().zip(&weights) {
+            let w = wx * wy * 0.25;
+            let m = ggx_sample_visible(alpha, wi, [0.5 * x + 0.5, 0.5 * y + 0.5]);
+            let c = wi.dot(m);
+            let (f, cos_t) = fresnel_dielectric(c, eta);
+            let wr = 2.0 * c * m - wi;
+            if wr.z > 0.0 {
+                r += w * f * ggx_g1(alpha, wr, m);
+            }
+            if f < 1.0 {
+                let wt = m * (c / eta - cos_t) - wi / eta;
+                if wt.z < 0.0 {
+                    t += w * (1.0 - f) * ggx_g1(alpha, wt, m);
+                }
+            }
+        }
+    }
+    (r, t)
+}
+
+/// What a rough plastic's shader reads: the coat's transmittance at
+/// PLASTIC_TABLE_SIZE cosines spaced evenly over [0, 1] (Mitsuba's
+/// `m_external_transmittance`) and its internal diffuse reflectance
+/// (`m_internal_reflectance`: twice the mean of μ·R(μ) over the same
+/// cosines, seen from inside, η inverted), computed as Mitsuba 3 does so
+/// both weigh the base alike.
+pub fn rough_plastic_tables(alpha: f64, eta: f64) -> (Vec<f32>, f64) {
+    let count = PLASTIC_TABLE_SIZE as usize;
+    let mus = (0..count).map(|i| (i as f64 / (count - 1) as f64).max(1e-6));
+    let transmittance = mus
+        .clone()
+        .map(|mu| rough_dielectric_albedo(alpha, eta, mu, 32).1 as f32)
+        .collect();
+    let inside = if 1.0 / eta > 1.0 { 32 } else { 128 };
+    let internal = mus
+        .map(|mu| mu * rough_dielectric_albedo(alpha, 1.0 / eta, mu, inside).0)
+        .sum::<f64>()
+        / count as f64
+        * 2.0;
+    (transmittance, internal)
+}
+
+/// The single-scattering albedo of a GGX reflector with F = 1 seen from
+/// cos θ = mu: E(μ) = ∫ D·G/(4μ) dω = E_m~VNDF[G1(wo, m)], what a white
+/// furnace of a rough perfect conductor must show.
+pub fn conductor_albedo(alpha: f64, mu: f64, n: usize) -> f64 {
+    let wi = DVec3::new((1.0 - mu * mu).sqrt(), 0.0, mu);
+    let (nodes, weights) = gauss_legendre(n);
+    let mut e = 0.0;
+    for (x, wx) in nodes.iter().zip(&weights) {
+        for (y, wy) in nodes.iter().zip(&weights) {
+            let m = ggx_sample_visible(alpha, wi, [0.5 * x + 0.5, 0.5 * y + 0.5]);
+            let wo = 2.0 * wi.dot(m) * m - wi;
+            if wo.z > 0.0 {
+                e += wx * wy * 0.25 * ggx_g1(alpha, wo, m);
+            }
+        }
+    }
+    e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gauss_legendre_integrates_polynomials_exactly() {
+        let (x, w) = gauss_legendre(8);
+        // Exact up to degree 15: ∫ x^14 over [-1, 1] = 2/15.
+        let s: f64 = x.iter().zip(&w).map(|(x, w)| w * x.powi(14)).sum();
+        assert!((s - 2.0 / 15.0).abs() < 1e-12, "{s}");
+        assert!((w.iter().sum::<f64>() - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn ggx_normals_project_to_one() {
+        // ∫ D(m) cos θm dm = 1, by midpoint rule in (cos θ, φ).
+        for alpha in [0.1, 0.3, 1.0] {
+            let n = 100_000;
+            let s: f64 = (0..n)
+                .map(|i| {
+                    let c = (i as f64 + 0.5) / n as f64;
+                    ggx_d(alpha, DVec3::new((1.0 - c * c).sqrt(), 0.0, c)) * c * 2.0 * PI / n as f64
+                })
+                .sum();
+            assert!((s - 1.0).abs() < 2e-3, "alpha {alpha}: {s}");
+        }
+    }
+
+    #[test]
+    fn smooth_limits_and_energy() {
+        // A nearly smooth interface reflects the Fresnel reflectance and
+        // transmits the rest; a rough one loses energy only to masking.
+        let (r, t) = rough_dielectric_albedo(1e-3, 1.5, 0.8, 32);
+        let (f, _) = fresnel_dielectric(0.8, 1.5);
+        assert!((r - f).abs() < 1e-3 && (t - (1.0 - f)).abs() < 1e-3, "{r} {t} vs {f}");
+        let e = conductor_albedo(1e-3, 0.5, 32);
+        assert!((e - 1.0).abs() < 1e-3, "{e}");
+        let rough = conductor_albedo(1.0, 0.5, 32);
+        // Single scattering alone at alpha 1 keeps well under 1.
+        assert!(rough < 0.9 && rough > 0.3, "{rough}");
+    }
+
+    #[test]
+    fn diffuse_fresnel_matches_its_integral() {
+        // F_dr(η) = ∫ F(cos) 2 cos dcos; the fits are within 0.6%.
+        for eta in [1.2, 1.49, 1.0 / 1.49] {
+            let n = 20000;
+            let exact: f64 = (0..n)
+                .map(|i| {
+                    let c = (i as f64 + 0.5) / n as f64;
+                    fresnel_dielectric(c, eta).0 * 2.0 * c / n as f64
+                })
+                .sum();
+            let fit = fresnel_diffuse_reflectance(eta);
+            assert!(
+                (fit - exact).abs() < 0.006 * exact.max(0.05),
+                "eta {eta}: fit {fit} vs {exact}"
+            );
+        }
+    }
+}

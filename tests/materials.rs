@@ -1,0 +1,472 @@
+//! The microfacet materials and the environment light on the device:
+//! each rough BSDF's sample agrees with its own eval and pdf; white
+//! furnaces of single interactions against the host's quadrature (the
+//! energy a GGX surface keeps, per alpha); the visible-normal sampler and
+//! the environment's distribution by chi-square; the map's texels where
+//! Mitsuba's envmap puts them; an env-lit diffuse sphere against its closed
+//! form; the three light-sampling strategies agreeing under a sky.
+
+mod common;
+
+use std::f64::consts::PI;
+
+use glam::{DVec3, Vec3};
+use statrs::distribution::{ChiSquared, ContinuousCDF};
+
+use caustica::gpu::constants::{SAMPLE_BSDF, SAMPLE_ENVIRONMENT};
+use caustica::microfacet;
+use caustica::sample_test::{draw, GpuSampleQuery};
+
+/// Samples per draw.
+const N: u32 = 1 << 17;
+/// Significance of the chi-square tests.
+const ALPHA: f64 = 0.01;
+
+fn chi2(name: &str, observed: &[f64], expected: &[f64]) {
+    let (mut stat, mut dof) = (0.0, 0usize);
+    let (mut pool_o, mut pool_e) = (0.0, 0.0);
+    for (&o, &e) in observed.iter().zip(expected) {
+        if e < 5.0 {
+            pool_o += o;
+            pool_e += e;
+        } else {
+            stat += (o - e) * (o - e) / e;
+            dof += 1;
+        }
+    }
+    if pool_e >= 5.0 {
+        stat += (pool_o - pool_e) * (pool_o - pool_e) / pool_e;
+        dof += 1;
+    } else {
+        assert!(
+            pool_o <= 5.0 + 3.0 * pool_e,
+            "{name}: {pool_o} samples where {pool_e} expected"
+        );
+    }
+    let dof = dof - 1;
+    let p = 1.0 - ChiSquared::new(dof as f64).unwrap().cdf(stat);
+    eprintln!("{name}: chi2 {stat:.1}, {dof} dof, p {p:.3}");
+    assert!(
+        p > ALPHA,
+        "{name}: chi-square {stat:.1} on {dof} dof, p = {p:.2e} < {ALPHA}"
+    );
+}
+
+fn v3(a: [f32; 4]) -> Vec3 {
+    Vec3::new(a[0], a[1], a[2])
+}
+
+/// A scene of one sphere per material (the sampling kernel reads only the
+/// materials), camera at the origin.
+fn scene(materials: &str, extra: &str) -> caustica::Scene {
+    let mut text =
+        String::from("[camera]\nposition = [0, 0, 0]\nlook_at = [0, 0, -1]\n[film]\nwidth = 1\nheight = 1\n");
+    text.push_str(extra);
+    text.push_str(materials);
+    let names: Vec<&str> = materials
+        .lines()
+        .filter_map(|l| l.strip_prefix("name = \""))
+        .map(|l| l.trim_end_matches('"'))
+        .collect();
+    for (i, name) in names.iter().enumerate() {
+        text.push_str(&format!(
+            "[[sphere]]\ncenter = [{}, 0, -5]\nradius = 1\nmaterial = \"{name}\"\n",
+            3 * i
+        ));
+    }
+    common::scene(&text)
+}
+
+const MATERIALS: &str = "\
+[[material]]\nname = \"gold\"\ntype = \"conductor\"\neta = [0.143, 0.374, 1.442]\nk = [3.983, 2.385, 1.603]\nalpha = 0.3\n\
+[[material]]\nname = \"frosted\"\ntype = \"glass\"\nior = 1.5\nalpha = 0.3\n\
+[[material]]\nname = \"plastic\"\ntype = \"plastic\"\nalbedo = [0.2, 0.4, 0.8]\n\
+[[material]]\nname = \"roughplastic\"\ntype = \"plastic\"\nalbedo = [0.2, 0.4, 0.8]\nalpha = 0.2\n";
+
+fn bsdf_query(material: u32, n: Vec3, wo: Vec3) -> GpuSampleQuery {
+    GpuSampleQuery {
+        routine: SAMPLE_BSDF,
+        count: N,
+        // A fixed seed: the same draws every run (each chi-square fails by
+        // chance with probability ALPHA for a seed; these pass).
+        seed: 1,
+        material,
+        n: n.to_array(),
+        wo: wo.to_array(),
+        ..Default::default()
+    }
+}
+
+/// Every non-delta sample of a rough conductor, rough glass (from outside
+/// and inside), smooth and rough plastic: bsdf_pdf at the sampled direction
+/// is the sampled pdf, and bsdf_eval / pdf is the sample's weight (to f32
+/// rounding of two routes to the same half vector: 2e-3 relative).
+#[test]
+fn rough_bsdfs_sample_eval_and_pdf_agree() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let s = scene(MATERIALS, "");
+    let n = Vec3::new(-0.2, 0.9, 0.3).normalize();
+    let outside = Vec3::new(0.6, 0.7, -0.1).normalize();
+    let cases = [
+        ("rough conductor", 0, outside),
+        ("rough glass, outside", 1, outside),
+        ("rough glass, inside", 1, -outside),
+        ("smooth plastic", 2, outside),
+        ("rough plastic", 3, outside),
+    ];
+    for (name, material, wo) in cases {
+        let out = draw(&device, &queue, &s, &bsdf_query(material, n, wo)).unwrap();
+        let (mut checked, mut deltas) = (0, 0);
+        for o in &out {
+            if o[1][3] == 1.0 {
+                deltas += 1;
+                continue;
+            }
+            let (pdf, eval_pdf) = (o[0][3], o[2][3]);
+            if pdf < 1e-2 || v3(o[1]).max_element() == 0.0 {
+                continue;
+            }
+            checked += 1;
+            assert!(
+                (pdf - eval_pdf).abs() <= 2e-3 * pdf,
+                "{name}: pdf {pdf} vs bsdf_pdf {eval_pdf}"
+            );
+            for (eval, &weight) in o[2].iter().zip(&o[1]).take(3) {
+                let w = eval / pdf;
+                assert!(
+                    (w - weight).abs() <= 2e-3 * weight.max(1e-2),
+                    "{name}: eval/pdf {w} vs weight {weight}"
+                );
+            }
+        }
+        eprintln!("{name}: {checked} samples checked, {deltas} delta");
+        assert!(checked > N as usize / 2, "{name}: only {checked} samples checked");
+        // Only the smooth plastic has a delta lobe (its coat).
+        assert_eq!(deltas > 0, name == "smooth plastic", "{name}: {deltas} delta samples");
+    }
+}
+
+/// White furnaces of one interaction: the mean weight of a BSDF's samples
+/// is its directional albedo ∫ f·cos dω. A rough conductor with F = 1 keeps
+/// only the single-scattering energy E(μ) (the host's quadrature of the
+/// same GGX); a rough dielectric keeps R + T/η² from outside, R + T·η²
+/// from inside (radiance crossing an interface scales by the index ratio
+/// squared). Tolerance: 4 standard errors of the mean (measured from the
+/// samples) plus 1e-3 for the quadrature.
+#[test]
+fn rough_interfaces_keep_the_single_scattering_energy() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let n = Vec3::Y;
+    for alpha in [0.05f32, 0.3, 0.7, 1.0] {
+        let materials = format!(
+            "[[material]]\nname = \"c\"\ntype = \"conductor\"\nalpha = {alpha}\n\
+             [[material]]\nname = \"g\"\ntype = \"glass\"\nior = 1.5\nalpha = {alpha}\n"
+        );
+        let s = scene(&materials, "");
+        for mu in [0.95f64, 0.5, 0.2] {
+            let wo = Vec3::new((1.0 - mu * mu).sqrt() as f32, mu as f32, 0.0);
+            let mean_weight = |material: u32, wo: Vec3| {
+                let out = draw(&device, &queue, &s, &bsdf_query(material, n, wo)).unwrap();
+                let w: Vec<f64> = out.iter().map(|o| f64::from(o[1][1])).collect();
+                let m = w.iter().sum::<f64>() / w.len() as f64;
+                let var = w.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (w.len() - 1) as f64;
+                (m, (var / w.len() as f64).sqrt())
+            };
+            let a = f64::from(alpha);
+            let e = microfacet::conductor_albedo(a, mu, 64);
+            let (got, se) = mean_weight(0, wo);
+            eprintln!(
+                "conductor alpha {alpha} mu {mu}: albedo {got:.4} vs {e:.4} (energy lost {:.4})",
+                1.0 - e
+            );
+            assert!(
+                (got - e).abs() < 4.0 * se + 1e-3,
+                "conductor alpha {alpha} mu {mu}: {got} vs {e}"
+            );
+            let (r, t) = microfacet::rough_dielectric_albedo(a, 1.5, mu, 64);
+            let expected = r + t / 2.25;
+            let (got, se) = mean_weight(1, wo);
+            eprintln!("glass outside alpha {alpha} mu {mu}: {got:.4} vs {expected:.4} (R {r:.4}, T {t:.4})");
+            assert!(
+                (got - expected).abs() < 4.0 * se + 1e-3,
+                "glass outside alpha {alpha} mu {mu}: {got} vs {expected}"
+            );
+            let (r, t) = microfacet::rough_dielectric_albedo(a, 1.0 / 1.5, mu, 128);
+            let expected = r + t * 2.25;
+            let (got, se) = mean_weight(1, -wo);
+            eprintln!("glass inside alpha {alpha} mu {mu}: {got:.4} vs {expected:.4} (R {r:.4}, T {t:.4})");
+            assert!(
+                (got - expected).abs() < 4.0 * se + 1e-3,
+                "glass inside alpha {alpha} mu {mu}: {got} vs {expected}"
+            );
+        }
+    }
+}
+
+/// The visible-normal sampler: a rough conductor's directions binned in
+/// (cos θ, φ) about the normal against the host's pdf D_wi(m)/(4 wo·m)
+/// integrated over each bin.
+#[test]
+fn visible_normal_sampling_follows_its_pdf() {
+    let Some((device, queue)) = common::gpu() else { return };
+    for (alpha, mu) in [(0.5f64, 0.6f64), (0.15, 0.9), (1.0, 0.3)] {
+        let s = scene(
+            &format!("[[material]]\nname = \"c\"\ntype = \"conductor\"\nalpha = {alpha}\n"),
+            "",
+        );
+        let n = DVec3::Y;
+        let (t, b) = (DVec3::Z, DVec3::X);
+        let wi = DVec3::new((1.0 - mu * mu).sqrt(), mu, 0.0);
+        let out = draw(&device, &queue, &s, &bsdf_query(0, n.as_vec3(), wi.as_vec3())).unwrap();
+        let (nc, nphi) = (16usize, 32usize);
+        let bin = |d: DVec3| {
+            let c = d.dot(n).clamp(0.0, 1.0);
+            let phi = d.dot(b).atan2(d.dot(t)).rem_euclid(2.0 * PI);
+            let i = ((c * nc as f64) as usize).min(nc - 1);
+            let j = ((phi / (2.0 * PI) * nphi as f64) as usize).min(nphi - 1);
+            i * nphi + j
+        };
+        let mut observed = vec![0.0; nc * nphi];
+        let mut total = 0.0;
+        for o in &out {
+            if v3(o[1]).max_element() > 0.0 {
+                observed[bin(v3(o[0]).as_dvec3().normalize())] += 1.0;
+            }
+            total += 1.0;
+        }
+        // The local frame (t, b, n): the pdf of a reflected direction.
+        let local = |v: DVec3| DVec3::new(v.dot(t), v.dot(b), v.dot(n));
+        let pdf = |wo: DVec3| {
+            let (li, lo) = (local(wi), local(wo));
+            let m = (li + lo).normalize();
+            microfacet::ggx_pdf_visible(alpha, li, m) / (4.0 * lo.dot(m))
+        };
+        let sub = 16;
+        let mut expected = vec![0.0; nc * nphi];
+        for (k, e) in expected.iter_mut().enumerate() {
+            let (i, j) = (k / nphi, k % nphi);
+            let mut sum = 0.0;
+            for a in 0..sub {
+                for c in 0..sub {
+                    let cos = (i as f64 + (a as f64 + 0.5) / sub as f64) / nc as f64;
+                    let phi = (j as f64 + (c as f64 + 0.5) / sub as f64) / nphi as f64 * 2.0 * PI;
+                    let sin = (1.0 - cos * cos).sqrt();
+                    let d = t * (sin * phi.cos()) + b * (sin * phi.sin()) + n * cos;
+                    sum += pdf(d);
+                }
+            }
+            // dω = dcos θ dφ over the bin.
+            *e = total * sum / (sub * sub) as f64 / nc as f64 * (2.0 * PI / nphi as f64);
+        }
+        chi2(
+            &format!("GGX visible normals alpha {alpha} mu {mu}"),
+            &observed,
+            &expected,
+        );
+    }
+}
+
+/// Writes a small EXR environment map of known texels to `dir`.
+fn write_map(dir: &common::Dir, name: &str, w: u32, h: u32, texel: impl Fn(u32, u32) -> [f32; 3]) -> String {
+    let mut img = image::Rgb32FImage::new(w, h);
+    for (x, y, p) in img.enumerate_pixels_mut() {
+        p.0 = texel(x, y);
+    }
+    let path = dir.path(name);
+    image::DynamicImage::ImageRgb32F(img).save(&path).unwrap();
+    path.display().to_string()
+}
+
+/// A map of distinct texels, each direction at a texel centre seen through
+/// a one-pixel, point-filtered camera: the radiance is that texel's value
+/// exactly (u = (i + ½)/W, v = j/(H − 1), Mitsuba's envmap mapping), and
+/// half-way between two texels their mean (bilinear); also rotated.
+#[test]
+fn environment_texels_sit_where_mitsuba_puts_them() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let dir = common::Dir::new("env-texels");
+    let (w, h) = (8u32, 5u32);
+    let value = |x: u32, y: u32| [1.0 + x as f32, 1.0 + 10.0 * y as f32, 0.5];
+    let map = write_map(&dir, "map.exr", w, h, value);
+    let direction = |x: f64, y: f64| {
+        let (phi, theta) = (2.0 * PI * (x + 0.5) / w as f64, PI * y / (h - 1) as f64);
+        DVec3::new(phi.sin() * theta.sin(), theta.cos(), -phi.cos() * theta.sin())
+    };
+    for rotate in [[0.0, 0.0, 0.0], [0.0, 90.0, 0.0], [30.0, 0.0, 45.0]] {
+        let r = glam::DMat3::from_rotation_z(f64::to_radians(rotate[2]))
+            * glam::DMat3::from_rotation_y(f64::to_radians(rotate[1]))
+            * glam::DMat3::from_rotation_x(f64::to_radians(rotate[0]));
+        for (x, y, expected) in [
+            (3.0, 1.0, value(3, 1)),
+            (6.0, 2.0, value(6, 2)),
+            (0.0, 3.0, value(0, 3)),
+            (3.5, 2.0, [4.5, 21.0, 0.5]),
+            (7.5, 1.0, [4.5, 11.0, 0.5]),
+            (2.0, 2.5, [3.0, 26.0, 0.5]),
+        ] {
+            let d = r * direction(x, y);
+            let up = if d.y.abs() > 0.9 { "[1, 0, 0]" } else { "[0, 1, 0]" };
+            let s = common::scene(&format!(
+                "[camera]\nposition = [0, 0, 0]\nlook_at = [{}, {}, {}]\nup = {up}\nvfov = 0.001\n\
+                 [film]\nwidth = 1\nheight = 1\n[render]\nspp = 1\nfilter = \"point\"\n\
+                 [environment]\nfile = \"{map}\"\nrotate = {rotate:?}\n",
+                d.x, d.y, d.z
+            ));
+            let image = common::render(&device, &queue, &s).image();
+            let got = image.get(0, 0);
+            for c in 0..3 {
+                assert!(
+                    (got[c] - expected[c]).abs() <= 1e-3 * expected[c],
+                    "rotate {rotate:?}, texel ({x}, {y}): {got:?} vs {expected:?}"
+                );
+            }
+        }
+    }
+}
+
+/// The environment's sampler: directions land in each cell between texel
+/// centres in proportion to its pmf (chi-square over the cells), the pdf
+/// returned is env_pdf of the direction and the host's pmf·cells/(2π² sin θ),
+/// and the radiance returned is the host twin's bilinear lookup.
+#[test]
+fn environment_sampling_follows_its_distribution() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let dir = common::Dir::new("env-sampling");
+    let (w, h) = (16u32, 9u32);
+    let mut rand = common::Rand(5);
+    let mut texels = vec![[0f32; 3]; (w * h) as usize];
+    for t in &mut texels {
+        let v = rand.f();
+        *t = [v, 0.5 * v, 0.25];
+    }
+    texels[(3 * w + 5) as usize] = [200.0, 150.0, 100.0];
+    let map = write_map(&dir, "map.exr", w, h, |x, y| texels[(y * w + x) as usize]);
+    let s = scene(
+        "[[material]]\nname = \"d\"\ntype = \"diffuse\"\n",
+        &format!("[environment]\nfile = \"{map}\"\nrotate = [20, 50, 0]\nscale = 2\n"),
+    );
+    let env = s.environment.as_ref().unwrap();
+    let flat = caustica::flatten::flatten(&s);
+    let q = GpuSampleQuery {
+        routine: SAMPLE_ENVIRONMENT,
+        count: N,
+        seed: 3,
+        ..Default::default()
+    };
+    let out = draw(&device, &queue, &s, &q).unwrap();
+    let cells = (w * (h - 1)) as usize;
+    let mut observed = vec![0.0; cells];
+    let to_local = env.rotation.transpose();
+    let mut edge_cases = 0;
+    for o in &out {
+        let d = v3(o[0]);
+        let v = (to_local * d).as_dvec3();
+        let u = v.x.atan2(-v.z) / (2.0 * PI);
+        let x = (u * w as f64 - 0.5).rem_euclid(w as f64);
+        let y = v.y.clamp(-1.0, 1.0).acos() / PI * (h - 1) as f64;
+        let cell = (y as usize).min(h as usize - 2) * w as usize + (x as usize).min(w as usize - 1);
+        observed[cell] += 1.0;
+        let pdf = f64::from(o[0][3]);
+        // sin θ from x and z: exact near the poles, where 1 − y² is not.
+        let sin = (v.x * v.x + v.z * v.z).sqrt();
+        let host = f64::from(flat.env_cells[cell].pmf) * cells as f64 / (2.0 * PI * PI * sin);
+        assert!((pdf - host).abs() <= 2e-3 * host, "pdf {pdf} vs host {host}");
+        // env_pdf recomputes the cell from the f32 direction: within ~1e-6
+        // of a cell edge it can land in the neighbour (a weight off on a
+        // set of directions of measure ~1e-5; counted below).
+        if (o[1][3] - o[0][3]).abs() > 2e-3 * o[0][3] {
+            edge_cases += 1;
+        }
+        let (got, want) = (v3(o[1]), env.radiance(d));
+        // f32 direction rounding moves the lookup by ~1e-4 texel, next to
+        // a texel 400 times brighter than its neighbours.
+        assert!(
+            (got - want).length() <= 1e-3 * want.length() + 0.1,
+            "radiance {got} vs {want}"
+        );
+    }
+    assert!(
+        edge_cases <= N / 1000,
+        "env_pdf disagrees with the sampled pdf {edge_cases} times"
+    );
+    let expected: Vec<f64> = flat.env_cells.iter().map(|c| f64::from(c.pmf) * f64::from(N)).collect();
+    chi2("environment cells", &observed, &expected);
+}
+
+/// A diffuse sphere of albedo ρ under a constant environment L: every
+/// point receives L from its whole hemisphere, so it shows ρ·L, and the sky
+/// L; under each light-sampling strategy. 256 spp: the noise of a pixel's
+/// mean is well under 1%; 2% allowed.
+#[test]
+fn env_lit_diffuse_sphere_shows_albedo_times_radiance() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let dir = common::Dir::new("env-constant");
+    let map = write_map(&dir, "grey.exr", 8, 4, |_, _| [0.7, 0.7, 0.7]);
+    for strategy in ["mis", "nee", "bsdf"] {
+        let s = common::scene(&format!(
+            "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\nvfov = 30\n\
+             [film]\nwidth = 16\nheight = 16\n[render]\nspp = 256\nlight_sampling = \"{strategy}\"\n\
+             [environment]\nfile = \"{map}\"\nscale = 2\n\
+             [[material]]\nname = \"d\"\ntype = \"diffuse\"\nalbedo = [0.5, 0.25, 0.8]\n\
+             [[sphere]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"d\"\n"
+        ));
+        let image = common::render(&device, &queue, &s).image();
+        let centre = image.get(8, 8);
+        let corner = image.get(0, 0);
+        for (c, rho) in [0.5f32, 0.25, 0.8].iter().enumerate() {
+            let want = rho * 1.4;
+            assert!(
+                (centre[c] - want).abs() < 0.02 * want,
+                "{strategy}: sphere {centre:?} vs ρ·L"
+            );
+            assert!((corner[c] - 1.4).abs() < 1e-4, "{strategy}: sky {corner:?}");
+        }
+    }
+}
+
+/// The three light-sampling strategies converge to the same image of the
+/// sky scene's rough spheres under a map with a broad bright lobe (a small
+/// sun would leave BSDF sampling alone heavy-tailed, its mean short at any
+/// affordable spp): MIS, light sampling alone and BSDF sampling alone,
+/// each channel's mean within 2% (at 256 spp the three were measured
+/// within 0.6% of each other, at 4096 spp within 0.1%).
+#[test]
+fn light_sampling_strategies_agree_under_a_sky() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let dir = common::Dir::new("env-strategies");
+    let (w, h) = (32u32, 16u32);
+    let sun = DVec3::new(0.5, 0.6, 0.3).normalize();
+    let map = write_map(&dir, "lobe.exr", w, h, |x, y| {
+        let (phi, theta) = (2.0 * PI * (x as f64 + 0.5) / w as f64, PI * y as f64 / (h - 1) as f64);
+        let d = DVec3::new(phi.sin() * theta.sin(), theta.cos(), -phi.cos() * theta.sin());
+        let lobe = 20.0 * d.dot(sun).max(0.0).powi(8);
+        [
+            (0.5 + lobe) as f32,
+            (0.6 + 0.9 * lobe) as f32,
+            (0.8 + 0.7 * lobe) as f32,
+        ]
+    });
+    let mut means = Vec::new();
+    for strategy in [
+        caustica::scene::LightSampling::Mis,
+        caustica::scene::LightSampling::Nee,
+        caustica::scene::LightSampling::Bsdf,
+    ] {
+        let mut s = common::repo_scene("materials-sky");
+        s.environment = Some(caustica::scene::Environment::load(std::path::Path::new(&map), 1.0, Vec3::ZERO).unwrap());
+        s.film.width = 32;
+        s.film.height = 20;
+        s.render.spp = 256;
+        s.render.light_sampling = strategy;
+        let image = common::render(&device, &queue, &s).image();
+        let mean: [f64; 3] =
+            [0, 1, 2].map(|c| image.pixels.iter().map(|p| f64::from(p[c])).sum::<f64>() / image.pixels.len() as f64);
+        eprintln!("{strategy:?}: mean {mean:?}");
+        means.push(mean);
+    }
+    for m in &means[1..] {
+        for c in 0..3 {
+            assert!((m[c] / means[0][c] - 1.0).abs() < 0.02, "{means:?}");
+        }
+    }
+}
