@@ -144,7 +144,7 @@ impl Features {
     }
 
     /// Consistent combinations for validating every variant in tests
-    /// (shading and textures need triangles, emitters some geometry, rough
+    /// (shading needs triangles, textures and emitters some geometry, rough
     /// materials a material that can be rough): every combination of the
     /// first eleven features, each with the last four set from a mix of its
     /// bits (so each of those is on in about half of them, beside any
@@ -171,7 +171,8 @@ impl Features {
         let mixed = (0u32..2048).map(move |bits| make(bits, (bits.wrapping_mul(0x9e37_79b9) >> 28) & 15));
         let late = (0u32..16).flat_map(move |late| [make(0, late), make(2047, late)]);
         mixed.chain(late).filter(|f| {
-            (f.triangles || !(f.shading || f.textures))
+            (f.triangles || !f.shading)
+                && (f.spheres || f.triangles || !f.textures)
                 && (f.glass || !f.index_matched)
                 && (f.spheres || f.triangles || !f.emitters)
                 && (f.glass || f.conductor || f.plastic || !f.microfacet)

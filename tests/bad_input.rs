@@ -459,3 +459,97 @@ fn bad_emission_light_sampling_and_lens_values() {
         expect_error(name, Some(&text), &[], needles);
     }
 }
+
+#[test]
+fn bad_material_keys() {
+    let with = |extra: &str| GOOD.replace("type = \"diffuse\"", extra);
+    let cases = [
+        (
+            "alpha-high",
+            "type = \"conductor\"\nalpha = 1.5",
+            &["material[0].alpha", "[0, 1]"][..],
+        ),
+        ("alpha-nan", "type = \"glass\"\nalpha = nan", &["material[0].alpha"][..]),
+        (
+            "eta-on-diffuse",
+            "type = \"diffuse\"\neta = [1, 1, 1]",
+            &["material[0].eta", "conductor"][..],
+        ),
+        (
+            "alpha-on-mirror",
+            "type = \"mirror\"\nalpha = 0.1",
+            &["material[0].alpha"][..],
+        ),
+        (
+            "negative-k",
+            "type = \"conductor\"\nk = [1, -1, 1]",
+            &["material[0].k", ">= 0"][..],
+        ),
+        (
+            "zero-index",
+            "type = \"conductor\"\neta = [0, 1, 1]\nk = [0, 1, 1]",
+            &["material[0].eta"][..],
+        ),
+        (
+            "plastic-ior",
+            "type = \"plastic\"\nior = -1.5",
+            &["material[0].ior", "> 0"][..],
+        ),
+        (
+            "rough-schlick",
+            "type = \"glass\"\nalpha = 0.2\nfresnel = \"schlick\"",
+            &["material[0].fresnel", "exact"][..],
+        ),
+        (
+            "missing-texture",
+            "type = \"plastic\"\nalbedo = \"nowhere.png\"",
+            &["nowhere.png"][..],
+        ),
+    ];
+    for (name, material, needles) in cases {
+        expect_error(name, Some(&with(material)), &[], needles);
+    }
+}
+
+#[test]
+fn bad_environments() {
+    let env = |table: &str| format!("{GOOD}\n[environment]\n{table}\n");
+    expect_error(
+        "env-missing",
+        Some(&env("file = \"sky.exr\"")),
+        &[],
+        &["sky.exr", "cannot read"],
+    );
+    expect_error(
+        "env-png",
+        Some(&env("file = \"sky.png\"")),
+        &[],
+        &["sky.png", "OpenEXR"],
+    );
+    expect_error(
+        "env-scale",
+        Some(&env("file = \"sky.exr\"\nscale = -1")),
+        &[],
+        &["environment.scale", ">= 0"],
+    );
+    let both = env("file = \"sky.exr\"").replace("[film]", "[render]\nbackground = [1, 1, 1]\n[film]");
+    expect_error("env-and-background", Some(&both), &[], &["environment", "background"]);
+    // A map whose texels are not radiance: NaN, negative, one row.
+    for (name, w, h, bad) in [
+        ("nan", 4u32, 2u32, f32::NAN),
+        ("negative", 4, 2, -1.0),
+        ("one-row", 4, 1, 1.0),
+    ] {
+        let case = Case::new(&format!("env-{name}"));
+        let mut img = image::Rgb32FImage::from_pixel(w, h, image::Rgb([1.0, 1.0, 1.0]));
+        img.put_pixel(1, 0, image::Rgb([1.0, bad, 1.0]));
+        image::DynamicImage::ImageRgb32F(img)
+            .save(case.dir.join("sky.exr"))
+            .unwrap();
+        let (code, stderr) = case.run(Some(&env("file = \"sky.exr\"")), &[]);
+        assert_eq!(code, 2, "env-{name}: exit {code}: {stderr}");
+        assert!(stderr.contains("sky.exr"), "env-{name}: {stderr}");
+        let left: Vec<String> = case.outputs_left().into_iter().filter(|f| f != "sky.exr").collect();
+        assert!(left.is_empty(), "env-{name}: left {left:?}");
+    }
+}

@@ -102,14 +102,20 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             emitters[m["name"]] = {"type": "area", "radiance": {"type": "rgb", "value": m["emission"]}}
         albedo = m.get("albedo", {"diffuse": [0.8] * 3, "plastic": [0.5] * 3}.get(m["type"], [1.0] * 3))
         alpha = float(m.get("alpha", 0.0))
+        # An albedo texture: Mitsuba's bitmap (sRGB, bilinear, repeat), as ours.
+        colour = (
+            {"type": "bitmap", "filename": os.path.join(os.path.dirname(os.path.abspath(path)), albedo)}
+            if isinstance(albedo, str)
+            else {"type": "rgb", "value": albedo}
+        )
         rough = {"distribution": "ggx", "alpha": alpha, "sample_visible": True} if alpha > 0 else {}
         if m["type"] == "diffuse":
-            bsdfs[m["name"]] = {"type": "diffuse", "reflectance": {"type": "rgb", "value": albedo}}
+            bsdfs[m["name"]] = {"type": "diffuse", "reflectance": colour}
         elif m["type"] == "mirror":
             bsdfs[m["name"]] = {
                 "type": "conductor",
                 "material": "none",
-                "specular_reflectance": {"type": "rgb", "value": albedo},
+                "specular_reflectance": colour,
             }
         elif m["type"] == "glass":
             if m.get("fresnel", "exact") != "exact":
@@ -119,8 +125,8 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
                 **rough,
                 "int_ior": float(m.get("ior", 1.5)),
                 "ext_ior": float(m.get("exterior_ior", 1.0)),
-                "specular_reflectance": {"type": "rgb", "value": albedo},
-                "specular_transmittance": {"type": "rgb", "value": albedo},
+                "specular_reflectance": colour,
+                "specular_transmittance": colour,
             }
         elif m["type"] == "conductor":
             index = {"material": "none"}
@@ -133,7 +139,7 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
                 "type": "roughconductor" if alpha > 0 else "conductor",
                 **rough,
                 **index,
-                "specular_reflectance": {"type": "rgb", "value": albedo},
+                "specular_reflectance": colour,
             }
         elif m["type"] == "plastic":
             bsdfs[m["name"]] = {
@@ -142,7 +148,7 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
                 "int_ior": float(m.get("ior", 1.49)),
                 "ext_ior": float(m.get("exterior_ior", 1.0)),
                 "nonlinear": False,
-                "diffuse_reflectance": {"type": "rgb", "value": albedo},
+                "diffuse_reflectance": colour,
             }
     for i, sp in enumerate(s.get("sphere", [])):
         scene[f"sphere{i}"] = {

@@ -28,6 +28,12 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
         s.error = GAMMA5 * min(projected, along) + ray.origin_error;
         s.ns = s.ng;
         s.material = sphere.material;
+#ifdef TEXTURES
+        // Mitsuba's sphere parametrisation: u = φ/2π about +z from +x, and
+        // θ from +z, which Mitsuba's images show from the top row down
+        // (ours count v from the bottom, as OBJ files do).
+        s.uv = vec2<f32>(fract(atan2(s.ng.y, s.ng.x) * (0.5 * INV_PI) + 1.0), 1.0 - acos(clamp(s.ng.z, -1.0, 1.0)) * INV_PI);
+#endif
     }
 #endif
 #ifdef TRIANGLES

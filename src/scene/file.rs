@@ -155,7 +155,7 @@ struct MaterialDef {
     name: String,
     #[serde(rename = "type")]
     kind: MaterialName,
-    albedo: Option<[f32; 3]>,
+    albedo: Option<AlbedoDef>,
     ior: Option<f32>,
     exterior_ior: Option<f32>,
     fresnel: Option<FresnelName>,
@@ -164,6 +164,14 @@ struct MaterialDef {
     alpha: Option<f32>,
     eta: Option<[f32; 3]>,
     k: Option<[f32; 3]>,
+}
+
+/// A material's albedo: a colour, or an image file (PNG or JPEG, sRGB).
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum AlbedoDef {
+    Colour([f32; 3]),
+    Texture(String),
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -277,8 +285,9 @@ impl Validator<'_> {
         };
 
         let mut materials = Vec::with_capacity(def.material.len());
+        let mut textures = Vec::new();
         for (i, m) in def.material.iter().enumerate() {
-            let material = self.material(i, m)?;
+            let material = self.material(i, m, &mut textures)?;
             if materials.iter().any(|other: &Material| other.name == material.name) {
                 return Err(self.err(
                     m,
@@ -303,7 +312,6 @@ impl Validator<'_> {
             .collect::<Result<Vec<_>>>()?;
 
         let mut meshes = Vec::new();
-        let mut textures = Vec::new();
         let mut warnings = Vec::new();
         for (i, m) in def.mesh.iter().enumerate() {
             meshes.push(self.mesh(i, m, &mut materials, &mut textures, &mut warnings)?);
@@ -516,7 +524,7 @@ impl Validator<'_> {
         })
     }
 
-    fn material(&self, i: usize, m: &Spanned<MaterialDef>) -> Result<Material> {
+    fn material(&self, i: usize, m: &Spanned<MaterialDef>, textures: &mut Vec<Texture>) -> Result<Material> {
         let d = m.get_ref();
         let key = |k: &str| format!("material[{i}].{k}");
         if d.name.is_empty() {
@@ -528,7 +536,21 @@ impl Validator<'_> {
             MaterialName::Plastic => [0.5; 3],
             _ => [1.0; 3],
         };
-        let albedo = self.non_negative3(m, &key("albedo"), d.albedo.unwrap_or(default_albedo))?;
+        let (albedo, texture) = match &d.albedo {
+            Some(AlbedoDef::Texture(file)) => {
+                let path = self.base.join(file);
+                let index = match textures.iter().position(|t: &Texture| t.source == path) {
+                    Some(i) => i,
+                    None => {
+                        textures.push(Texture::load(&path)?);
+                        textures.len() - 1
+                    }
+                };
+                (Vec3::ONE, Some(index as u32))
+            }
+            Some(AlbedoDef::Colour(c)) => (self.non_negative3(m, &key("albedo"), *c)?, None),
+            None => (self.non_negative3(m, &key("albedo"), default_albedo)?, None),
+        };
         if albedo.max_element() > 1.0 {
             return Err(self.err(
                 m,
@@ -644,6 +666,7 @@ impl Validator<'_> {
         Ok(Material {
             emission,
             two_sided: d.two_sided.unwrap_or(false),
+            texture,
             ..Material::new(d.name.clone(), kind, albedo)
         })
     }
