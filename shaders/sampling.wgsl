@@ -11,6 +11,9 @@
 //   SAMPLE_BSDF      [dir, pdf] [weight, delta] [bsdf_eval, bsdf_pdf] for
 //                    material sample_query.material at wo, n
 //   SAMPLE_ENVIRONMENT [dir, pdf] [radiance, env_pdf(dir)]
+//   SAMPLE_RECIPROCITY [dir, delta] [bsdf_eval(wo -> dir), |cos dir|]
+//                    [bsdf_eval(dir -> wo), |cos wo|]: a BSDF sample's
+//                    direction, evaluated both ways round
 
 #import types
 #import bindings
@@ -45,6 +48,16 @@ fn sampling(@builtin(global_invocation_id) gid: vec3<u32>) {
         out0 = vec4<f32>(sample_concentric_disk(u), 0.0, 0.0);
     } else if q.routine == SAMPLE_TRIANGLE {
         out0 = vec4<f32>(sample_uniform_triangle(u), 0.0);
+    } else if q.routine == SAMPLE_RECIPROCITY {
+        let b = bsdf_at(materials[q.material], vec2<f32>(0.0));
+        let n_wo = select(-q.n, q.n, dot(q.wo, q.n) > 0.0);
+        let f = BsdfFrame(q.wo, n_wo, n_wo, q.n, q.n);
+        let s = bsdf_sample(b, f, u, v.x);
+        let n_dir = select(-q.n, q.n, dot(s.dir, q.n) > 0.0);
+        let back = BsdfFrame(s.dir, n_dir, n_dir, q.n, q.n);
+        out0 = vec4<f32>(s.dir, select(0.0, 1.0, s.delta));
+        out1 = vec4<f32>(bsdf_eval(b, f, s.dir), abs(dot(s.dir, q.n)));
+        out2 = vec4<f32>(bsdf_eval(b, back, q.wo), abs(dot(q.wo, q.n)));
     } else if q.routine == SAMPLE_BSDF {
         let b = bsdf_at(materials[q.material], vec2<f32>(0.0));
         let f = BsdfFrame(q.wo, q.n, q.n, q.n, q.n);

@@ -13,7 +13,7 @@ use std::f64::consts::PI;
 use glam::{DVec3, Vec3};
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
-use caustica::gpu::constants::{SAMPLE_BSDF, SAMPLE_ENVIRONMENT};
+use caustica::gpu::constants::{SAMPLE_BSDF, SAMPLE_ENVIRONMENT, SAMPLE_RECIPROCITY};
 use caustica::microfacet;
 use caustica::sample_test::{draw, GpuSampleQuery};
 
@@ -522,5 +522,52 @@ fn albedo_textures_map_onto_spheres_as_mitsuba_does() {
                 "texel ({x}, {y}): {got:?} vs {want:?}"
             );
         }
+    }
+}
+
+/// Reciprocity: f(wo → wi) = f(wi → wo) for every reflection (conductor,
+/// plastic, rough glass reflecting), evaluated at sampled pairs (wo the
+/// viewer's side, wi the light's); across a rough interface radiance
+/// transport obeys f(wo → wi)/η_wo² = f(wi → wo)/η_wi² (Veach's thesis
+/// §5.2: radiance is compressed by the squared index ratio). 2e-3
+/// relative: f32.
+#[test]
+fn rough_bsdfs_are_reciprocal() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let s = scene(MATERIALS, "");
+    let n = Vec3::new(0.3, 0.8, -0.2).normalize();
+    let outside = Vec3::new(-0.5, 0.6, 0.4).normalize();
+    for (name, material, wo) in [
+        ("rough conductor", 0, outside),
+        ("rough glass, outside", 1, outside),
+        ("rough glass, inside", 1, -outside),
+        ("smooth plastic", 2, outside),
+        ("rough plastic", 3, outside),
+    ] {
+        let q = GpuSampleQuery {
+            routine: SAMPLE_RECIPROCITY,
+            ..bsdf_query(material, n, wo)
+        };
+        let mut checked = 0;
+        for o in draw(&device, &queue, &s, &q).unwrap() {
+            let (forward, back) = (v3(o[1]) / o[1][3], v3(o[2]) / o[2][3]);
+            if o[0][3] == 1.0 || forward.max_element() < 1e-2 || o[1][3] < 1e-2 || o[2][3] < 1e-2 {
+                continue;
+            }
+            let dir = v3(o[0]);
+            // η of each direction's side: 1.5 inside (against n), 1 outside;
+            // f(wo → wi)·(η_wi/η_wo)² = f(wi → wo).
+            let eta = |d: Vec3| if d.dot(n) > 0.0 { 1.0 } else { 1.5f32 };
+            let ratio = (eta(dir) / eta(wo)).powi(2);
+            checked += 1;
+            for c in 0..3 {
+                assert!(
+                    (forward[c] * ratio - back[c]).abs() <= 2e-3 * back[c],
+                    "{name}: f(wo -> wi) {forward} vs f(wi -> wo) {back} (ratio {ratio})"
+                );
+            }
+        }
+        eprintln!("{name}: {checked} pairs");
+        assert!(checked > 1000, "{name}: {checked} pairs");
     }
 }

@@ -62,6 +62,7 @@ pub const SAMPLE_TRIANGLE: u32 = 2;
 pub const SAMPLE_EMITTER: u32 = 3;
 pub const SAMPLE_BSDF: u32 = 4;
 pub const SAMPLE_ENVIRONMENT: u32 = 5;
+pub const SAMPLE_RECIPROCITY: u32 = 6;
 
 /// Values of the probe kernel's `PROBE_QUERY` override
 /// ([`crate::probe::Query`]).
@@ -109,6 +110,7 @@ const SHARED: &[(&str, u32)] = &[
     ("SAMPLE_EMITTER", SAMPLE_EMITTER),
     ("SAMPLE_BSDF", SAMPLE_BSDF),
     ("SAMPLE_ENVIRONMENT", SAMPLE_ENVIRONMENT),
+    ("SAMPLE_RECIPROCITY", SAMPLE_RECIPROCITY),
     ("PROBE_BOTH", PROBE_BOTH),
     ("PROBE_CLOSEST", PROBE_CLOSEST),
     ("PROBE_ANY", PROBE_ANY),
