@@ -33,7 +33,10 @@
 @compute @workgroup_size(WORKGROUP_X, WORKGROUP_Y, 1)
 fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
     frame = frame_buffer;
-    if gid.x >= frame.width || gid.y >= frame.height {
+    // This dispatch renders the band of rows from frame.row_start; `accum`
+    // and `progress` are bound from that row on, so `pixel` counts from it.
+    let image_pixel = vec2<u32>(gid.x, gid.y + frame.row_start);
+    if gid.x >= frame.width || image_pixel.y >= frame.height {
         return;
     }
     let pixel = gid.y * frame.width + gid.x;
@@ -50,7 +53,7 @@ fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
     var done = 0u;
     if n > 0u {
         var rng: Rng;
-        var path = path_start(gid.xy, start, &rng);
+        var path = path_start(image_pixel, start, &rng);
         loop {
             if path_step(&path, &rng) {
                 continue;
@@ -75,7 +78,7 @@ fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
             if done == n {
                 break;
             }
-            path = path_start(gid.xy, start + done, &rng);
+            path = path_start(image_pixel, start + done, &rng);
         }
     }
     accumulate_record(2u * pixel, mean_even, accepted_even);

@@ -27,7 +27,9 @@ pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
     pipeline: wgpu::ComputePipeline,
-    bind_group: wgpu::BindGroup,
+    /// The film in bands of rows, each with its bind group (its slices of
+    /// `accum` and `progress`); one band when the film fits one binding.
+    bands: Vec<Band>,
     frame_buffer: wgpu::Buffer,
     accum_buffer: wgpu::Buffer,
     stats_buffer: wgpu::Buffer,
@@ -48,6 +50,28 @@ pub struct Renderer {
     /// Most samples per pixel one dispatch may add on this device (see
     /// [`Renderer::max_samples_per_dispatch`]).
     dispatch_cap: u32,
+}
+
+/// Rows `row_start .. row_start + rows` of the film and the bind group that
+/// binds their slices of the accumulation and progress buffers.
+struct Band {
+    row_start: u32,
+    rows: u32,
+    bind_group: wgpu::BindGroup,
+}
+
+/// Rows per band for a film `width` wide when one binding may hold
+/// `binding_bytes`: all of them if they fit, else the most that fit, a
+/// multiple of 64 so each band's byte offset (a multiple of 64·width·4 in
+/// `progress`, 64·width·32 in `accum`) meets any offset alignment up to 256.
+pub fn band_rows(width: u32, height: u32, binding_bytes: u64) -> u32 {
+    let per_row = u64::from(width) * ACCUM_TEXEL;
+    let fit = (binding_bytes / per_row).min(u64::from(height)) as u32;
+    if fit >= height {
+        height
+    } else {
+        (fit / 64 * 64).max(64).min(height)
+    }
 }
 
 /// The per-dispatch `Stats` summed on the host (u64: no counter wraps).
@@ -85,14 +109,34 @@ impl Renderer {
 
     /// As [`Renderer::new`], for a scene already flattened (BVHs built).
     pub fn with_flattened(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, flat: &Flattened) -> Result<Self> {
+        let binding = device.limits().max_storage_buffer_binding_size;
+        Self::with_band_bytes(device, queue, scene, flat, binding)
+    }
+
+    /// As [`Renderer::with_flattened`], the film split into bands of rows
+    /// whose accumulation slice holds at most `band_bytes` (at most the
+    /// device's storage binding size): the image is the same as in one band
+    /// (tests force small bands).
+    pub fn with_band_bytes(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        flat: &Flattened,
+        band_bytes: u64,
+    ) -> Result<Self> {
         let (width, height) = (scene.film.width, scene.film.height);
+        let limits = device.limits();
         let accum_size = u64::from(width) * u64::from(height) * ACCUM_TEXEL;
-        check_binding(
-            "accumulation buffer",
-            accum_size,
-            &device.limits(),
-            &format!("{width}x{height} pixels"),
-        )?;
+        // The whole film lives in one buffer; only its bands are bound.
+        if accum_size > limits.max_buffer_size {
+            return Err(Error::DeviceLimit(format!(
+                "the accumulation buffer needs {accum_size} bytes ({width}x{height} pixels, {ACCUM_TEXEL} bytes each), over this device's buffer size limit of {} bytes ({} MiB)",
+                limits.max_buffer_size,
+                limits.max_buffer_size >> 20
+            )));
+        }
+        let band_bytes = band_bytes.min(limits.max_storage_buffer_binding_size);
+        let rows_per_band = band_rows(width, height, band_bytes);
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let buffers = SceneBuffers::new(device, flat)?;
         let features = Features::of(scene);
@@ -130,13 +174,35 @@ impl Renderer {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let bind_group = kernel.bind_group(device, |b| match b.number {
-            n if n == bindings::FRAME.number => Some(&frame_buffer),
-            n if n == bindings::ACCUM.number => Some(&accum_buffer),
-            n if n == bindings::STATS.number => Some(&stats_buffer),
-            n if n == bindings::PROGRESS.number => Some(&progress_buffer),
-            _ => buffers.get(b),
-        })?;
+        let mut bands = Vec::new();
+        let mut row_start = 0;
+        while row_start < height {
+            let rows = rows_per_band.min(height - row_start);
+            let pixels = |r: u32| u64::from(r) * u64::from(width);
+            fn slice(buffer: &wgpu::Buffer, offset: u64, size: u64) -> wgpu::BufferBinding<'_> {
+                wgpu::BufferBinding {
+                    buffer,
+                    offset,
+                    size: std::num::NonZeroU64::new(size),
+                }
+            }
+            let (first, count) = (pixels(row_start), pixels(rows));
+            let bind_group = kernel.bind_group_with(device, |b| match b.number {
+                n if n == bindings::FRAME.number => Some(frame_buffer.as_entire_buffer_binding()),
+                n if n == bindings::ACCUM.number => {
+                    Some(slice(&accum_buffer, first * ACCUM_TEXEL, count * ACCUM_TEXEL))
+                }
+                n if n == bindings::STATS.number => Some(stats_buffer.as_entire_buffer_binding()),
+                n if n == bindings::PROGRESS.number => Some(slice(&progress_buffer, first * 4, count * 4)),
+                _ => buffers.get(b).map(|b| b.as_entire_buffer_binding()),
+            })?;
+            bands.push(Band {
+                row_start,
+                rows,
+                bind_group,
+            });
+            row_start += rows;
+        }
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(e.to_string()));
         }
@@ -147,7 +213,7 @@ impl Renderer {
             device: device.clone(),
             queue: queue.clone(),
             pipeline: kernel.pipeline,
-            bind_group,
+            bands,
             frame_buffer,
             accum_buffer,
             stats_buffer,
@@ -192,8 +258,11 @@ impl Renderer {
             return Err(Error::Gpu("start_at after samples were accumulated".into()));
         }
         let pixels = (self.scene.film.width as usize) * (self.scene.film.height as usize);
-        self.queue
-            .write_buffer(&self.progress_buffer, 0, bytemuck::cast_slice(&vec![first; pixels]));
+        write_in_chunks(
+            &self.queue,
+            &self.progress_buffer,
+            bytemuck::cast_slice(&vec![first; pixels]),
+        );
         self.first = first;
         self.next = first;
         Ok(())
@@ -223,6 +292,12 @@ impl Renderer {
     /// The film's width and height in pixels.
     pub fn film_size(&self) -> (u32, u32) {
         (self.scene.film.width, self.scene.film.height)
+    }
+
+    /// How many bands of rows the film is rendered in (1 unless it passes
+    /// one storage binding).
+    pub fn bands(&self) -> usize {
+        self.bands.len()
     }
 
     /// The accumulation buffer (per pixel the even and odd `AccumRecord`),
@@ -260,13 +335,11 @@ impl Renderer {
             }
         };
         let records: Vec<GpuAccumRecord> = acc.even.iter().zip(&acc.odd).flat_map(|(e, o)| [*e, *o]).collect();
-        self.queue
-            .write_buffer(&self.accum_buffer, 0, bytemuck::cast_slice(&records));
+        write_in_chunks(&self.queue, &self.accum_buffer, bytemuck::cast_slice(&records));
         // Every pixel's next sample is the range's end. Queued writes land
         // before the next submission, the next dispatch.
         let progress = vec![range.end; pixels];
-        self.queue
-            .write_buffer(&self.progress_buffer, 0, bytemuck::cast_slice(&progress));
+        write_in_chunks(&self.queue, &self.progress_buffer, bytemuck::cast_slice(&progress));
         self.totals = Totals {
             nonfinite: acc.nonfinite,
             truncated: acc.truncated,
@@ -312,24 +385,27 @@ impl Renderer {
             .next
             .checked_add(k)
             .ok_or_else(|| Error::Gpu("sample index would overflow u32".into()))?;
-        let mut frame = flatten::frame(&self.scene, &self.basis, self.next, k);
-        loop {
-            let stats = self.dispatch(&frame)?;
-            report.dispatches += 1;
-            report.truncated += u64::from(stats.truncated);
-            self.totals.nonfinite += u64::from(stats.nonfinite);
-            self.totals.truncated += u64::from(stats.truncated);
-            self.totals.skipped += u64::from(stats.skipped);
-            if stats.unfinished == 0 {
-                break;
-            }
-            frame.skip_stalled = 0;
-            if stats.truncated > 0 {
-                if frame.pixel_budget == 1 {
-                    // Even one sample per pixel is cut: skip those samples.
-                    frame.skip_stalled = 1;
+        for band in &self.bands {
+            let mut frame = flatten::frame(&self.scene, &self.basis, self.next, k);
+            frame.row_start = band.row_start;
+            loop {
+                let stats = self.dispatch(&frame, band)?;
+                report.dispatches += 1;
+                report.truncated += u64::from(stats.truncated);
+                self.totals.nonfinite += u64::from(stats.nonfinite);
+                self.totals.truncated += u64::from(stats.truncated);
+                self.totals.skipped += u64::from(stats.skipped);
+                if stats.unfinished == 0 {
+                    break;
                 }
-                frame.pixel_budget = (frame.pixel_budget / 2).max(1);
+                frame.skip_stalled = 0;
+                if stats.truncated > 0 {
+                    if frame.pixel_budget == 1 {
+                        // Even one sample per pixel is cut: skip those samples.
+                        frame.skip_stalled = 1;
+                    }
+                    frame.pixel_budget = (frame.pixel_budget / 2).max(1);
+                }
             }
         }
         if report.truncated > 0 {
@@ -339,8 +415,9 @@ impl Renderer {
         Ok(report)
     }
 
-    /// One dispatch of the trace kernel with `frame`; returns its counters.
-    fn dispatch(&self, frame: &GpuFrame) -> Result<GpuStats> {
+    /// One dispatch of the trace kernel over `band` with `frame`; returns
+    /// its counters.
+    fn dispatch(&self, frame: &GpuFrame, band: &Band) -> Result<GpuStats> {
         self.queue
             .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(frame));
         let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -354,10 +431,10 @@ impl Renderer {
                 timestamp_writes: None,
             });
             pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.set_bind_group(0, &band.bind_group, &[]);
             pass.dispatch_workgroups(
                 self.scene.film.width.div_ceil(WORKGROUP_X),
-                self.scene.film.height.div_ceil(WORKGROUP_Y),
+                band.rows.div_ceil(WORKGROUP_Y),
                 1,
             );
         }
@@ -444,13 +521,23 @@ impl SpecialisedKernel {
         device: &wgpu::Device,
         buffer: impl Fn(&Binding) -> Option<&'a wgpu::Buffer>,
     ) -> Result<wgpu::BindGroup> {
+        self.bind_group_with(device, |b| buffer(b).map(|b| b.as_entire_buffer_binding()))
+    }
+
+    /// As [`SpecialisedKernel::bind_group`], each binding a range of its
+    /// buffer.
+    pub fn bind_group_with<'a>(
+        &self,
+        device: &wgpu::Device,
+        buffer: impl Fn(&Binding) -> Option<wgpu::BufferBinding<'a>>,
+    ) -> Result<wgpu::BindGroup> {
         let entries = self
             .features
             .bindings(self.kernel)
             .map(|b| {
-                let resource = buffer(b)
-                    .ok_or_else(|| Error::Gpu(format!("no buffer for binding {} `{}`", b.number, b.name)))?
-                    .as_entire_binding();
+                let resource = wgpu::BindingResource::Buffer(
+                    buffer(b).ok_or_else(|| Error::Gpu(format!("no buffer for binding {} `{}`", b.number, b.name)))?,
+                );
                 Ok(wgpu::BindGroupEntry {
                     binding: b.number,
                     resource,
@@ -513,25 +600,43 @@ pub(crate) fn read_buffer<T: bytemuck::Pod>(
     queue: &wgpu::Queue,
     source: &wgpu::Buffer,
 ) -> Result<Vec<T>> {
+    // In chunks through one staging buffer, so a film of gigabytes needs
+    // no staging buffer (or mapping) as large as itself.
+    const CHUNK: u64 = 128 << 20;
     let size = source.size();
     let staging = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback"),
-        size,
+        size: size.min(CHUNK),
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-        label: Some("readback"),
-    });
-    encoder.copy_buffer_to_buffer(source, 0, &staging, 0, size);
-    queue.submit([encoder.finish()]);
-    map_and_wait(device, &staging)?;
-    let data = {
-        let view = staging.get_mapped_range(..).map_err(|e| Error::Gpu(e.to_string()))?;
-        bytemuck::cast_slice::<u8, T>(&view).to_vec()
-    };
-    staging.unmap();
+    let mut data: Vec<T> = Vec::with_capacity((size as usize) / std::mem::size_of::<T>().max(1));
+    let mut offset = 0;
+    while offset < size {
+        let n = (size - offset).min(CHUNK);
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("readback"),
+        });
+        encoder.copy_buffer_to_buffer(source, offset, &staging, 0, n);
+        queue.submit([encoder.finish()]);
+        map_and_wait(device, &staging)?;
+        {
+            let view = staging.get_mapped_range(..n).map_err(|e| Error::Gpu(e.to_string()))?;
+            data.extend_from_slice(bytemuck::cast_slice::<u8, T>(&view));
+        }
+        staging.unmap();
+        offset += n;
+    }
     Ok(data)
+}
+
+/// Writes `data` into `buffer` from offset 0 in chunks (a single
+/// write_buffer of gigabytes would stage all of it at once).
+pub(crate) fn write_in_chunks(queue: &wgpu::Queue, buffer: &wgpu::Buffer, data: &[u8]) {
+    const CHUNK: usize = 64 << 20;
+    for (i, chunk) in data.chunks(CHUNK).enumerate() {
+        queue.write_buffer(buffer, (i * CHUNK) as u64, chunk);
+    }
 }
 
 /// Maps a MAP_READ buffer whose copy was submitted, waiting for the device.

@@ -30,6 +30,14 @@ impl Display {
         exposure: f32,
         gamma: f32,
     ) -> Result<Display> {
+        // The view binds the whole film at once.
+        let (w, h) = renderer.film_size();
+        crate::accumulate::check_binding(
+            "live view of the accumulation",
+            renderer.accum_buffer().size(),
+            &device.limits(),
+            &format!("{w}x{h} pixels; `caustica render --preview` shows the progress of larger films"),
+        )?;
         let features = Features::default();
         let source = specialise::compose_kernel(Kernel::Display, &features).map_err(Error::Gpu)?;
         specialise::validate(&source).map_err(Error::Gpu)?;

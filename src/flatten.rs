@@ -481,7 +481,7 @@ pub fn frame(scene: &Scene, basis: &CameraBasis, sample_offset: u32, samples_per
         pixel_budget: samples_per_dispatch,
         limit_probe: 2,
         skip_stalled: 0,
-        _pad0: 0,
+        row_start: 0,
     }
 }
 

@@ -39,7 +39,10 @@ struct Frame {
     // 1: a pixel whose next sample is cut short even alone skips it
     // (counted in Stats.skipped) rather than stall the render.
     skip_stalled: u32,
-    _pad0: u32,
+    // The first image row of this dispatch: the film is rendered in bands
+    // of rows, each binding its own slice of `accum` and `progress` (a
+    // binding holds at most the device's storage binding size).
+    row_start: u32,
 }
 
 struct Material {

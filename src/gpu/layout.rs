@@ -23,7 +23,8 @@ pub struct GpuFrame {
     pub pixel_budget: u32,
     pub limit_probe: u32,
     pub skip_stalled: u32,
-    pub _pad0: u32,
+    /// The first image row of this dispatch's band (see trace.wgsl).
+    pub row_start: u32,
 }
 
 /// Mirror of WGSL `Material`.
@@ -294,7 +295,7 @@ pub fn host_layouts() -> Vec<HostLayout> {
                 pixel_budget,
                 limit_probe,
                 skip_stalled,
-                _pad0
+                row_start
             ]
         ),
         host_layout!(
