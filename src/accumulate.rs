@@ -31,10 +31,10 @@ pub struct Renderer {
     /// `accum` and `progress`); one band when the film fits one binding.
     bands: Vec<Band>,
     frame_buffer: wgpu::Buffer,
-    accum_buffer: wgpu::Buffer,
+    /// The film's accumulation and progress, in parts of whole bands (one
+    /// part unless the film passes the device's buffer size).
+    film: Vec<FilmPart>,
     stats_buffer: wgpu::Buffer,
-    /// Per pixel the index of its next sample (see trace.wgsl).
-    progress_buffer: wgpu::Buffer,
     /// Where each dispatch's counters are copied for reading, reused.
     stats_staging: wgpu::Buffer,
     scene: Scene,
@@ -52,8 +52,27 @@ pub struct Renderer {
     dispatch_cap: u32,
 }
 
+/// How a film is split: bands of rows whose accumulation slice holds at
+/// most `band_bytes` (one dispatch and one binding each), in buffers of at
+/// most `part_bytes` holding whole bands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FilmSplit {
+    pub band_bytes: u64,
+    pub part_bytes: u64,
+}
+
+/// Rows `row_start .. row_start + rows` of the film in buffers of their own:
+/// per pixel two `AccumRecord`s and the index of its next sample (see
+/// trace.wgsl).
+struct FilmPart {
+    row_start: u32,
+    rows: u32,
+    accum: wgpu::Buffer,
+    progress: wgpu::Buffer,
+}
+
 /// Rows `row_start .. row_start + rows` of the film and the bind group that
-/// binds their slices of the accumulation and progress buffers.
+/// binds their slices of their part's accumulation and progress buffers.
 struct Band {
     row_start: u32,
     rows: u32,
@@ -109,34 +128,37 @@ impl Renderer {
 
     /// As [`Renderer::new`], for a scene already flattened (BVHs built).
     pub fn with_flattened(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, flat: &Flattened) -> Result<Self> {
-        let binding = device.limits().max_storage_buffer_binding_size;
-        Self::with_band_bytes(device, queue, scene, flat, binding)
+        let limits = device.limits();
+        let split = FilmSplit {
+            band_bytes: limits.max_storage_buffer_binding_size,
+            part_bytes: limits.max_buffer_size,
+        };
+        Self::with_film_split(device, queue, scene, flat, split)
     }
 
-    /// As [`Renderer::with_flattened`], the film split into bands of rows
-    /// whose accumulation slice holds at most `band_bytes` (at most the
-    /// device's storage binding size): the image is the same as in one band
-    /// (tests force small bands).
-    pub fn with_band_bytes(
+    /// As [`Renderer::with_flattened`], the film split as `split` says (each
+    /// figure capped at the device's limit): the image is the same however
+    /// it is split (tests force small bands and parts).
+    pub fn with_film_split(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         scene: &Scene,
         flat: &Flattened,
-        band_bytes: u64,
+        split: FilmSplit,
     ) -> Result<Self> {
         let (width, height) = (scene.film.width, scene.film.height);
         let limits = device.limits();
         let accum_size = u64::from(width) * u64::from(height) * ACCUM_TEXEL;
-        // The whole film lives in one buffer; only its bands are bound.
-        if accum_size > limits.max_buffer_size {
-            return Err(Error::DeviceLimit(format!(
-                "the accumulation buffer needs {accum_size} bytes ({width}x{height} pixels, {ACCUM_TEXEL} bytes each), over this device's buffer size limit of {} bytes ({} MiB)",
-                limits.max_buffer_size,
-                limits.max_buffer_size >> 20
-            )));
-        }
-        let band_bytes = band_bytes.min(limits.max_storage_buffer_binding_size);
+        let band_bytes = split.band_bytes.min(limits.max_storage_buffer_binding_size);
+        let part_bytes = split.part_bytes.min(limits.max_buffer_size);
         let rows_per_band = band_rows(width, height, band_bytes);
+        // Whole bands per buffer, as many as the device's buffer size holds.
+        let row_bytes = u64::from(width) * ACCUM_TEXEL;
+        let bands_per_part = (part_bytes / (row_bytes * u64::from(rows_per_band))).max(1) as u32;
+        let rows_per_part = rows_per_band.saturating_mul(bands_per_part);
+        // Running out of device memory while the buffers are made is
+        // reported as what was asked for, not as a device error later.
+        let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let buffers = SceneBuffers::new(device, flat)?;
         let features = Features::of(scene);
@@ -151,12 +173,6 @@ impl Renderer {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let accum_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(bindings::ACCUM.name),
-            size: accum_size,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
         let stats_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some(bindings::STATS.name),
             contents: bytemuck::bytes_of(&GpuStats::default()),
@@ -168,16 +184,38 @@ impl Renderer {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let progress_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(bindings::PROGRESS.name),
-            size: u64::from(width) * u64::from(height) * 4,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let mut film = Vec::new();
+        let mut row_start = 0;
+        while row_start < height {
+            let rows = rows_per_part.min(height - row_start);
+            let pixels = u64::from(rows) * u64::from(width);
+            film.push(FilmPart {
+                row_start,
+                rows,
+                accum: device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(bindings::ACCUM.name),
+                    size: pixels * ACCUM_TEXEL,
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                }),
+                progress: device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(bindings::PROGRESS.name),
+                    size: pixels * 4,
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                }),
+            });
+            row_start += rows;
+        }
         let mut bands = Vec::new();
         let mut row_start = 0;
         while row_start < height {
             let rows = rows_per_band.min(height - row_start);
+            // The part holding this band, and the band's rows within it.
+            let part = film
+                .iter()
+                .find(|p| row_start < p.row_start + p.rows)
+                .expect("parts cover the film");
             let pixels = |r: u32| u64::from(r) * u64::from(width);
             fn slice(buffer: &wgpu::Buffer, offset: u64, size: u64) -> wgpu::BufferBinding<'_> {
                 wgpu::BufferBinding {
@@ -186,14 +224,12 @@ impl Renderer {
                     size: std::num::NonZeroU64::new(size),
                 }
             }
-            let (first, count) = (pixels(row_start), pixels(rows));
+            let (first, count) = (pixels(row_start - part.row_start), pixels(rows));
             let bind_group = kernel.bind_group_with(device, |b| match b.number {
                 n if n == bindings::FRAME.number => Some(frame_buffer.as_entire_buffer_binding()),
-                n if n == bindings::ACCUM.number => {
-                    Some(slice(&accum_buffer, first * ACCUM_TEXEL, count * ACCUM_TEXEL))
-                }
+                n if n == bindings::ACCUM.number => Some(slice(&part.accum, first * ACCUM_TEXEL, count * ACCUM_TEXEL)),
                 n if n == bindings::STATS.number => Some(stats_buffer.as_entire_buffer_binding()),
-                n if n == bindings::PROGRESS.number => Some(slice(&progress_buffer, first * 4, count * 4)),
+                n if n == bindings::PROGRESS.number => Some(slice(&part.progress, first * 4, count * 4)),
                 _ => buffers.get(b).map(|b| b.as_entire_buffer_binding()),
             })?;
             bands.push(Band {
@@ -203,7 +239,18 @@ impl Renderer {
             });
             row_start += rows;
         }
-        if let Some(e) = pollster::block_on(scope.pop()) {
+        let validation = pollster::block_on(scope.pop());
+        if let Some(e) = pollster::block_on(oom.pop()) {
+            let scene_bytes: usize = bindings::ALL
+                .iter()
+                .filter_map(|b| flat.contents(b))
+                .map(|(b, _)| b.len())
+                .sum();
+            return Err(Error::DeviceLimit(format!(
+                "out of device memory: the film needs {accum_size} bytes ({width}x{height} pixels) and the scene {scene_bytes} bytes of buffers ({e})"
+            )));
+        }
+        if let Some(e) = validation {
             return Err(Error::Gpu(e.to_string()));
         }
 
@@ -215,9 +262,8 @@ impl Renderer {
             pipeline: kernel.pipeline,
             bands,
             frame_buffer,
-            accum_buffer,
+            film,
             stats_buffer,
-            progress_buffer,
             stats_staging,
             basis,
             scene: scene.clone(),
@@ -238,8 +284,10 @@ impl Renderer {
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("reset") });
-        encoder.clear_buffer(&self.accum_buffer, 0, None);
-        encoder.clear_buffer(&self.progress_buffer, 0, None);
+        for part in &self.film {
+            encoder.clear_buffer(&part.accum, 0, None);
+            encoder.clear_buffer(&part.progress, 0, None);
+        }
         self.queue.submit([encoder.finish()]);
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
@@ -257,12 +305,11 @@ impl Renderer {
         if self.samples() > 0 {
             return Err(Error::Gpu("start_at after samples were accumulated".into()));
         }
-        let pixels = (self.scene.film.width as usize) * (self.scene.film.height as usize);
-        write_in_chunks(
-            &self.queue,
-            &self.progress_buffer,
-            bytemuck::cast_slice(&vec![first; pixels]),
-        );
+        let width = self.scene.film.width as usize;
+        for part in &self.film {
+            let pixels = width * part.rows as usize;
+            write_in_chunks(&self.queue, &part.progress, bytemuck::cast_slice(&vec![first; pixels]));
+        }
         self.first = first;
         self.next = first;
         Ok(())
@@ -295,15 +342,23 @@ impl Renderer {
     }
 
     /// How many bands of rows the film is rendered in (1 unless it passes
-    /// one storage binding).
-    pub fn bands(&self) -> usize {
-        self.bands.len()
+    /// one storage binding), and in how many buffers (1 unless it passes
+    /// the device's buffer size).
+    pub fn bands(&self) -> (usize, usize) {
+        (self.bands.len(), self.film.len())
     }
 
     /// The accumulation buffer (per pixel the even and odd `AccumRecord`),
-    /// for drawing it on the device ([`crate::display::Display`]).
+    /// for drawing it on the device ([`crate::display::Display`]); of the
+    /// first rows only when the film is in several parts (see
+    /// [`Renderer::film_bytes`]).
     pub fn accum_buffer(&self) -> &wgpu::Buffer {
-        &self.accum_buffer
+        &self.film[0].accum
+    }
+
+    /// Bytes of the whole film's accumulation.
+    pub fn film_bytes(&self) -> u64 {
+        self.film.iter().map(|p| p.accum.size()).sum()
     }
 
     /// Continues the render saved in `state`: it must be of this scene and
@@ -335,11 +390,20 @@ impl Renderer {
             }
         };
         let records: Vec<GpuAccumRecord> = acc.even.iter().zip(&acc.odd).flat_map(|(e, o)| [*e, *o]).collect();
-        write_in_chunks(&self.queue, &self.accum_buffer, bytemuck::cast_slice(&records));
+        let width = w as usize;
+        for part in &self.film {
+            let (a, b) = (
+                part.row_start as usize * width,
+                (part.row_start + part.rows) as usize * width,
+            );
+            write_in_chunks(&self.queue, &part.accum, bytemuck::cast_slice(&records[2 * a..2 * b]));
+        }
         // Every pixel's next sample is the range's end. Queued writes land
         // before the next submission, the next dispatch.
-        let progress = vec![range.end; pixels];
-        write_in_chunks(&self.queue, &self.progress_buffer, bytemuck::cast_slice(&progress));
+        for part in &self.film {
+            let progress = vec![range.end; width * part.rows as usize];
+            write_in_chunks(&self.queue, &part.progress, bytemuck::cast_slice(&progress));
+        }
         self.totals = Totals {
             nonfinite: acc.nonfinite,
             truncated: acc.truncated,
@@ -456,7 +520,10 @@ impl Renderer {
 
     /// Copies the accumulation and counters back to the host.
     pub fn read_back(&self) -> Result<Accumulation> {
-        let records: Vec<GpuAccumRecord> = read_buffer(&self.device, &self.queue, &self.accum_buffer)?;
+        let mut records: Vec<GpuAccumRecord> = Vec::new();
+        for part in &self.film {
+            records.extend(read_buffer::<GpuAccumRecord>(&self.device, &self.queue, &part.accum)?);
+        }
         let (even, odd) = records.chunks_exact(2).map(|r| (r[0], r[1])).unzip();
         Ok(Accumulation {
             width: self.scene.film.width,

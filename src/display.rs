@@ -34,7 +34,7 @@ impl Display {
         let (w, h) = renderer.film_size();
         crate::accumulate::check_binding(
             "live view of the accumulation",
-            renderer.accum_buffer().size(),
+            renderer.film_bytes(),
             &device.limits(),
             &format!("{w}x{h} pixels; `caustica render --preview` shows the progress of larger films"),
         )?;

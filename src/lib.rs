@@ -24,6 +24,7 @@ pub mod error;
 pub mod film;
 pub mod flatten;
 pub mod gpu;
+pub mod limits;
 pub mod metrics;
 pub mod microfacet;
 pub mod plot;

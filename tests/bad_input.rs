@@ -553,3 +553,23 @@ fn bad_environments() {
         assert!(left.is_empty(), "env-{name}: left {left:?}");
     }
 }
+
+/// A mesh file far larger than the machine's memory (a sparse 100 GB file:
+/// no disk used) fails before it is read, naming the file and the figures,
+/// instead of the OS killing the process part-way through loading it.
+#[test]
+fn a_mesh_larger_than_the_memory_fails_early() {
+    let case = Case::new("huge-obj");
+    let obj = case.dir.join("huge.obj");
+    let f = std::fs::File::create(&obj).unwrap();
+    f.set_len(100 << 30).unwrap();
+    let text = GOOD.replace(
+        "[[sphere]]",
+        "[[mesh]]\nfile = \"huge.obj\"\nmaterial = \"m\"\n\n[[sphere]]",
+    );
+    let (code, stderr) = case.run(Some(&text), &[]);
+    let _ = std::fs::remove_file(&obj);
+    assert_eq!(code, 2, "exit {code}: {stderr}");
+    assert!(stderr.contains("huge.obj") && stderr.contains("memory"), "{stderr}");
+    assert!(case.outputs_left().is_empty(), "left {:?}", case.outputs_left());
+}

@@ -1,43 +1,75 @@
-//! Films larger than one storage binding: the film is rendered in bands of
-//! rows, each binding its own slice of the accumulation (lavapipe's binding
-//! limit is 128 MiB, 4.2 Mpixels at 32 bytes each). A banded film is the
-//! same image as one band; a 3840x2160 frame renders on lavapipe.
+//! Films larger than one storage binding or one buffer: the film is
+//! rendered in bands of rows, each binding its own slice of the
+//! accumulation (lavapipe's binding limit is 128 MiB, 4.2 Mpixels at 32
+//! bytes each), in buffers of whole bands (its buffer limit is 2 GiB − 1).
+//! A split film is the same image as a whole one; a 3840x2160 frame
+//! renders on lavapipe.
 
 mod common;
 
 use std::path::Path;
 use std::process::Command;
 
+use caustica::accumulate::FilmSplit;
 use caustica::film::Image;
+use caustica::state::State;
 use caustica::Renderer;
 
-/// Bands forced small (64 rows of 48 pixels, 98 KiB): the same samples as
-/// one band, pixel for pixel. Each pixel's samples come from its own
-/// random stream and a band holds whole 8x8 workgroups, so the only
-/// difference allowed is f32 rounding of merged dispatches (none here: both
-/// renders dispatch the same sample counts).
+/// Bands forced small (64 rows of 48 pixels, 98 KiB) in parts of two bands
+/// (196 KiB buffers): the same samples as one band, pixel for pixel. Each
+/// pixel's samples come from its own random stream and a band holds whole
+/// 8x8 workgroups, so nothing may differ but f32 rounding of merged
+/// dispatches (none here: both renders dispatch the same sample counts).
+/// A state of the whole film resumes into the split one and goes on to the
+/// same image too.
 #[test]
-fn a_banded_film_is_the_same_image() {
+fn a_split_film_is_the_same_image() {
     let Some((device, queue)) = common::gpu() else { return };
     let mut scene = common::repo_scene("fig7");
     scene.film.width = 48;
     scene.film.height = 200;
-    scene.render.spp = 8;
     let flat = caustica::flatten::flatten(&scene);
-    let render = |band_bytes: u64| {
-        let mut r = Renderer::with_band_bytes(&device, &queue, &scene, &flat, band_bytes).unwrap();
-        let bands = r.bands();
-        for _ in 0..2 {
-            r.accumulate(4).unwrap();
-        }
-        (r.read_back().unwrap().image(), bands)
+    let whole_film = FilmSplit {
+        band_bytes: u64::MAX,
+        part_bytes: u64::MAX,
     };
-    let (whole, one) = render(u64::MAX);
-    let (banded, bands) = render(48 * 64 * 32);
-    assert_eq!((one, bands), (1, 4), "bands: 64 + 64 + 64 + 8 rows");
-    let worst = common::max_relative_difference(&whole, &banded);
-    assert!(worst <= 1e-6, "banded vs whole: relative difference {worst}");
-    assert!(whole.pixels.iter().any(|p| p[0] > 0.0));
+    let small = FilmSplit {
+        band_bytes: 48 * 64 * 32,
+        part_bytes: 2 * 48 * 64 * 32,
+    };
+    let renderer = |split| Renderer::with_film_split(&device, &queue, &scene, &flat, split).unwrap();
+    let mut whole = renderer(whole_film);
+    let mut split = renderer(small);
+    assert_eq!(whole.bands(), (1, 1));
+    assert_eq!(
+        split.bands(),
+        (4, 2),
+        "bands 64 + 64 + 64 + 8 rows in parts of 128 + 72"
+    );
+    for _ in 0..2 {
+        whole.accumulate(4).unwrap();
+        split.accumulate(4).unwrap();
+    }
+    let (a, b) = (whole.read_back().unwrap(), split.read_back().unwrap());
+    let worst = common::max_relative_difference(&a.image(), &b.image());
+    assert!(worst <= 1e-6, "split vs whole: relative difference {worst}");
+    assert!(a.image().pixels.iter().any(|p| p[0] > 0.0));
+    // The whole film's state goes on in a split renderer.
+    let mut resumed = renderer(small);
+    let state = State {
+        fingerprint: whole.fingerprint(),
+        exposure: 1.0,
+        gamma: 2.2,
+        acc: a,
+    };
+    resumed.resume(&state).unwrap();
+    whole.accumulate(4).unwrap();
+    resumed.accumulate(4).unwrap();
+    let worst = common::max_relative_difference(
+        &whole.read_back().unwrap().image(),
+        &resumed.read_back().unwrap().image(),
+    );
+    assert!(worst <= 1e-6, "resumed split vs whole: relative difference {worst}");
 }
 
 /// A 4K frame (265 MB of accumulation, twice lavapipe's binding limit)

@@ -40,6 +40,7 @@ impl Environment {
                 "an environment map must be an OpenEXR (.exr) or Radiance HDR (.hdr) file of linear radiance".into(),
             ));
         }
+        crate::limits::check_file(path)?;
         let img = image::open(path).map_err(|e| match e {
             image::ImageError::IoError(source) => Error::Read {
                 path: path.to_owned(),

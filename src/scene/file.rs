@@ -24,6 +24,7 @@ pub const DEFAULT_SCENE: &str = include_str!("../../scenes/fig7.toml");
 
 /// Reads and validates a scene file.
 pub fn load(path: &Path) -> Result<Scene> {
+    crate::limits::check_file(path)?;
     let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
         path: path.to_owned(),
         source,

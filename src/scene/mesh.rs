@@ -93,6 +93,7 @@ pub fn read(path: &Path) -> Result<RawMesh> {
             Ok(_) => parse_error(path, "not a regular file"),
         });
     }
+    crate::limits::check_file(path)?;
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let raw = match ext.as_deref() {
         Some("obj") => read_obj(path)?,
