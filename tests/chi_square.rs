@@ -13,43 +13,9 @@ mod common;
 use caustica::gpu::constants::{SAMPLE_BSDF, SAMPLE_COSINE, SAMPLE_DISK, SAMPLE_EMITTER, SAMPLE_TRIANGLE};
 use caustica::sample_test::{draw, GpuSampleQuery};
 use glam::Vec3;
-use statrs::distribution::{ChiSquared, ContinuousCDF};
 use std::f64::consts::PI;
 
 const N: u32 = 1 << 18;
-const ALPHA: f64 = 0.01;
-
-/// Pearson's chi-square of `observed` against `expected` counts (bins
-/// expecting fewer than 5 pooled into one); fails below ALPHA.
-fn chi2(name: &str, observed: &[f64], expected: &[f64]) {
-    let (mut stat, mut dof) = (0.0, 0usize);
-    let (mut pool_o, mut pool_e) = (0.0, 0.0);
-    for (&o, &e) in observed.iter().zip(expected) {
-        if e < 5.0 {
-            pool_o += o;
-            pool_e += e;
-        } else {
-            stat += (o - e) * (o - e) / e;
-            dof += 1;
-        }
-    }
-    if pool_e >= 5.0 {
-        stat += (pool_o - pool_e) * (pool_o - pool_e) / pool_e;
-        dof += 1;
-    } else {
-        assert!(
-            pool_o <= 5.0 + 3.0 * pool_e,
-            "{name}: {pool_o} samples where {pool_e} expected"
-        );
-    }
-    let dof = dof - 1;
-    let p = 1.0 - ChiSquared::new(dof as f64).unwrap().cdf(stat);
-    eprintln!("{name}: chi2 {stat:.1}, {dof} dof, p {p:.3}");
-    assert!(
-        p > ALPHA,
-        "{name}: chi-square {stat:.1} on {dof} dof, p = {p:.2e} < {ALPHA}"
-    );
-}
 
 fn query(routine: u32) -> GpuSampleQuery {
     GpuSampleQuery {
@@ -146,7 +112,7 @@ fn cosine_hemisphere_disk_and_triangle_follow_their_pdfs() {
         .iter()
         .all(|o| (o[0][3] - v3(o[0]).dot(n).max(0.0) / std::f32::consts::PI).abs() < 1e-6));
     let counts = bin_directions(out.iter().map(|o| v3(o[0])), n, |_, s2| s2, 10, 20);
-    chi2("cosine hemisphere", &counts, &vec![f64::from(N) / 200.0; 200]);
+    common::chi2("cosine hemisphere", &counts, &vec![f64::from(N) / 200.0; 200]);
 
     // The lens disk: uniform in area, so uniform in (r², φ).
     let out = draw(&device, &queue, &s, &query(SAMPLE_DISK)).unwrap();
@@ -158,7 +124,7 @@ fn cosine_hemisphere_disk_and_triangle_follow_their_pdfs() {
         let phi = y.atan2(x).rem_euclid(2.0 * PI);
         counts[((r2 * 10.0) as usize).min(9) * 16 + ((phi / (2.0 * PI) * 16.0) as usize).min(15)] += 1.0;
     }
-    chi2("concentric disk", &counts, &vec![f64::from(N) / 160.0; 160]);
+    common::chi2("concentric disk", &counts, &vec![f64::from(N) / 160.0; 160]);
 
     // The triangle: barycentrics uniform over the triangle.
     let out = draw(&device, &queue, &s, &query(SAMPLE_TRIANGLE)).unwrap();
@@ -170,7 +136,7 @@ fn cosine_hemisphere_disk_and_triangle_follow_their_pdfs() {
         );
         counts[triangle_bin(f64::from(b[1]), f64::from(b[2]))] += 1.0;
     }
-    chi2("uniform triangle", &counts, &triangle_expected(f64::from(N)));
+    common::chi2("uniform triangle", &counts, &triangle_expected(f64::from(N)));
 }
 
 /// One emissive sphere seen from the origin: directions uniform in the
@@ -214,7 +180,7 @@ fn check_sphere_cone(device: &wgpu::Device, queue: &wgpu::Queue, center: Vec3, r
         10,
         16,
     );
-    chi2(name, &counts, &vec![f64::from(N) / 160.0; 160]);
+    common::chi2(name, &counts, &vec![f64::from(N) / 160.0; 160]);
 }
 
 #[test]
@@ -237,7 +203,7 @@ fn sphere_lights_sample_their_cone_and_inside_their_area() {
         10,
         16,
     );
-    chi2("sphere area (inside)", &counts, &vec![f64::from(N) / 160.0; 160]);
+    common::chi2("sphere area (inside)", &counts, &vec![f64::from(N) / 160.0; 160]);
     for o in &out {
         // Solid-angle pdf d²/(A·|cos θl|) at the point, as emitter_pdf says.
         let dir = v3(o[0]);
@@ -315,7 +281,7 @@ fn the_light_picker_follows_power_and_triangles_their_area() {
         counts[o[1][3] as usize] += 1.0;
     }
     let expected: Vec<f64> = power.iter().map(|p| f64::from(N) * p / total).collect();
-    chi2("light picker", &counts, &expected);
+    common::chi2("light picker", &counts, &expected);
     // Triangle samples: on their triangle, uniform, with the documented pdf.
     for (k, e) in flat.emitters.iter().enumerate() {
         if e.kind != caustica::gpu::constants::PRIM_TRIANGLE {
@@ -356,7 +322,7 @@ fn the_light_picker_follows_power_and_triangles_their_area() {
                 o[2][0]
             );
         }
-        chi2("triangle light", &bins, &triangle_expected(total_k));
+        common::chi2("triangle light", &bins, &triangle_expected(total_k));
     }
 }
 
@@ -400,7 +366,7 @@ fn bsdf_sample_eval_and_pdf_agree() {
         }
     }
     let counts = bin_directions(out.iter().map(|o| v3(o[0])), n, |_, s2| s2, 10, 20);
-    chi2("diffuse bsdf_sample", &counts, &vec![f64::from(N) / 200.0; 200]);
+    common::chi2("diffuse bsdf_sample", &counts, &vec![f64::from(N) / 200.0; 200]);
     // Mirror: delta, exact reflection, weight = albedo.
     let r = 2.0 * wo.dot(n) * n - wo;
     for o in draw(&device, &queue, &s, &q(1)).unwrap() {
@@ -423,7 +389,7 @@ fn bsdf_sample_eval_and_pdf_agree() {
         assert_eq!(o[1][3], 1.0);
         assert_eq!((o[0][3], o[2]), (0.0, [0.0; 4]));
     }
-    chi2(
+    common::chi2(
         "glass Fresnel choice",
         &[reflected, f64::from(N) - reflected],
         &[f64::from(N) * fresnel, f64::from(N) * (1.0 - fresnel)],

@@ -11,7 +11,6 @@ mod common;
 use std::f64::consts::PI;
 
 use glam::{DVec3, Vec3};
-use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 use caustica::gpu::constants::{SAMPLE_BSDF, SAMPLE_ENVIRONMENT, SAMPLE_RECIPROCITY};
 use caustica::microfacet;
@@ -19,38 +18,6 @@ use caustica::sample_test::{draw, GpuSampleQuery};
 
 /// Samples per draw.
 const N: u32 = 1 << 17;
-/// Significance of the chi-square tests.
-const ALPHA: f64 = 0.01;
-
-fn chi2(name: &str, observed: &[f64], expected: &[f64]) {
-    let (mut stat, mut dof) = (0.0, 0usize);
-    let (mut pool_o, mut pool_e) = (0.0, 0.0);
-    for (&o, &e) in observed.iter().zip(expected) {
-        if e < 5.0 {
-            pool_o += o;
-            pool_e += e;
-        } else {
-            stat += (o - e) * (o - e) / e;
-            dof += 1;
-        }
-    }
-    if pool_e >= 5.0 {
-        stat += (pool_o - pool_e) * (pool_o - pool_e) / pool_e;
-        dof += 1;
-    } else {
-        assert!(
-            pool_o <= 5.0 + 3.0 * pool_e,
-            "{name}: {pool_o} samples where {pool_e} expected"
-        );
-    }
-    let dof = dof - 1;
-    let p = 1.0 - ChiSquared::new(dof as f64).unwrap().cdf(stat);
-    eprintln!("{name}: chi2 {stat:.1}, {dof} dof, p {p:.3}");
-    assert!(
-        p > ALPHA,
-        "{name}: chi-square {stat:.1} on {dof} dof, p = {p:.2e} < {ALPHA}"
-    );
-}
 
 fn v3(a: [f32; 4]) -> Vec3 {
     Vec3::new(a[0], a[1], a[2])
@@ -88,7 +55,7 @@ fn bsdf_query(material: u32, n: Vec3, wo: Vec3) -> GpuSampleQuery {
         routine: SAMPLE_BSDF,
         count: N,
         // A fixed seed: the same draws every run (each chi-square fails by
-        // chance with probability ALPHA for a seed; these pass).
+        // chance with probability CHI2_ALPHA for a seed; these pass).
         seed: 1,
         material,
         n: n.to_array(),
@@ -258,7 +225,7 @@ fn visible_normal_sampling_follows_its_pdf() {
             // dω = dcos θ dφ over the bin.
             *e = total * sum / (sub * sub) as f64 / nc as f64 * (2.0 * PI / nphi as f64);
         }
-        chi2(
+        common::chi2(
             &format!("GGX visible normals alpha {alpha} mu {mu}"),
             &observed,
             &expected,
@@ -390,7 +357,7 @@ fn environment_sampling_follows_its_distribution() {
         "env_pdf disagrees with the sampled pdf {edge_cases} times"
     );
     let expected: Vec<f64> = flat.env_cells.iter().map(|c| f64::from(c.pmf) * f64::from(N)).collect();
-    chi2("environment cells", &observed, &expected);
+    common::chi2("environment cells", &observed, &expected);
 }
 
 /// A diffuse sphere of albedo ρ under a constant environment L: every
@@ -489,14 +456,6 @@ fn albedo_textures_map_onto_spheres_as_mitsuba_does() {
     let texture = dir.path("albedo.png");
     img.save(&texture).unwrap();
     let white = write_map(&dir, "white.exr", 4, 2, |_, _| [1.0; 3]);
-    let linear = |c: u8| {
-        let c = f32::from(c) / 255.0;
-        if c <= 0.04045 {
-            c / 12.92
-        } else {
-            ((c + 0.055) / 1.055).powf(2.4)
-        }
-    };
     for (x, y) in [(0u32, 0u32), (3, 1), (5, 2), (7, 3), (2, 3)] {
         let (phi, theta) = (2.0 * PI * (x as f64 + 0.5) / w as f64, PI * (y as f64 + 0.5) / h as f64);
         let n = DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
@@ -513,7 +472,7 @@ fn albedo_textures_map_onto_spheres_as_mitsuba_does() {
             texture.display()
         ));
         let got = common::render(&device, &queue, &s).image().get(0, 0);
-        let want = srgb(x, y).map(linear);
+        let want = srgb(x, y).map(common::srgb_to_linear);
         for c in 0..3 {
             // 64 samples of a uniform white sky on a diffuse point: the
             // estimate of ρ·1 has a relative noise under 1%.

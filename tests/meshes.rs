@@ -313,15 +313,7 @@ fn texture_colour_is_decoded_from_srgb() {
                 [render]\nspp = 4\nbackground = [1, 1, 1]\n[[mesh]]\nfile = \"quad.obj\"\n";
     let s = load(&d, text).unwrap();
     let img = common::render(&device, &queue, &s).image();
-    let srgb = |c: u8| {
-        let c = f32::from(c) / 255.0;
-        if c <= 0.04045 {
-            c / 12.92
-        } else {
-            ((c + 0.055) / 1.055).powf(2.4)
-        }
-    };
-    let want = [srgb(texel[0]), srgb(texel[1]), srgb(texel[2])];
+    let want = texel.map(common::srgb_to_linear);
     for p in &img.pixels {
         for c in 0..3 {
             // Furnace: a diffuse quad under background 1 reflects exactly its

@@ -228,3 +228,51 @@ impl Rand {
         }
     }
 }
+
+/// Significance of the chi-square tests: each fails by chance with this
+/// probability for a given seed (the seeds used pass).
+pub const CHI2_ALPHA: f64 = 0.01;
+
+/// Pearson's chi-square of `observed` against `expected` counts (bins
+/// expecting fewer than 5 pooled into one); fails below CHI2_ALPHA.
+pub fn chi2(name: &str, observed: &[f64], expected: &[f64]) {
+    use statrs::distribution::{ChiSquared, ContinuousCDF};
+    let (mut stat, mut dof) = (0.0, 0usize);
+    let (mut pool_o, mut pool_e) = (0.0, 0.0);
+    for (&o, &e) in observed.iter().zip(expected) {
+        if e < 5.0 {
+            pool_o += o;
+            pool_e += e;
+        } else {
+            stat += (o - e) * (o - e) / e;
+            dof += 1;
+        }
+    }
+    if pool_e >= 5.0 {
+        stat += (pool_o - pool_e) * (pool_o - pool_e) / pool_e;
+        dof += 1;
+    } else {
+        assert!(
+            pool_o <= 5.0 + 3.0 * pool_e,
+            "{name}: {pool_o} samples where {pool_e} expected"
+        );
+    }
+    let dof = dof - 1;
+    let p = 1.0 - ChiSquared::new(dof as f64).unwrap().cdf(stat);
+    eprintln!("{name}: chi2 {stat:.1}, {dof} dof, p {p:.3}");
+    assert!(
+        p > CHI2_ALPHA,
+        "{name}: chi-square {stat:.1} on {dof} dof, p = {p:.2e} < {CHI2_ALPHA}"
+    );
+}
+
+/// An 8-bit sRGB value decoded to linear (IEC 61966-2-1), as the shader's
+/// texture lookup does.
+pub fn srgb_to_linear(c: u8) -> f32 {
+    let c = f32::from(c) / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
