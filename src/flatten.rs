@@ -10,9 +10,9 @@
 use crate::accel::bvh::{self, Aabb, Bvh};
 use crate::gpu::bindings::{self, Binding};
 use crate::gpu::constants::{
-    CONDUCTOR_PERFECT, EMIT_TWO_SIDED, FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK, MATERIAL_CONDUCTOR,
-    MATERIAL_DIFFUSE, MATERIAL_GLASS, MATERIAL_MIRROR, MATERIAL_PLASTIC, NONE, PRIM_SPHERE, PRIM_TRIANGLE,
-    SHADING_SMOOTH, SHADING_UV,
+    CONDUCTOR_COMPENSATED, CONDUCTOR_PERFECT, EMIT_TWO_SIDED, FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK,
+    MATERIAL_CONDUCTOR, MATERIAL_DIFFUSE, MATERIAL_GLASS, MATERIAL_MIRROR, MATERIAL_PLASTIC, NONE, PRIM_SPHERE,
+    PRIM_TRIANGLE, SHADING_SMOOTH, SHADING_UV,
 };
 use crate::gpu::{
     GpuBvhNode, GpuEmitter, GpuEnvCell, GpuEnvironment, GpuFrame, GpuMaterial, GpuPointLight, GpuSphere, GpuTexture,
@@ -126,11 +126,20 @@ fn flatten_material(m: &Material, tables: &mut Vec<f32>) -> GpuMaterial {
                 Fresnel::None => FRESNEL_NONE,
             };
         }
-        MaterialKind::Conductor { index, .. } => {
+        MaterialKind::Conductor {
+            index,
+            alpha,
+            compensated,
+        } => {
             g.kind = MATERIAL_CONDUCTOR;
             match index {
                 Some(i) => (g.eta, g.k) = (i.eta.to_array(), i.k.to_array()),
                 None => g.flags |= CONDUCTOR_PERFECT,
+            }
+            if compensated {
+                g.flags |= CONDUCTOR_COMPENSATED;
+                let index = index.map(|i| (i.eta.as_dvec3().to_array(), i.k.as_dvec3().to_array()));
+                g.table = shared_table(tables, &microfacet::conductor_tables(f64::from(alpha), index));
             }
         }
         MaterialKind::Plastic { alpha, .. } => {
@@ -144,21 +153,25 @@ fn flatten_material(m: &Material, tables: &mut Vec<f32>) -> GpuMaterial {
                 microfacet::fresnel_diffuse_reflectance(1.0 / eta)
             } else {
                 let (table, internal) = microfacet::rough_plastic_tables(f64::from(alpha), eta);
-                let start = tables
-                    .chunks_exact(table.len())
-                    .position(|c| c == table.as_slice())
-                    .map(|i| i * table.len())
-                    .unwrap_or_else(|| {
-                        tables.extend_from_slice(&table);
-                        tables.len() - table.len()
-                    });
-                g.table = start as u32;
+                g.table = shared_table(tables, &table);
                 internal
             };
             g.diffuse_scale = (1.0 / (1.0 - internal)) as f32;
         }
     }
     g
+}
+
+/// Where `table` starts in `tables`: an identical run already there is
+/// shared, else it is appended.
+fn shared_table(tables: &mut Vec<f32>, table: &[f32]) -> u32 {
+    let start = (0..tables.len().saturating_sub(table.len() - 1))
+        .find(|&i| tables[i..i + table.len()] == *table)
+        .unwrap_or_else(|| {
+            tables.extend_from_slice(table);
+            tables.len() - table.len()
+        });
+    start as u32
 }
 
 /// Packs a validated scene: builds the BVHs and reorders primitives.

@@ -172,6 +172,61 @@ pub fn rough_plastic_tables(alpha: f64, eta: f64) -> (Vec<f32>, f64) {
     (transmittance, internal)
 }
 
+/// Unpolarised reflectance of a conductor of complex index eta + i·k for
+/// incidence cosine cos_i (the shader's `fresnel_conductor`).
+pub fn fresnel_conductor(cos_i: f64, eta: f64, k: f64) -> f64 {
+    let c2 = cos_i * cos_i;
+    let s2 = 1.0 - c2;
+    let t1 = eta * eta - k * k - s2;
+    let a2b2 = (t1 * t1 + 4.0 * k * k * eta * eta).max(0.0).sqrt();
+    let a = (0.5 * (a2b2 + t1)).max(0.0).sqrt();
+    let t2 = a2b2 + c2;
+    let t3 = 2.0 * cos_i * a;
+    let rs = (t2 - t3) / (t2 + t3);
+    let t4 = a2b2 * c2 + s2 * s2;
+    let t5 = t3 * s2;
+    let rp = rs * (t4 - t5) / (t4 + t5);
+    0.5 * (rs + rp)
+}
+
+/// What a compensated conductor's shader reads (Kulla & Conty 2017):
+/// E(μ) at CONDUCTOR_TABLE_SIZE evenly spaced cosines, then E_avg =
+/// 2∫E(μ)μ dμ of that table's linear interpolant (so the added lobe
+/// restores exactly 1 − E(μ) for F = 1), then per channel F_ms =
+/// F_avg² E_avg / (1 − F_avg (1 − E_avg)) with F_avg = 2∫F(μ)μ dμ of the
+/// conductor's Fresnel (1 for `index` None).
+pub fn conductor_tables(alpha: f64, index: Option<([f64; 3], [f64; 3])>) -> Vec<f32> {
+    let n = crate::gpu::constants::CONDUCTOR_TABLE_SIZE as usize;
+    let table: Vec<f64> = (0..n)
+        .map(|i| conductor_albedo(alpha, (i as f64 / (n - 1) as f64).max(1e-4), 32))
+        .collect();
+    let steps = 20_000;
+    let integral = |f: &dyn Fn(f64) -> f64| {
+        (0..steps)
+            .map(|j| {
+                let mu = (j as f64 + 0.5) / steps as f64;
+                2.0 * f(mu) * mu / steps as f64
+            })
+            .sum::<f64>()
+    };
+    let lerp = |mu: f64| {
+        let x = mu * (n - 1) as f64;
+        let i = (x as usize).min(n - 2);
+        table[i] + (table[i + 1] - table[i]) * (x - i as f64)
+    };
+    let e_avg = integral(&lerp);
+    let mut out: Vec<f32> = table.iter().map(|&e| e as f32).collect();
+    out.push(e_avg as f32);
+    for c in 0..3 {
+        let f_avg = match index {
+            None => 1.0,
+            Some((eta, k)) => integral(&|mu| fresnel_conductor(mu, eta[c], k[c])),
+        };
+        out.push((f_avg * f_avg * e_avg / (1.0 - f_avg * (1.0 - e_avg))) as f32);
+    }
+    out
+}
+
 /// The single-scattering albedo of a GGX reflector with F = 1 seen from
 /// cos θ = mu: E(μ) = ∫ D·G/(4μ) dω = E_m~VNDF[G1(wo, m)], what a white
 /// furnace of a rough perfect conductor must show.

@@ -48,7 +48,8 @@ const MATERIALS: &str = "\
 [[material]]\nname = \"gold\"\ntype = \"conductor\"\neta = [0.143, 0.374, 1.442]\nk = [3.983, 2.385, 1.603]\nalpha = 0.3\n\
 [[material]]\nname = \"frosted\"\ntype = \"glass\"\nior = 1.5\nalpha = 0.3\n\
 [[material]]\nname = \"plastic\"\ntype = \"plastic\"\nalbedo = [0.2, 0.4, 0.8]\n\
-[[material]]\nname = \"roughplastic\"\ntype = \"plastic\"\nalbedo = [0.2, 0.4, 0.8]\nalpha = 0.2\n";
+[[material]]\nname = \"roughplastic\"\ntype = \"plastic\"\nalbedo = [0.2, 0.4, 0.8]\nalpha = 0.2\n\
+[[material]]\nname = \"compensated\"\ntype = \"conductor\"\neta = [0.143, 0.374, 1.442]\nk = [3.983, 2.385, 1.603]\nalpha = 0.6\nenergy_compensation = true\n";
 
 fn bsdf_query(material: u32, n: Vec3, wo: Vec3) -> GpuSampleQuery {
     GpuSampleQuery {
@@ -80,6 +81,7 @@ fn rough_bsdfs_sample_eval_and_pdf_agree() {
         ("rough glass, inside", 1, -outside),
         ("smooth plastic", 2, outside),
         ("rough plastic", 3, outside),
+        ("compensated conductor", 4, outside),
     ];
     for (name, material, wo) in cases {
         let out = draw(&device, &queue, &s, &bsdf_query(material, n, wo)).unwrap();
@@ -116,7 +118,7 @@ fn rough_bsdfs_sample_eval_and_pdf_agree() {
 /// White furnaces of one interaction: the mean weight of a BSDF's samples
 /// is its directional albedo ∫ f·cos dω. A rough conductor with F = 1 keeps
 /// only the single-scattering energy E(μ) (the host's quadrature of the
-/// same GGX); a rough dielectric keeps R + T/η² from outside, R + T·η²
+/// same GGX), and all of it with energy compensation; a rough dielectric keeps R + T/η² from outside, R + T·η²
 /// from inside (radiance crossing an interface scales by the index ratio
 /// squared). Tolerance: 4 standard errors of the mean (measured from the
 /// samples) plus 1e-3 for the quadrature.
@@ -127,7 +129,8 @@ fn rough_interfaces_keep_the_single_scattering_energy() {
     for alpha in [0.05f32, 0.3, 0.7, 1.0] {
         let materials = format!(
             "[[material]]\nname = \"c\"\ntype = \"conductor\"\nalpha = {alpha}\n\
-             [[material]]\nname = \"g\"\ntype = \"glass\"\nior = 1.5\nalpha = {alpha}\n"
+             [[material]]\nname = \"g\"\ntype = \"glass\"\nior = 1.5\nalpha = {alpha}\n\
+             [[material]]\nname = \"e\"\ntype = \"conductor\"\nalpha = {alpha}\nenergy_compensation = true\n"
         );
         let s = scene(&materials, "");
         for mu in [0.95f64, 0.5, 0.2] {
@@ -149,6 +152,17 @@ fn rough_interfaces_keep_the_single_scattering_energy() {
             assert!(
                 (got - e).abs() < 4.0 * se + 1e-3,
                 "conductor alpha {alpha} mu {mu}: {got} vs {e}"
+            );
+            // Energy compensation restores all of it: 1 within the table's
+            // linear interpolation of E(μ) (2e-3).
+            let (got, se) = mean_weight(2, wo);
+            eprintln!(
+                "compensated conductor alpha {alpha} mu {mu}: albedo {got:.4} (restored {:.4})",
+                got - e
+            );
+            assert!(
+                (got - 1.0).abs() < 4.0 * se + 2e-3,
+                "compensated alpha {alpha} mu {mu}: {got}"
             );
             let (r, t) = microfacet::rough_dielectric_albedo(a, 1.5, mu, 64);
             let expected = r + t / 2.25;
@@ -502,6 +516,7 @@ fn rough_bsdfs_are_reciprocal() {
         ("rough glass, inside", 1, -outside),
         ("smooth plastic", 2, outside),
         ("rough plastic", 3, outside),
+        ("compensated conductor", 4, outside),
     ] {
         let q = GpuSampleQuery {
             routine: SAMPLE_RECIPROCITY,

@@ -129,6 +129,8 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
                 "specular_transmittance": colour,
             }
         elif m["type"] == "conductor":
+            if m.get("energy_compensation", False):
+                raise SystemExit(f"{path}: energy_compensation has no Mitsuba equivalent")
             index = {"material": "none"}
             if "eta" in m or "k" in m:
                 index = {

@@ -125,7 +125,7 @@ fn bsdf_sample(b: Bsdf, f: BsdfFrame, u: vec2<f32>, u_lobe: f32) -> BsdfSample {
 #endif
 #ifdef CONDUCTOR
     if b.kind == MATERIAL_CONDUCTOR {
-        s = conductor_sample(b, f, u);
+        s = conductor_sample(b, f, u, u_lobe);
     }
 #endif
 #ifdef PLASTIC

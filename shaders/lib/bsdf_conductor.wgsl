@@ -4,7 +4,15 @@
 // normal sampling). Mitsuba 3's `conductor` / `roughconductor` with
 // sample_visible = true. Scene keys: `type = "conductor"`, `eta`, `k` (per
 // channel; both absent: F = 1, a perfect mirror), `albedo` (tint, Mitsuba's
-// specular_reflectance), `alpha` (GGX roughness; 0: smooth).
+// specular_reflectance), `alpha` (GGX roughness; 0: smooth),
+// `energy_compensation` (off by default; Mitsuba has none): the energy
+// single scattering loses is added back as Kulla & Conty's multiple-
+// scattering lobe ("Revisiting Physically Based Shading at Imageworks",
+// SIGGRAPH 2017 course): f_ms = F_ms (1 − E(μi))(1 − E(μo)) / (π (1 − E_avg)),
+// E the F = 1 single-scattering albedo tabulated per material in `tables`
+// (CONDUCTOR_TABLE_SIZE cosines, then E_avg, then F_ms per channel), F_ms
+// = F_avg² E_avg / (1 − F_avg (1 − E_avg)) tinting it by the conductor's
+// average Fresnel; sampled cosine-weighted with probability 1 − E(μi).
 
 #import types
 #import sampling
@@ -19,7 +27,32 @@ fn conductor_f(b: Bsdf, cos_i: f32) -> vec3<f32> {
     return b.albedo * fresnel_conductor(clamp(cos_i, 0.0, 1.0), b.eta, b.k);
 }
 
-fn conductor_sample(b: Bsdf, f: BsdfFrame, u: vec2<f32>) -> BsdfSample {
+#ifdef MICROFACET
+// E(μ) of a compensated conductor's table (linear between its entries).
+fn conductor_albedo(b: Bsdf, mu: f32) -> f32 {
+    let x = clamp(mu, 0.0, 1.0) * f32(CONDUCTOR_TABLE_SIZE - 1u);
+    let i = min(u32(x), CONDUCTOR_TABLE_SIZE - 2u);
+    return mix(tables[b.table + i], tables[b.table + i + 1u], x - f32(i));
+}
+
+// The multiple-scattering lobe's f·cos for cosines mu_i, mu_o.
+fn conductor_ms(b: Bsdf, mu_i: f32, mu_o: f32) -> vec3<f32> {
+    let e_avg = tables[b.table + CONDUCTOR_TABLE_SIZE];
+    let f_ms = vec3<f32>(
+        tables[b.table + CONDUCTOR_TABLE_SIZE + 1u],
+        tables[b.table + CONDUCTOR_TABLE_SIZE + 2u],
+        tables[b.table + CONDUCTOR_TABLE_SIZE + 3u],
+    );
+    let lobe = (1.0 - conductor_albedo(b, mu_i)) * (1.0 - conductor_albedo(b, mu_o)) / (PI * (1.0 - e_avg));
+    return b.albedo * f_ms * (lobe * mu_o);
+}
+
+fn conductor_compensated(b: Bsdf) -> bool {
+    return (b.flags & CONDUCTOR_COMPENSATED) != 0u;
+}
+#endif
+
+fn conductor_sample(b: Bsdf, f: BsdfFrame, u: vec2<f32>, u_lobe: f32) -> BsdfSample {
     let none = BsdfSample(f.n, vec3<f32>(0.0), 0.0, false, f.n, 1.0);
     let to_world = basis_tangent(f.ns);
     let wi = f.wo * to_world;
@@ -29,6 +62,24 @@ fn conductor_sample(b: Bsdf, f: BsdfFrame, u: vec2<f32>) -> BsdfSample {
     if b.alpha == 0.0 {
         return BsdfSample(reflect(-f.wo, f.ns), conductor_f(b, wi.z), 0.0, true, f.n, 1.0);
     }
+#ifdef MICROFACET
+    if conductor_compensated(b) {
+        // Either lobe, then the weight of the mixture.
+        var wo: vec3<f32>;
+        if u_lobe < 1.0 - conductor_albedo(b, wi.z) {
+            wo = sample_cosine_hemisphere(vec3<f32>(0.0, 0.0, 1.0), u.x, u.y);
+        } else {
+            let m = ggx_sample_visible(b.alpha, wi, u);
+            wo = 2.0 * dot(wi, m) * m - wi;
+        }
+        let dir = to_world * wo;
+        let e = conductor_eval_pdf(b, f, dir);
+        if wo.z <= 0.0 || e.pdf <= 0.0 {
+            return none;
+        }
+        return BsdfSample(dir, e.fcos / e.pdf, e.pdf, false, f.n, 1.0);
+    }
+#endif
     let m = ggx_sample_visible(b.alpha, wi, u);
     let wo = 2.0 * dot(wi, m) * m - wi;
     if wo.z <= 0.0 {
@@ -52,7 +103,14 @@ fn conductor_eval_pdf(b: Bsdf, f: BsdfFrame, dir: vec3<f32>) -> BsdfEval {
     let m = normalize(wi + wo);
     let d = ggx_d(b.alpha, m);
     let g = ggx_g1(b.alpha, wi, m) * ggx_g1(b.alpha, wo, m);
-    let fcos = conductor_f(b, dot(wi, m)) * (d * g / (4.0 * wi.z));
-    let pdf = ggx_pdf_visible(b.alpha, wi, m) / (4.0 * dot(wo, m));
+    var fcos = conductor_f(b, dot(wi, m)) * (d * g / (4.0 * wi.z));
+    var pdf = ggx_pdf_visible(b.alpha, wi, m) / (4.0 * dot(wo, m));
+#ifdef MICROFACET
+    if conductor_compensated(b) {
+        let p_ms = 1.0 - conductor_albedo(b, wi.z);
+        fcos += conductor_ms(b, wi.z, wo.z);
+        pdf = (1.0 - p_ms) * pdf + p_ms * wo.z * INV_PI;
+    }
+#endif
     return BsdfEval(fcos, pdf);
 }

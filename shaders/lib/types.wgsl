@@ -50,7 +50,7 @@ struct Material {
     kind: u32,
     // Emitted radiance (0: not a light).
     emission: vec3<f32>,
-    // EMIT_TWO_SIDED | CONDUCTOR_PERFECT.
+    // EMIT_TWO_SIDED | CONDUCTOR_PERFECT | CONDUCTOR_COMPENSATED.
     flags: u32,
     // Glass and plastic: relative index of refraction, inside over outside
     // (glass of 1: the interface is index-matched and only tints).
@@ -62,7 +62,8 @@ struct Material {
     alpha: f32,
     // Conductor: the complex index eta + i·k (CONDUCTOR_PERFECT: F = 1).
     eta: vec3<f32>,
-    // Rough plastic: where its transmittance table starts in `tables`.
+    // Rough plastic: where its transmittance table starts in `tables`;
+    // a compensated conductor: its E(μ) table.
     table: u32,
     k: vec3<f32>,
     // Plastic: the probability weight of the specular lobe.

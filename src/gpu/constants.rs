@@ -41,6 +41,12 @@ pub const PRIM_TRIANGLE: u32 = 2;
 /// index (F = 1).
 pub const EMIT_TWO_SIDED: u32 = 1;
 pub const CONDUCTOR_PERFECT: u32 = 2;
+/// `Material.flags` bit: a conductor with Kulla-Conty energy compensation.
+pub const CONDUCTOR_COMPENSATED: u32 = 4;
+
+/// Entries of a compensated conductor's E(μ) table (over cos θ in [0, 1];
+/// then E_avg and F_ms per channel).
+pub const CONDUCTOR_TABLE_SIZE: u32 = 32;
 
 /// Entries of a rough plastic's transmittance table (over cos θ in [0, 1],
 /// Mitsuba's MI_ROUGH_TRANSMITTANCE_RES).
@@ -100,6 +106,8 @@ const SHARED: &[(&str, u32)] = &[
     ("PRIM_TRIANGLE", PRIM_TRIANGLE),
     ("EMIT_TWO_SIDED", EMIT_TWO_SIDED),
     ("CONDUCTOR_PERFECT", CONDUCTOR_PERFECT),
+    ("CONDUCTOR_COMPENSATED", CONDUCTOR_COMPENSATED),
+    ("CONDUCTOR_TABLE_SIZE", CONDUCTOR_TABLE_SIZE),
     ("PLASTIC_TABLE_SIZE", PLASTIC_TABLE_SIZE),
     ("LIGHT_SAMPLING_MIS", LIGHT_SAMPLING_MIS),
     ("LIGHT_SAMPLING_NEE", LIGHT_SAMPLING_NEE),

@@ -165,6 +165,7 @@ struct MaterialDef {
     alpha: Option<f32>,
     eta: Option<[f32; 3]>,
     k: Option<[f32; 3]>,
+    energy_compensation: Option<bool>,
 }
 
 /// A material's albedo: a colour, or an image file (PNG or JPEG, sRGB).
@@ -566,7 +567,7 @@ impl Validator<'_> {
         let allowed: &[&str] = match d.kind {
             MaterialName::Diffuse | MaterialName::Mirror => &[],
             MaterialName::Glass => &["ior", "exterior_ior", "fresnel", "alpha"],
-            MaterialName::Conductor => &["eta", "k", "alpha"],
+            MaterialName::Conductor => &["eta", "k", "alpha", "energy_compensation"],
             MaterialName::Plastic => &["ior", "exterior_ior", "alpha"],
         };
         let given = [
@@ -576,12 +577,13 @@ impl Validator<'_> {
             ("alpha", d.alpha.is_some()),
             ("eta", d.eta.is_some()),
             ("k", d.k.is_some()),
+            ("energy_compensation", d.energy_compensation.is_some()),
         ];
         for (name, is_given) in given {
             if is_given && !allowed.contains(&name) {
                 let kinds: Vec<&str> = [
                     ("glass", "ior exterior_ior fresnel alpha"),
-                    ("conductor", "eta k alpha"),
+                    ("conductor", "eta k alpha energy_compensation"),
                     ("plastic", "ior exterior_ior alpha"),
                 ]
                 .iter()
@@ -648,7 +650,19 @@ impl Validator<'_> {
                         Some(ConductorIndex { eta, k })
                     }
                 };
-                MaterialKind::Conductor { index, alpha }
+                let compensated = d.energy_compensation.unwrap_or(false);
+                if compensated && alpha == 0.0 {
+                    return Err(self.err(
+                        m,
+                        key("energy_compensation"),
+                        "only applies to a rough conductor (alpha > 0): a smooth one loses no energy".into(),
+                    ));
+                }
+                MaterialKind::Conductor {
+                    index,
+                    alpha,
+                    compensated,
+                }
             }
             MaterialName::Plastic => MaterialKind::Plastic {
                 ior: index("ior", d.ior.unwrap_or(1.49))?,

@@ -67,8 +67,13 @@ pub enum MaterialKind {
     /// A metal: reflectance of the complex index `eta + i·k` relative to
     /// the outside (`None`: F = 1, a perfect mirror), tinted by `albedo`;
     /// smooth when `alpha` is 0, else GGX microfacets (Mitsuba's
-    /// `conductor` / `roughconductor`).
-    Conductor { index: Option<ConductorIndex>, alpha: f32 },
+    /// `conductor` / `roughconductor`); `compensated` adds Kulla & Conty's
+    /// multiple-scattering lobe (the energy single scattering loses).
+    Conductor {
+        index: Option<ConductorIndex>,
+        alpha: f32,
+        compensated: bool,
+    },
     /// A diffuse base under a smooth or rough (GGX `alpha`) dielectric coat
     /// of index `ior` (outside `exterior_ior`): Mitsuba's `plastic` /
     /// `roughplastic` with `nonlinear = false`; `albedo` is its
