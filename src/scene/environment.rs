@@ -97,3 +97,34 @@ impl Environment {
         top.lerp(bottom, fy) * self.scale
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A Radiance HDR map loads as an EXR does: the same texels to RGBE's
+    /// precision (8-bit mantissas: 1%), and an 8-bit image is refused.
+    #[test]
+    fn hdr_and_exr_maps_load_alike() {
+        let dir = std::env::temp_dir().join(format!("caustica-env-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut img = image::Rgb32FImage::new(6, 3);
+        for (x, y, p) in img.enumerate_pixels_mut() {
+            p.0 = [0.5 + x as f32, 2.0 * (y as f32 + 1.0), 1000.0];
+        }
+        let (exr, hdr, png) = (dir.join("m.exr"), dir.join("m.hdr"), dir.join("m.png"));
+        let dynamic = image::DynamicImage::ImageRgb32F(img);
+        dynamic.save(&exr).unwrap();
+        dynamic.save(&hdr).unwrap();
+        dynamic.to_rgb8().save(&png).unwrap();
+        let a = Environment::load(&exr, 1.0, Vec3::ZERO).unwrap();
+        let b = Environment::load(&hdr, 1.0, Vec3::ZERO).unwrap();
+        assert_eq!((a.width, a.height, b.width, b.height), (6, 3, 6, 3));
+        for (p, q) in a.texels.iter().zip(&b.texels) {
+            assert!((*p - *q).abs().max_element() <= 0.01 * p.max_element(), "{p} vs {q}");
+        }
+        let e = Environment::load(&png, 1.0, Vec3::ZERO).unwrap_err().to_string();
+        assert!(e.contains("m.png") && e.contains("OpenEXR"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
