@@ -419,6 +419,11 @@ impl Renderer {
         self.next - self.first
     }
 
+    /// The device it renders on.
+    pub fn device(&self) -> &wgpu::Device {
+        &self.device
+    }
+
     /// The scene being rendered.
     pub fn scene(&self) -> &Scene {
         &self.scene
@@ -707,17 +712,24 @@ pub(crate) fn write_in_chunks(queue: &wgpu::Queue, buffer: &wgpu::Buffer, data: 
 }
 
 /// Maps a MAP_READ buffer whose copy was submitted, waiting for the device.
+/// A buffer that cannot be mapped after its copy was submitted means the
+/// device no longer answers: lost or reset.
 pub(crate) fn map_and_wait(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<()> {
+    let lost = |e: String| {
+        Error::Gpu(format!(
+            "the device stopped answering: it was lost or reset (a driver crash or reset, a watchdog, a removed GPU) ({e})"
+        ))
+    };
     let (tx, rx) = mpsc::channel();
     buffer.map_async(wgpu::MapMode::Read, .., move |r| {
         let _ = tx.send(r);
     });
     device
         .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| Error::Gpu(e.to_string()))?;
+        .map_err(|e| lost(e.to_string()))?;
     rx.recv()
-        .map_err(|e| Error::Gpu(e.to_string()))?
-        .map_err(|e| Error::Gpu(e.to_string()))
+        .map_err(|e| lost(e.to_string()))?
+        .map_err(|e| lost(e.to_string()))
 }
 
 /// The flattened scene's storage buffers, one per scene binding of the

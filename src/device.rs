@@ -64,5 +64,16 @@ pub fn open(
         ..Default::default()
     }))
     .map_err(|e| Error::Gpu(format!("cannot open a device on {}: {e}", info.name)))?;
+    // wgpu's default for an error outside an error scope is a panic; here it
+    // is reported and the call that meets it (a dispatch, a read-back)
+    // fails with an error the CLI turns into a message and exit 1, keeping
+    // the last checkpoint.
+    device.on_uncaptured_error(std::sync::Arc::new(|e| eprintln!("caustica: device error: {e}")));
+    let name = info.name.clone();
+    device.set_device_lost_callback(move |reason, message| {
+        if reason != wgpu::DeviceLostReason::Destroyed {
+            eprintln!("caustica: the device {name} was lost ({reason:?}): {message}");
+        }
+    });
     Ok((adapter, device, queue, info))
 }

@@ -373,6 +373,10 @@ fn sample_range(text: &str) -> caustica::Result<(u32, u32)> {
     Ok((from, to))
 }
 
+/// Fault injection for tests: destroy the device once this many samples
+/// per pixel are in (tests/device_lost.rs).
+const LOSE_DEVICE_ENV: &str = "CAUSTICA_TEST_LOSE_DEVICE_AT_SPP";
+
 /// Seconds options (`--checkpoint-every`, ...) must be positive and finite.
 fn check_interval(flag: &str, t: f64) -> caustica::Result<Duration> {
     if t.is_finite() && t > 0.0 {
@@ -492,9 +496,15 @@ fn render(
     // The error estimate reads the film back: at most every 2 s, and
     // rarer when a read-back is slow (big films), so it costs under 5%.
     let mut estimate_every = Duration::from_secs(2);
-    let (acc, took, stop) = caustica::render_budget(&mut renderer, &limits, |r, elapsed| {
+    // Fault injection for the tests: the device is destroyed once this many
+    // samples per pixel are in, as a driver reset would leave it.
+    let lose_device_at: Option<u32> = std::env::var(LOSE_DEVICE_ENV).ok().and_then(|v| v.parse().ok());
+    let rendered = caustica::render_budget(&mut renderer, &limits, |r, elapsed| {
         if signals.received().is_some() {
             return Ok(true);
+        }
+        if lose_device_at.is_some_and(|n| r.samples() >= n) {
+            r.device().destroy();
         }
         let checkpoint_due = long.checkpoint.is_some() && last_checkpoint.elapsed() >= checkpoint_every;
         let preview_due = long.preview.is_some() && last_preview.elapsed() >= preview_every;
@@ -524,6 +534,16 @@ fn render(
             estimate,
         });
         Ok(false)
+    });
+    // A device lost mid-render: nothing more can be read from it; the last
+    // checkpoint on disk (written whole, then renamed) holds the work.
+    let (acc, took, stop) = rendered.map_err(|e| match (&e, &long.checkpoint) {
+        (Error::Gpu(message), Some(path)) if path.exists() => Error::Gpu(format!(
+            "{message}; the last checkpoint {} holds the samples up to then: go on with `--resume {}`",
+            path.display(),
+            path.display()
+        )),
+        _ => e,
     })?;
     progress.finish();
     let seconds = took.as_secs_f64();
