@@ -51,6 +51,19 @@ const MATERIALS: &str = "\
 [[material]]\nname = \"roughplastic\"\ntype = \"plastic\"\nalbedo = [0.2, 0.4, 0.8]\nalpha = 0.2\n\
 [[material]]\nname = \"compensated\"\ntype = \"conductor\"\neta = [0.143, 0.374, 1.442]\nk = [3.983, 2.385, 1.603]\nalpha = 0.6\nenergy_compensation = true\n";
 
+/// Each of MATERIALS seen from `outside` (a unit direction on the normal's
+/// side), the rough glass from inside too: (name, material index, wo).
+fn cases(outside: Vec3) -> [(&'static str, u32, Vec3); 6] {
+    [
+        ("rough conductor", 0, outside),
+        ("rough glass, outside", 1, outside),
+        ("rough glass, inside", 1, -outside),
+        ("smooth plastic", 2, outside),
+        ("rough plastic", 3, outside),
+        ("compensated conductor", 4, outside),
+    ]
+}
+
 fn bsdf_query(material: u32, n: Vec3, wo: Vec3) -> GpuSampleQuery {
     GpuSampleQuery {
         routine: SAMPLE_BSDF,
@@ -75,15 +88,7 @@ fn rough_bsdfs_sample_eval_and_pdf_agree() {
     let s = scene(MATERIALS, "");
     let n = Vec3::new(-0.2, 0.9, 0.3).normalize();
     let outside = Vec3::new(0.6, 0.7, -0.1).normalize();
-    let cases = [
-        ("rough conductor", 0, outside),
-        ("rough glass, outside", 1, outside),
-        ("rough glass, inside", 1, -outside),
-        ("smooth plastic", 2, outside),
-        ("rough plastic", 3, outside),
-        ("compensated conductor", 4, outside),
-    ];
-    for (name, material, wo) in cases {
+    for (name, material, wo) in cases(outside) {
         let out = draw(&device, &queue, &s, &bsdf_query(material, n, wo)).unwrap();
         let (mut checked, mut deltas) = (0, 0);
         for o in &out {
@@ -510,14 +515,7 @@ fn rough_bsdfs_are_reciprocal() {
     let s = scene(MATERIALS, "");
     let n = Vec3::new(0.3, 0.8, -0.2).normalize();
     let outside = Vec3::new(-0.5, 0.6, 0.4).normalize();
-    for (name, material, wo) in [
-        ("rough conductor", 0, outside),
-        ("rough glass, outside", 1, outside),
-        ("rough glass, inside", 1, -outside),
-        ("smooth plastic", 2, outside),
-        ("rough plastic", 3, outside),
-        ("compensated conductor", 4, outside),
-    ] {
+    for (name, material, wo) in cases(outside) {
         let q = GpuSampleQuery {
             routine: SAMPLE_RECIPROCITY,
             ..bsdf_query(material, n, wo)
