@@ -101,10 +101,9 @@ pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
                 p0 = p1;
                 p1 = p2;
             }
-            let p = if n == 0 { 1.0 } else { p1 };
-            let pm1 = p0;
-            dp = n as f64 * (x * p - pm1) / (x * x - 1.0);
-            let step = p / dp;
+            // p1 = P_n(x), p0 = P_{n-1}(x); P_n' from the two.
+            dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+            let step = p1 / dp;
             x -= step;
             if step.abs() < 1e-15 {
                 break;
@@ -125,29 +124,38 @@ pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
 /// Gauss-Legendre product rule over the visible-normal sampling square
 /// (each sample weighs F·G1(wo) or (1 − F)·G1(wo)).
 pub fn rough_dielectric_albedo(alpha: f64, eta: f64, mu: f64, n: usize) -> (f64, f64) {
+    let (mut r, mut t) = (0.0, 0.0);
+    visible_normal_quadrature(alpha, mu, n, |wi, m, w| {
+        let c = wi.dot(m);
+        let (f, cos_t) = fresnel_dielectric(c, eta);
+        let wr = 2.0 * c * m - wi;
+        if wr.z > 0.0 {
+            r += w * f * ggx_g1(alpha, wr, m);
+        }
+        if f < 1.0 {
+            let wt = m * (c / eta - cos_t) - wi / eta;
+            if wt.z < 0.0 {
+                t += w * (1.0 - f) * ggx_g1(alpha, wt, m);
+            }
+        }
+    });
+    (r, t)
+}
+
+/// Calls `f(wi, m, weight)` for the nodes of an n×n Gauss-Legendre product
+/// rule over the unit square mapped to visible normals m seen from wi at
+/// cos θ = mu (clamped to [1e-6, 1]): the weights sum to 1, so Σ weight·g(m)
+/// is the mean of g over the visible normals.
+fn visible_normal_quadrature(alpha: f64, mu: f64, n: usize, mut f: impl FnMut(DVec3, DVec3, f64)) {
     let mu = mu.clamp(1e-6, 1.0);
     let wi = DVec3::new((1.0 - mu * mu).sqrt(), 0.0, mu);
     let (nodes, weights) = gauss_legendre(n);
-    let (mut r, mut t) = (0.0, 0.0);
     for (x, wx) in nodes.iter().zip(&weights) {
         for (y, wy) in nodes.iter().zip(&weights) {
-            let w = wx * wy * 0.25;
             let m = ggx_sample_visible(alpha, wi, [0.5 * x + 0.5, 0.5 * y + 0.5]);
-            let c = wi.dot(m);
-            let (f, cos_t) = fresnel_dielectric(c, eta);
-            let wr = 2.0 * c * m - wi;
-            if wr.z > 0.0 {
-                r += w * f * ggx_g1(alpha, wr, m);
-            }
-            if f < 1.0 {
-                let wt = m * (c / eta - cos_t) - wi / eta;
-                if wt.z < 0.0 {
-                    t += w * (1.0 - f) * ggx_g1(alpha, wt, m);
-                }
-            }
+            f(wi, m, wx * wy * 0.25);
         }
     }
-    (r, t)
 }
 
 /// What a rough plastic's shader reads: the coat's transmittance at
@@ -231,18 +239,13 @@ pub fn conductor_tables(alpha: f64, index: Option<([f64; 3], [f64; 3])>) -> Vec<
 /// cos θ = mu: E(μ) = ∫ D·G/(4μ) dω = E_m~VNDF[G1(wo, m)], what a white
 /// furnace of a rough perfect conductor must show.
 pub fn conductor_albedo(alpha: f64, mu: f64, n: usize) -> f64 {
-    let wi = DVec3::new((1.0 - mu * mu).sqrt(), 0.0, mu);
-    let (nodes, weights) = gauss_legendre(n);
     let mut e = 0.0;
-    for (x, wx) in nodes.iter().zip(&weights) {
-        for (y, wy) in nodes.iter().zip(&weights) {
-            let m = ggx_sample_visible(alpha, wi, [0.5 * x + 0.5, 0.5 * y + 0.5]);
-            let wo = 2.0 * wi.dot(m) * m - wi;
-            if wo.z > 0.0 {
-                e += wx * wy * 0.25 * ggx_g1(alpha, wo, m);
-            }
+    visible_normal_quadrature(alpha, mu, n, |wi, m, w| {
+        let wo = 2.0 * wi.dot(m) * m - wi;
+        if wo.z > 0.0 {
+            e += w * ggx_g1(alpha, wo, m);
         }
-    }
+    });
     e
 }
 

@@ -191,6 +191,8 @@ impl Features {
             "SPHERES" => self.spheres,
             "TRIANGLES" => self.triangles,
             "BVH" => self.spheres || self.triangles,
+            // A BSDF that picks a lobe with a number of its own.
+            "LOBE_CHOICE" => self.microfacet || self.plastic,
             "SHADING" => self.shading,
             "TEXTURES" => self.textures,
             "LIGHTS" => self.lights,

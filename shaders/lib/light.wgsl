@@ -39,20 +39,20 @@ struct ShadowRay {
     dist: f32,
 }
 
-fn shadow_ray_to(o: ShadowOrigin, to: vec3<f32>) -> ShadowRay {
-    let side = select(-o.n, o.n, dot(to - o.p, o.n) > 0.0);
-    let origin = offset_ray_origin(o.p, side, o.offset_scale);
-    let d = to - origin;
-    let dist = length(d);
-    let source = spawned_from(o.kind, o.prim, dot(side, o.ng_out) < 0.0);
-    return ShadowRay(Ray(origin, d / dist, source, o.error), dist);
-}
-
 // A shadow ray along direction `dir` (to infinity).
 fn shadow_ray_along(o: ShadowOrigin, dir: vec3<f32>) -> Ray {
     let side = select(-o.n, o.n, dot(dir, o.n) > 0.0);
     let source = spawned_from(o.kind, o.prim, dot(side, o.ng_out) < 0.0);
     return Ray(offset_ray_origin(o.p, side, o.offset_scale), dir, source, o.error);
+}
+
+// A shadow ray to point `to`, aimed from its offset origin.
+fn shadow_ray_to(o: ShadowOrigin, to: vec3<f32>) -> ShadowRay {
+    var ray = shadow_ray_along(o, to - o.p);
+    let d = to - ray.origin;
+    let dist = length(d);
+    ray.dir = d / dist;
+    return ShadowRay(ray, dist);
 }
 
 // Sum over the lights of f·|cos θ|·I/d², with a shadow ray per light unless

@@ -181,12 +181,8 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
     // The lobe choice of a layered or rough dielectric BSDF (smooth glass
     // decides by u_bsdf.x, so scenes without these draw nothing more).
     var u_lobe = 0.0;
-#ifdef MICROFACET
+#ifdef LOBE_CHOICE
     u_lobe = rand(rng);
-#else
-#ifdef PLASTIC
-    u_lobe = rand(rng);
-#endif
 #endif
     let s = bsdf_sample(b, f, u_bsdf, u_lobe);
     // A shading normal can send a reflection below the geometric surface:

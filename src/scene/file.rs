@@ -186,6 +186,37 @@ enum MaterialName {
     Plastic,
 }
 
+impl MaterialName {
+    const ALL: [MaterialName; 5] = [
+        MaterialName::Diffuse,
+        MaterialName::Mirror,
+        MaterialName::Glass,
+        MaterialName::Conductor,
+        MaterialName::Plastic,
+    ];
+
+    /// Its `type` in the scene file.
+    fn name(self) -> &'static str {
+        match self {
+            MaterialName::Diffuse => "diffuse",
+            MaterialName::Mirror => "mirror",
+            MaterialName::Glass => "glass",
+            MaterialName::Conductor => "conductor",
+            MaterialName::Plastic => "plastic",
+        }
+    }
+
+    /// The material keys beyond name, type, albedo and emission it reads.
+    fn keys(self) -> &'static [&'static str] {
+        match self {
+            MaterialName::Diffuse | MaterialName::Mirror => &[],
+            MaterialName::Glass => &["ior", "exterior_ior", "fresnel", "alpha"],
+            MaterialName::Conductor => &["eta", "k", "alpha", "energy_compensation"],
+            MaterialName::Plastic => &["ior", "exterior_ior", "alpha"],
+        }
+    }
+}
+
 #[derive(Deserialize, Clone, Copy)]
 #[serde(rename_all = "lowercase")]
 enum FresnelName {
@@ -242,6 +273,18 @@ enum LightName {
 enum Power {
     Gray(f32),
     Rgb([f32; 3]),
+}
+
+/// The index of the texture loaded from `path`, loading it once.
+fn texture_index(textures: &mut Vec<Texture>, path: &Path) -> Result<u32> {
+    let index = match textures.iter().position(|t| t.source == path) {
+        Some(i) => i,
+        None => {
+            textures.push(Texture::load(path)?);
+            textures.len() - 1
+        }
+    };
+    Ok(index as u32)
 }
 
 fn default_up() -> [f32; 3] {
@@ -539,17 +582,7 @@ impl Validator<'_> {
             _ => [1.0; 3],
         };
         let (albedo, texture) = match &d.albedo {
-            Some(AlbedoDef::Texture(file)) => {
-                let path = self.base.join(file);
-                let index = match textures.iter().position(|t: &Texture| t.source == path) {
-                    Some(i) => i,
-                    None => {
-                        textures.push(Texture::load(&path)?);
-                        textures.len() - 1
-                    }
-                };
-                (Vec3::ONE, Some(index as u32))
-            }
+            Some(AlbedoDef::Texture(file)) => (Vec3::ONE, Some(texture_index(textures, &self.base.join(file))?)),
             Some(AlbedoDef::Colour(c)) => (self.non_negative3(m, &key("albedo"), *c)?, None),
             None => (self.non_negative3(m, &key("albedo"), default_albedo)?, None),
         };
@@ -564,12 +597,6 @@ impl Validator<'_> {
             ));
         }
         // Each key only where its material kind reads it.
-        let allowed: &[&str] = match d.kind {
-            MaterialName::Diffuse | MaterialName::Mirror => &[],
-            MaterialName::Glass => &["ior", "exterior_ior", "fresnel", "alpha"],
-            MaterialName::Conductor => &["eta", "k", "alpha", "energy_compensation"],
-            MaterialName::Plastic => &["ior", "exterior_ior", "alpha"],
-        };
         let given = [
             ("ior", d.ior.is_some()),
             ("exterior_ior", d.exterior_ior.is_some()),
@@ -580,16 +607,12 @@ impl Validator<'_> {
             ("energy_compensation", d.energy_compensation.is_some()),
         ];
         for (name, is_given) in given {
-            if is_given && !allowed.contains(&name) {
-                let kinds: Vec<&str> = [
-                    ("glass", "ior exterior_ior fresnel alpha"),
-                    ("conductor", "eta k alpha energy_compensation"),
-                    ("plastic", "ior exterior_ior alpha"),
-                ]
-                .iter()
-                .filter(|(_, keys)| keys.split(' ').any(|k| k == name))
-                .map(|(kind, _)| *kind)
-                .collect();
+            if is_given && !d.kind.keys().contains(&name) {
+                let kinds: Vec<&str> = MaterialName::ALL
+                    .iter()
+                    .filter(|kind| kind.keys().contains(&name))
+                    .map(|kind| kind.name())
+                    .collect();
                 return Err(self.err(
                     m,
                     key(name),
@@ -758,13 +781,7 @@ impl Validator<'_> {
                     ));
                 }
                 let texture = match &mtl.texture {
-                    Some(t) => Some(match textures.iter().position(|x: &Texture| &x.source == t) {
-                        Some(k) => k as u32,
-                        None => {
-                            textures.push(Texture::load(t)?);
-                            (textures.len() - 1) as u32
-                        }
-                    }),
+                    Some(t) => Some(texture_index(textures, t)?),
                     None => None,
                 };
                 let emission = mtl.emission.unwrap_or(Vec3::ZERO);
