@@ -36,8 +36,8 @@ pub const TRIANGLE_LIST_MAX: usize = 32;
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Flattened {
     pub materials: Vec<GpuMaterial>,
-    /// Precomputed BSDF tables (rough plastics' coat transmittance), each
-    /// material's at its `table` offset.
+    /// Precomputed BSDF tables (a rough plastic's coat transmittance, a
+    /// compensated conductor's E(μ)), each material's at its `table` offset.
     pub tables: Vec<f32>,
     /// In sphere-BVH leaf order.
     pub spheres: Vec<GpuSphere>,
@@ -101,8 +101,9 @@ impl Flattened {
     }
 }
 
-/// One material's GPU record; a rough plastic's transmittance table is
-/// appended to `tables` (an identical one already there is shared).
+/// One material's GPU record; a rough plastic's or a compensated
+/// conductor's table is appended to `tables` (an identical one already
+/// there is shared).
 fn flatten_material(m: &Material, tables: &mut Vec<f32>) -> GpuMaterial {
     let mut g = GpuMaterial {
         albedo: m.albedo.to_array(),

@@ -91,8 +91,8 @@ fn a_4k_frame_renders_on_lavapipe() {
     assert!(status.success());
     let image = Image::load_exr(&out).unwrap();
     assert_eq!((image.width, image.height), (3840, 2160));
-    // fig7's floor fills the bottom rows, its back wall the top rows: every
-    // row of both ends has light.
+    // fig7's room fills the top and bottom rows: every row at both ends of
+    // the frame (first and last band) has light.
     for y in [0, 1, 2158, 2159] {
         let lit = (0..3840).filter(|&x| image.get(x, y)[2] > 0.0).count();
         assert!(lit > 3000, "row {y}: {lit} lit pixels");

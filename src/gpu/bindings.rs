@@ -249,7 +249,8 @@ pub const SAMPLE_OUT: Binding = Binding {
     access: Access::ReadWrite,
     used_by: &[(SAMPLING, "")],
 };
-/// Precomputed BSDF tables (a rough plastic's coat transmittance).
+/// Precomputed BSDF tables (a rough plastic's coat transmittance, a
+/// compensated conductor's E(μ)).
 pub const TABLES: Binding = Binding {
     number: 18,
     name: "tables",

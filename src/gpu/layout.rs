@@ -46,7 +46,8 @@ pub struct GpuMaterial {
     pub alpha: f32,
     /// Conductor: the complex index eta + i·k.
     pub eta: [f32; 3],
-    /// Rough plastic: where its transmittance table starts in `tables`.
+    /// Rough plastic, compensated conductor: where its table starts in
+    /// `tables`.
     pub table: u32,
     pub k: [f32; 3],
     /// Plastic: the probability weight of the specular lobe.
