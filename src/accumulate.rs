@@ -525,11 +525,22 @@ impl Renderer {
 
     /// Copies the accumulation and counters back to the host.
     pub fn read_back(&self) -> Result<Accumulation> {
-        let mut records: Vec<GpuAccumRecord> = Vec::new();
+        // Straight into the two half streams, chunk by chunk.
+        let pixels = (self.scene.film.width as usize) * (self.scene.film.height as usize);
+        let (mut even, mut odd) = (Vec::with_capacity(pixels), Vec::with_capacity(pixels));
         for part in &self.film {
-            records.extend(read_buffer::<GpuAccumRecord>(&self.device, &self.queue, &part.accum)?);
+            read_buffer_chunks(
+                &self.device,
+                &self.queue,
+                &part.accum,
+                |records: &[GpuAccumRecord]| {
+                    for r in records.chunks_exact(2) {
+                        even.push(r[0]);
+                        odd.push(r[1]);
+                    }
+                },
+            )?;
         }
-        let (even, odd) = records.chunks_exact(2).map(|r| (r[0], r[1])).unzip();
         Ok(Accumulation {
             width: self.scene.film.width,
             height: self.scene.film.height,
@@ -672,20 +683,30 @@ pub(crate) fn read_buffer<T: bytemuck::Pod>(
     queue: &wgpu::Queue,
     source: &wgpu::Buffer,
 ) -> Result<Vec<T>> {
-    // In chunks through one staging buffer, so a film of gigabytes needs
-    // no staging buffer (or mapping) as large as itself.
-    const CHUNK: u64 = 128 << 20;
+    let mut data: Vec<T> = Vec::with_capacity((source.size() as usize) / std::mem::size_of::<T>().max(1));
+    read_buffer_chunks(device, queue, source, |chunk: &[T]| data.extend_from_slice(chunk))?;
+    Ok(data)
+}
+
+/// Copies `source` back to the host in chunks of READ_CHUNK bytes through
+/// one staging buffer, handing each to `f` in order: a film of gigabytes
+/// needs no staging buffer, mapping or host copy as large as itself.
+pub(crate) fn read_buffer_chunks<T: bytemuck::Pod>(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    source: &wgpu::Buffer,
+    mut f: impl FnMut(&[T]),
+) -> Result<()> {
     let size = source.size();
     let staging = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback"),
-        size: size.min(CHUNK),
+        size: size.min(READ_CHUNK),
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let mut data: Vec<T> = Vec::with_capacity((size as usize) / std::mem::size_of::<T>().max(1));
     let mut offset = 0;
     while offset < size {
-        let n = (size - offset).min(CHUNK);
+        let n = (size - offset).min(READ_CHUNK);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("readback"),
         });
@@ -694,13 +715,17 @@ pub(crate) fn read_buffer<T: bytemuck::Pod>(
         map_and_wait(device, &staging)?;
         {
             let view = staging.get_mapped_range(..n).map_err(|e| Error::Gpu(e.to_string()))?;
-            data.extend_from_slice(bytemuck::cast_slice::<u8, T>(&view));
+            f(bytemuck::cast_slice::<u8, T>(&view));
         }
         staging.unmap();
         offset += n;
     }
-    Ok(data)
+    Ok(())
 }
+
+/// Bytes per read-back chunk: a multiple of every record size read back
+/// (an even/odd pair of `AccumRecord`s is 32 bytes).
+const READ_CHUNK: u64 = 128 << 20;
 
 /// Writes `data` into `buffer` from offset 0 in chunks (a single
 /// write_buffer of gigabytes would stage all of it at once).
