@@ -20,6 +20,8 @@ struct ProbeHit {
     t: f32,
     prim: u32,
     kind: u32,
+    // A triangle's instance with instancing, else NONE.
+    instance: u32,
     // Bit 0: something lies before t_max; bit 1: the device's loop limit
     // cut the queries short (the answers are not to be trusted).
     occluded: u32,
@@ -40,8 +42,8 @@ fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let r = probe_rays[i];
-    let ray = Ray(r.origin, r.dir, NONE, 0.0);
-    var hit = Hit(T_INFINITY, 0u, PRIM_NONE, vec2<f32>(0.0));
+    let ray = Ray(r.origin, r.dir, NONE, 0.0, NONE);
+    var hit = no_hit(T_INFINITY);
     if PROBE_QUERY != PROBE_ANY {
         hit = closest_hit(ray);
     }
@@ -49,5 +51,5 @@ fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
     if PROBE_QUERY != PROBE_CLOSEST {
         any = u32(occluded(ray, r.t_max));
     }
-    probe_hits[i] = ProbeHit(hit.t, hit.prim, hit.kind, any | select(0u, 2u, loop_limit_reached()));
+    probe_hits[i] = ProbeHit(hit.t, hit.prim, hit.kind, hit.instance, any | select(0u, 2u, loop_limit_reached()));
 }

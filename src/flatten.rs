@@ -5,7 +5,10 @@
 //!
 //! Triangles and spheres each get a BVH; both live in one node array
 //! (triangles' first, root 0; spheres' root at `sphere_root`), and each
-//! primitive array is reordered to its BVH's leaf order.
+//! primitive array is reordered to its BVH's leaf order. With instancing the
+//! triangles' are a two-level hierarchy: a bottom-level BVH per shared mesh
+//! (and one for the world-space triangles), a top-level one over their
+//! placements (root `instance_root`).
 
 use crate::accel::bvh::{self, Aabb, Bvh};
 use crate::gpu::bindings::{self, Binding};
@@ -15,11 +18,12 @@ use crate::gpu::constants::{
     PRIM_TRIANGLE, SHADING_SMOOTH, SHADING_UV,
 };
 use crate::gpu::{
-    GpuBvhNode, GpuEmitter, GpuEnvCell, GpuEnvironment, GpuFrame, GpuMaterial, GpuPointLight, GpuSphere, GpuTexture,
-    GpuTriangle, GpuTriangleShading,
+    GpuBvhNode, GpuEmitter, GpuEnvCell, GpuEnvironment, GpuFrame, GpuInstance, GpuMaterial, GpuPointLight, GpuSphere,
+    GpuTexture, GpuTriangle, GpuTriangleShading,
 };
 use crate::microfacet;
-use crate::scene::{CameraBasis, Environment, Fresnel, Material, MaterialKind, Scene};
+use crate::scene::{CameraBasis, Environment, Fresnel, Material, MaterialKind, Mesh, Scene};
+use glam::{BVec3, Mat4, Vec3};
 
 /// Up to this many spheres form a single leaf: a sphere test is cheap next to
 /// a traversal step, so a root box test and a plain loop beat a tree.
@@ -59,9 +63,21 @@ pub struct Flattened {
     pub emitters: Vec<GpuEmitter>,
     /// For each flattened triangle, its index in the scene (meshes in order,
     /// triangles in file order): maps GPU hits back for tests and tools.
+    /// A shared mesh's triangles follow, each with its index in that mesh.
     pub triangle_order: Vec<u32>,
     /// For each flattened sphere, its index in `Scene::spheres`.
     pub sphere_order: Vec<u32>,
+    /// The world-space triangles (`Scene::meshes`) come first in
+    /// `triangles`: this many. Shared meshes' object-space ones follow.
+    pub world_triangles: usize,
+    /// Instancing: the placements (the world-space triangles' identity one
+    /// first among equals), in top-level leaf order, and the root of the
+    /// top-level BVH in `nodes`. Empty without instancing.
+    pub instances: Vec<GpuInstance>,
+    pub instance_root: u32,
+    /// For each flattened instance, its number counting the instances of
+    /// `Scene::instanced` in order, or `NONE` for the world's.
+    pub instance_order: Vec<u32>,
 }
 
 impl Flattened {
@@ -86,6 +102,7 @@ impl Flattened {
             n if n == bindings::TEXTURES.number => part(&self.textures),
             n if n == bindings::TEXELS.number => part(&self.texels),
             n if n == bindings::EMITTERS.number => part(&self.emitters),
+            n if n == bindings::INSTANCES.number => part(&self.instances),
             _ => None,
         }
     }
@@ -93,11 +110,13 @@ impl Flattened {
 
 impl Flattened {
     /// Bytes of geometry the device holds for the triangles: vertices,
-    /// shading records and BVH nodes (the sphere BVH's few nodes included).
+    /// shading records, BVH nodes (the sphere BVH's few nodes included) and
+    /// instances.
     pub fn device_bytes(&self) -> usize {
         std::mem::size_of_val(&self.triangles[..])
             + std::mem::size_of_val(&self.shading[..])
             + std::mem::size_of_val(&self.nodes[..])
+            + std::mem::size_of_val(&self.instances[..])
     }
 }
 
@@ -220,19 +239,95 @@ pub fn flatten(scene: &Scene) -> Flattened {
 }
 
 fn flatten_triangles(scene: &Scene, out: &mut Flattened) {
+    let world: Vec<&Mesh> = scene.meshes.iter().collect();
+    if scene.instanced.is_empty() {
+        // One BVH over every triangle, root 0.
+        if !world.is_empty() {
+            append_bvh(&world, out);
+        }
+        out.world_triangles = out.triangles.len();
+        return;
+    }
+    // Instancing (a two-level hierarchy, as hardware ray tracing APIs lay
+    // it out): the world-space triangles form one bottom-level BVH, placed
+    // by the identity, and each shared mesh one in object space; a
+    // top-level BVH over the placements' world boxes finds them.
+    let mut blas: Vec<(u32, Aabb, Mat4, u32, u32)> = Vec::new();
+    if !world.is_empty() {
+        let (root, bounds) = append_bvh(&world, out);
+        blas.push((root, bounds, Mat4::IDENTITY, NONE, NONE));
+    }
+    out.world_triangles = out.triangles.len();
+    let mut number = 0u32;
+    for m in &scene.instanced {
+        let (root, bounds) = append_bvh(&[&m.mesh], out);
+        for i in &m.instances {
+            blas.push((root, bounds, i.to_world, i.material.unwrap_or(NONE), number));
+            number += 1;
+        }
+    }
+    let world_bounds: Vec<Aabb> = blas
+        .iter()
+        .map(|&(_, b, to_world, _, _)| {
+            (0..8).fold(Aabb::EMPTY, |acc, c| {
+                let corner = Vec3::select(BVec3::new(c & 1 != 0, c & 2 != 0, c & 4 != 0), b.max, b.min);
+                acc.grow(to_world.transform_point3(corner))
+            })
+        })
+        .collect();
+    // One placement per leaf: each costs a ray transform and a BVH of its
+    // own, so SAH should weigh them one by one.
+    let top = if world_bounds.len() == 1 {
+        Bvh::single_leaf(&world_bounds)
+    } else {
+        Bvh::build(&world_bounds, 1)
+    };
+    out.instance_root = append_nodes(&top.nodes, out, 0);
+    for &k in &top.order {
+        let (root, _, to_world, material, number) = blas[k as usize];
+        let to_object = to_world.inverse();
+        let row = |m: &Mat4, i: usize| m.row(i).to_array();
+        out.instances.push(GpuInstance {
+            to_object_x: row(&to_object, 0),
+            to_object_y: row(&to_object, 1),
+            to_object_z: row(&to_object, 2),
+            to_world_x: row(&to_world, 0),
+            to_world_y: row(&to_world, 1),
+            to_world_z: row(&to_world, 2),
+            root,
+            material,
+            ..Default::default()
+        });
+        out.instance_order.push(number);
+    }
+}
+
+/// Appends `nodes` (a BVH whose root is its node 0) to `out.nodes`, interior
+/// nodes' right children shifted past the nodes already there and leaves'
+/// first primitives by `first`; returns the root's index.
+fn append_nodes(nodes: &[GpuBvhNode], out: &mut Flattened, first: u32) -> u32 {
+    let base = out.nodes.len() as u32;
+    out.nodes.extend(nodes.iter().map(|n| GpuBvhNode {
+        left_or_first: n.left_or_first + if n.count == 0 { base } else { first },
+        ..*n
+    }));
+    base
+}
+
+/// Builds a BVH over the triangles of `meshes` and appends it: triangles
+/// (in leaf order) and their shading records after those in `out`, nodes
+/// after its nodes. Returns its root and bounds. `triangle_order` gets each
+/// triangle's index among the meshes' (in order, file order within each).
+fn append_bvh(meshes: &[&Mesh], out: &mut Flattened) -> (u32, Aabb) {
     use rayon::prelude::*;
     // Every triangle of every mesh: (mesh, triangle in it).
-    let all: Vec<(u32, u32)> = scene
-        .meshes
+    let all: Vec<(u32, u32)> = meshes
         .iter()
         .enumerate()
         .flat_map(|(m, mesh)| (0..mesh.triangles.len() as u32).map(move |t| (m as u32, t)))
         .collect();
-    if all.is_empty() {
-        return;
-    }
     let corners = |(m, t): (u32, u32)| {
-        let mesh = &scene.meshes[m as usize];
+        let mesh = meshes[m as usize];
         mesh.triangles[t as usize].map(|i| mesh.positions[i as usize])
     };
     let bounds: Vec<Aabb> = all.par_iter().map(|&k| Aabb::of_points(&corners(k))).collect();
@@ -245,10 +340,10 @@ fn flatten_triangles(scene: &Scene, out: &mut Flattened) {
     // normals or uvs: each such triangle's record index is the number of
     // them before it.
     let has_shading = |m: u32| {
-        let mesh = &scene.meshes[m as usize];
+        let mesh = meshes[m as usize];
         !mesh.normals.is_empty() || !mesh.uvs.is_empty()
     };
-    let mut next = 0u32;
+    let mut next = out.shading.len() as u32;
     let shading_index: Vec<u32> = bvh
         .order
         .iter()
@@ -261,48 +356,50 @@ fn flatten_triangles(scene: &Scene, out: &mut Flattened) {
             }
         })
         .collect();
-    out.triangles = bvh
-        .order
-        .par_iter()
-        .zip(&shading_index)
-        .map(|(&k, &shading)| {
+    let first = out.triangles.len() as u32;
+    out.triangles
+        .par_extend(bvh.order.par_iter().zip(&shading_index).map(|(&k, &shading)| {
             let (m, t) = all[k as usize];
             let v = corners((m, t));
             GpuTriangle {
                 v0: v[0].to_array(),
-                material: scene.meshes[m as usize].materials[t as usize],
+                material: meshes[m as usize].materials[t as usize],
                 v1: v[1].to_array(),
                 shading,
                 v2: v[2].to_array(),
                 emitter: NONE,
             }
-        })
-        .collect();
-    out.shading = bvh
-        .order
-        .par_iter()
-        .filter(|&&k| has_shading(all[k as usize].0))
-        .map(|&k| {
-            let (m, t) = all[k as usize];
-            let mesh = &scene.meshes[m as usize];
-            let idx = mesh.triangles[t as usize];
-            let n = |c: usize| mesh.normals.get(idx[c] as usize).map_or([0.0; 3], |n| n.to_array());
-            let uv = |c: usize| mesh.uvs.get(idx[c] as usize).map_or([0.0; 2], |t| t.to_array());
-            GpuTriangleShading {
-                n0: n(0),
-                n1: n(1),
-                n2: n(2),
-                flags: if mesh.normals.is_empty() { 0 } else { SHADING_SMOOTH }
-                    | if mesh.uvs.is_empty() { 0 } else { SHADING_UV },
-                uv0: uv(0),
-                uv1: uv(1),
-                uv2: uv(2),
-                ..Default::default()
-            }
-        })
-        .collect();
-    out.triangle_order = bvh.order;
-    out.nodes = bvh.nodes;
+        }));
+    out.shading.par_extend(
+        bvh.order
+            .par_iter()
+            .filter(|&&k| has_shading(all[k as usize].0))
+            .map(|&k| {
+                let (m, t) = all[k as usize];
+                let mesh = meshes[m as usize];
+                let idx = mesh.triangles[t as usize];
+                let n = |c: usize| mesh.normals.get(idx[c] as usize).map_or([0.0; 3], |n| n.to_array());
+                let uv = |c: usize| mesh.uvs.get(idx[c] as usize).map_or([0.0; 2], |t| t.to_array());
+                GpuTriangleShading {
+                    n0: n(0),
+                    n1: n(1),
+                    n2: n(2),
+                    flags: if mesh.normals.is_empty() { 0 } else { SHADING_SMOOTH }
+                        | if mesh.uvs.is_empty() { 0 } else { SHADING_UV },
+                    uv0: uv(0),
+                    uv1: uv(1),
+                    uv2: uv(2),
+                    ..Default::default()
+                }
+            }),
+    );
+    let root = &bvh.nodes[0];
+    let bounds = Aabb {
+        min: Vec3::from(root.min),
+        max: Vec3::from(root.max),
+    };
+    out.triangle_order.extend_from_slice(&bvh.order);
+    (append_nodes(&bvh.nodes, out, first), bounds)
 }
 
 fn flatten_spheres(scene: &Scene, out: &mut Flattened) {
@@ -324,18 +421,8 @@ fn flatten_spheres(scene: &Scene, out: &mut Flattened) {
     } else {
         Bvh::build(&bounds, bvh::MAX_LEAF)
     };
-    let base = out.nodes.len() as u32;
-    out.sphere_root = base;
-    out.nodes.extend(bvh.nodes.iter().map(|n| GpuBvhNode {
-        // Interior nodes point at node indices: shift them past the
-        // triangle nodes. Leaves point into the sphere array: unchanged.
-        left_or_first: if n.count == 0 {
-            n.left_or_first + base
-        } else {
-            n.left_or_first
-        },
-        ..*n
-    }));
+    // Leaves point into the sphere array: unshifted.
+    out.sphere_root = append_nodes(&bvh.nodes, out, 0);
     out.spheres = bvh
         .order
         .iter()
@@ -375,7 +462,9 @@ fn flatten_emitters(scene: &Scene, out: &mut Flattened) {
         });
         (emitters.len() - 1) as u32
     };
-    for (i, t) in out.triangles.iter_mut().enumerate() {
+    // Only world-space triangles emit (instanced meshes never do, see
+    // Scene::instanced).
+    for (i, t) in out.triangles[..out.world_triangles].iter_mut().enumerate() {
         if emits(t.material) {
             let (v0, v1, v2) = (glam::Vec3::from(t.v0), glam::Vec3::from(t.v1), glam::Vec3::from(t.v2));
             let area = 0.5 * (v1 - v0).cross(v2 - v0).length();

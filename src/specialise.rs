@@ -87,6 +87,10 @@ pub struct Features {
     /// An environment map lights the scene (its bindings, its light
     /// sampling).
     pub environment: bool,
+    /// Some mesh is instanced: triangles are found through a top-level BVH
+    /// over placements (the instances binding), each placement's ray in
+    /// its object space.
+    pub instances: bool,
 }
 
 impl Features {
@@ -97,14 +101,23 @@ impl Features {
         for m in &scene.meshes {
             used_materials.extend_from_slice(&m.materials);
         }
+        for m in &scene.instanced {
+            for i in &m.instances {
+                match i.material {
+                    Some(material) => used_materials.push(material),
+                    None => used_materials.extend_from_slice(&m.mesh.materials),
+                }
+            }
+        }
+        let meshes = || scene.meshes.iter().chain(scene.instanced.iter().map(|m| &m.mesh));
         used_materials.sort_unstable();
         used_materials.dedup();
         let used =
             |want: fn(&MaterialKind) -> bool| used_materials.iter().any(|&m| want(&scene.materials[m as usize].kind));
         Features {
             spheres: !scene.spheres.is_empty(),
-            triangles: !scene.meshes.is_empty(),
-            shading: scene.meshes.iter().any(|m| !m.normals.is_empty() || !m.uvs.is_empty()),
+            triangles: meshes().next().is_some(),
+            shading: meshes().any(|m| !m.normals.is_empty() || !m.uvs.is_empty()),
             textures: used_materials
                 .iter()
                 .any(|&m| scene.materials[m as usize].texture.is_some()),
@@ -119,6 +132,7 @@ impl Features {
             plastic: used(|k| matches!(k, MaterialKind::Plastic { .. })),
             microfacet: used(|k| k.alpha() > 0.0 && !k.index_matched()),
             environment: scene.environment.is_some(),
+            instances: !scene.instanced.is_empty(),
         }
     }
 
@@ -140,15 +154,16 @@ impl Features {
             plastic: true,
             microfacet: true,
             environment: true,
+            instances: true,
         }
     }
 
     /// Consistent combinations for validating every variant in tests
     /// (shading needs triangles, textures and emitters some geometry, rough
     /// materials a material that can be rough): every combination of the
-    /// first eleven features, each with the last four set from a mix of its
+    /// first eleven features, each with the last five set from a mix of its
     /// bits (so each of those is on in about half of them, beside any
-    /// other), plus all sixteen of the last four over no and every other
+    /// other), plus all 32 of the last five over no and every other
     /// feature.
     pub fn every_combination() -> impl Iterator<Item = Features> {
         let make = |bits: u32, late: u32| Features {
@@ -167,15 +182,17 @@ impl Features {
             plastic: late & 2 != 0,
             microfacet: late & 4 != 0,
             environment: late & 8 != 0,
+            instances: late & 16 != 0,
         };
-        let mixed = (0u32..2048).map(move |bits| make(bits, (bits.wrapping_mul(0x9e37_79b9) >> 28) & 15));
-        let late = (0u32..16).flat_map(move |late| [make(0, late), make(2047, late)]);
+        let mixed = (0u32..2048).map(move |bits| make(bits, (bits.wrapping_mul(0x9e37_79b9) >> 27) & 31));
+        let late = (0u32..32).flat_map(move |late| [make(0, late), make(2047, late)]);
         mixed.chain(late).filter(|f| {
             (f.triangles || !f.shading)
                 && (f.spheres || f.triangles || !f.textures)
                 && (f.glass || !f.index_matched)
                 && (f.spheres || f.triangles || !f.emitters)
                 && (f.glass || f.conductor || f.plastic || !f.microfacet)
+                && (f.triangles || !f.instances)
         })
     }
 
@@ -206,6 +223,7 @@ impl Features {
             "PLASTIC" => self.plastic,
             "MICROFACET" => self.microfacet,
             "ENVIRONMENT" => self.environment,
+            "INSTANCES" => self.instances,
             _ => return None,
         })
     }
@@ -361,5 +379,6 @@ pub fn geometry_overrides(flat: &Flattened) -> Vec<(&'static str, f64)> {
     vec![
         ("SPHERE_ROOT", f64::from(flat.sphere_root)),
         ("SPHERE_LEAF_COUNT", f64::from(leaf_count)),
+        ("INSTANCE_ROOT", f64::from(flat.instance_root)),
     ]
 }

@@ -1,7 +1,9 @@
 // BVH traversal (the CPU twin is closest_hit in src/accel/bvh.rs):
 // iterative with a fixed private stack, near child first, and an any-hit
 // early exit for shadow rays. One routine serves both BVHs; `kind` says
-// which primitive array the leaves index.
+// which primitive array the leaves index. With instancing, a top-level BVH
+// over placements leads to each placement's bottom-level one
+// (traverse_instances).
 
 #import types
 #import scene
@@ -80,7 +82,11 @@ fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: 
             // (each primitive is tested at most once per query, so the
             // product counts every crossing once).
             if any_hit {
-                let m = materials[prim_material(kind, i)];
+#ifdef INSTANCES
+                let m = materials[prim_material(kind, i, traversed_instance)];
+#else
+                let m = materials[prim_material(kind, i, NONE)];
+#endif
                 if index_matched(m) {
                     shadow_tint *= m.albedo;
 #ifdef SPHERES
@@ -97,7 +103,7 @@ fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: 
                 }
             }
 #endif
-            *hit = Hit(t, i, kind, bary);
+            *hit = Hit(t, i, kind, bary, NONE);
             found = true;
             if any_hit {
                 return true;
@@ -193,4 +199,92 @@ fn traverse_tree(
     }
     return found;
 }
+
+#ifdef INSTANCES
+// The top-level traversal's own stack: a bottom-level traversal runs
+// between its steps and uses bvh_stack.
+var<private> instance_stack: array<u32, BVH_STACK>;
+// The instance whose bottom-level BVH is being traversed (for its material
+// in index-matched shadow tests).
+var<private> traversed_instance: u32;
+
+// Tests instances first .. first + count: each one's bottom-level BVH with
+// the ray taken into its object space. The object-space direction is not
+// renormalised, so distances along it are world distances and hit.t
+// carries over unchanged.
+fn test_instances(ray: Ray, first: u32, count: u32, hit: ptr<function, Hit>, any_hit: bool) -> bool {
+    var found = false;
+    for (var k = first; k < first + count; k++) {
+        let inst = instances[k];
+        // Self-exclusion only in the placement the ray leaves.
+        let source = select(NONE, ray.source, ray.source_instance == k);
+        let local = Ray(
+            affine_point(inst.to_object_x, inst.to_object_y, inst.to_object_z, ray.origin),
+            linear_vector(inst.to_object_x, inst.to_object_y, inst.to_object_z, ray.dir),
+            source,
+            ray.origin_error,
+            NONE,
+        );
+        traversed_instance = k;
+        if traverse(local, inst.root, PRIM_TRIANGLE, hit, any_hit) {
+            (*hit).instance = k;
+            found = true;
+            if any_hit {
+                return true;
+            }
+        }
+    }
+    return found;
+}
+
+// The triangles of every placement: the top-level BVH walked near child
+// first, each leaf's instances tested as above.
+fn traverse_instances(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool {
+    let root_node = nodes[INSTANCE_ROOT];
+    if root_node.count > 0u {
+        return test_instances(ray, root_node.left_or_first, root_node.count, hit, any_hit);
+    }
+    let inv_dir = safe_inverse(ray.dir);
+    if slab(root_node, ray.origin, inv_dir, (*hit).t) == T_INFINITY {
+        return false;
+    }
+    var sp = 0u;
+    var index = INSTANCE_ROOT;
+    var found = false;
+    loop {
+        let node = nodes[index];
+        if node.count > 0u {
+            if test_instances(ray, node.left_or_first, node.count, hit, any_hit) {
+                found = true;
+                if any_hit {
+                    return true;
+                }
+            }
+        } else {
+            let left = index + 1u;
+            let right = node.left_or_first;
+            let t_left = slab(nodes[left], ray.origin, inv_dir, (*hit).t);
+            let t_right = slab(nodes[right], ray.origin, inv_dir, (*hit).t);
+            if t_left != T_INFINITY && t_right != T_INFINITY {
+                index = select(right, left, t_left <= t_right);
+                instance_stack[sp] = select(left, right, t_left <= t_right);
+                sp = min(sp + 1u, BVH_STACK - 1u);
+                continue;
+            } else if t_left != T_INFINITY {
+                index = left;
+                continue;
+            } else if t_right != T_INFINITY {
+                index = right;
+                continue;
+            }
+        }
+        if sp == 0u {
+            break;
+        }
+        sp -= 1u;
+        index = instance_stack[sp];
+    }
+    return found;
+}
+#endif
 #endif

@@ -29,9 +29,9 @@ fn camera_ray(pixel: vec2<u32>, rng: ptr<function, Rng>) -> Ray {
     let focus = frame.origin + FOCUS_DISTANCE * d;
     let a = abs(origin);
     // The lens point is rounded: its error bound, for self-intersection tests.
-    return Ray(origin, normalize(focus - origin), NONE, GAMMA5 * max(a.x, max(a.y, a.z)));
+    return Ray(origin, normalize(focus - origin), NONE, GAMMA5 * max(a.x, max(a.y, a.z)), NONE);
 #else
-    return Ray(frame.origin, normalize(d), NONE, 0.0);
+    return Ray(frame.origin, normalize(d), NONE, 0.0, NONE);
 #endif
 }
 

@@ -23,9 +23,13 @@ fn sphere_hits(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool {
 
 // The nearest hit along the ray, over every primitive kind the scene has.
 fn closest_hit(ray: Ray) -> Hit {
-    var hit = Hit(T_INFINITY, 0u, PRIM_NONE, vec2<f32>(0.0));
+    var hit = no_hit(T_INFINITY);
 #ifdef TRIANGLES
+#ifdef INSTANCES
+    traverse_instances(ray, &hit, false);
+#else
     traverse(ray, 0u, PRIM_TRIANGLE, &hit, false);
+#endif
 #endif
 #ifdef SPHERES
     sphere_hits(ray, &hit, false);
@@ -36,11 +40,17 @@ fn closest_hit(ray: Ray) -> Hit {
 // True when anything (but index-matched glass) lies on the ray strictly
 // before t_max.
 fn occluded(ray: Ray, t_max: f32) -> bool {
-    var hit = Hit(t_max, 0u, PRIM_NONE, vec2<f32>(0.0));
+    var hit = no_hit(t_max);
 #ifdef TRIANGLES
+#ifdef INSTANCES
+    if traverse_instances(ray, &hit, true) {
+        return true;
+    }
+#else
     if traverse(ray, 0u, PRIM_TRIANGLE, &hit, true) {
         return true;
     }
+#endif
 #endif
 #ifdef SPHERES
     if sphere_hits(ray, &hit, true) {

@@ -20,7 +20,7 @@ const SHADOW_END: f32 = 0.99999952;
 
 // Where shadow rays leave a surface point p: offset along the geometric
 // normal to the side of the light (a rough dielectric is lit through from
-// behind), skipping the primitive (kind, prim) they leave.
+// behind), skipping the primitive (kind, prim, instance) they leave.
 struct ShadowOrigin {
     p: vec3<f32>,
     // The geometric normal on the viewer's side, and the outward one.
@@ -30,6 +30,7 @@ struct ShadowOrigin {
     error: f32,
     kind: u32,
     prim: u32,
+    instance: u32,
 }
 
 // A shadow ray's origin and self-exclusion tag towards point `to`,
@@ -43,7 +44,7 @@ struct ShadowRay {
 fn shadow_ray_along(o: ShadowOrigin, dir: vec3<f32>) -> Ray {
     let side = select(-o.n, o.n, dot(dir, o.n) > 0.0);
     let source = spawned_from(o.kind, o.prim, dot(side, o.ng_out) < 0.0);
-    return Ray(offset_ray_origin(o.p, side, o.offset_scale), dir, source, o.error);
+    return Ray(offset_ray_origin(o.p, side, o.offset_scale), dir, source, o.error, o.instance);
 }
 
 // A shadow ray to point `to`, aimed from its offset origin.

@@ -4,8 +4,9 @@
 #import scene
 
 #ifdef INDEX_MATCHED
-// The material index of primitive `prim` of `kind`.
-fn prim_material(kind: u32, prim: u32) -> u32 {
+// The material index of primitive `prim` of `kind` (a triangle's in
+// `instance`, when instancing).
+fn prim_material(kind: u32, prim: u32, instance: u32) -> u32 {
     var m = 0u;
 #ifdef SPHERES
     if kind == PRIM_SPHERE {
@@ -15,6 +16,10 @@ fn prim_material(kind: u32, prim: u32) -> u32 {
 #ifdef TRIANGLES
     if kind == PRIM_TRIANGLE {
         m = triangles[prim].material;
+#ifdef INSTANCES
+        let placed = instances[instance].material;
+        m = select(m, placed, placed != NONE);
+#endif
     }
 #endif
     return m;

@@ -109,7 +109,7 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
 #ifdef INDEX_MATCHED
     // Index-matched glass: carry straight on, tinted, without a bounce or a
     // random number, so a clear one changes nothing in the image.
-    let crossed = materials[prim_material(hit.kind, hit.prim)];
+    let crossed = materials[prim_material(hit.kind, hit.prim, hit.instance)];
     if index_matched(crossed) {
         // The ray goes on along the same line (no offset off the line, which
         // would shift what is seen through it): self-exclusion skips the
@@ -118,7 +118,7 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
         let surf = surface(ray, hit);
         (*path).throughput *= crossed.albedo;
         let entering = dot(ray.dir, surf.ng) < 0.0;
-        (*path).ray = Ray(ray.origin + hit.t * ray.dir, ray.dir, spawned_from(hit.kind, hit.prim, entering), surf.error);
+        (*path).ray = Ray(ray.origin + hit.t * ray.dir, ray.dir, spawned_from(hit.kind, hit.prim, entering), surf.error, hit.instance);
         return max3((*path).throughput) > 0.0;
     }
 #endif
@@ -157,7 +157,7 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
     let f = BsdfFrame(-ray.dir, n, ns, surf.ng, ns_out);
     let b = bsdf_at(m, surf.uv);
     if !bsdf_is_delta(b) {
-        let o = ShadowOrigin(p, n, surf.ng, surf.offset_scale, surf.error, hit.kind, hit.prim);
+        let o = ShadowOrigin(p, n, surf.ng, surf.offset_scale, surf.error, hit.kind, hit.prim, hit.instance);
         (*path).radiance += (*path).throughput * point_lights(b, f, o);
 #ifdef EMITTERS
         if LIGHT_SAMPLING != LIGHT_SAMPLING_BSDF {
@@ -216,6 +216,6 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
     // Spawned on the side s.side points to; into the primitive when that is
     // against the outward normal.
     let inward = dot(s.side, surf.ng) < 0.0;
-    (*path).ray = Ray(offset_ray_origin(p, s.side, surf.offset_scale), s.dir, spawned_from(hit.kind, hit.prim, inward), surf.error);
+    (*path).ray = Ray(offset_ray_origin(p, s.side, surf.offset_scale), s.dir, spawned_from(hit.kind, hit.prim, inward), surf.error, hit.instance);
     return true;
 }

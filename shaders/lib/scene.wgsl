@@ -15,3 +15,6 @@ var<private> frame: Frame;
 override SPHERE_ROOT: u32 = 0u;
 // When the sphere BVH is a single leaf: its sphere count (else 0).
 override SPHERE_LEAF_COUNT: u32 = 0u;
+// With instancing: the root of the top-level BVH in `nodes`, whose leaves
+// index `instances`.
+override INSTANCE_ROOT: u32 = 0u;

@@ -38,7 +38,15 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
 #endif
 #ifdef TRIANGLES
     if hit.kind == PRIM_TRIANGLE {
-        let tri = triangles[hit.prim];
+        var tri = triangles[hit.prim];
+#ifdef INSTANCES
+        // The triangle placed in the world by its instance.
+        let inst = instances[hit.instance];
+        tri.v0 = affine_point(inst.to_world_x, inst.to_world_y, inst.to_world_z, tri.v0);
+        tri.v1 = affine_point(inst.to_world_x, inst.to_world_y, inst.to_world_z, tri.v1);
+        tri.v2 = affine_point(inst.to_world_x, inst.to_world_y, inst.to_world_z, tri.v2);
+        tri.material = select(tri.material, inst.material, inst.material != NONE);
+#endif
         let b = vec3<f32>(1.0 - hit.bary.x - hit.bary.y, hit.bary.x, hit.bary.y);
         s.p = b.x * tri.v0 + b.y * tri.v1 + b.z * tri.v2;
         s.ng = normalize(cross(tri.v1 - tri.v0, tri.v2 - tri.v0));
@@ -49,11 +57,22 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
         // Barycentric interpolation of the corners: pbrt's γ₇ bound, taken
         // as 2γ₅ ≥ γ₇.
         s.error = 2.0 * GAMMA5 * s.offset_scale;
+#ifdef INSTANCES
+        // The placed vertices' own rounding (three products and sums, γ₃
+        // of the largest coordinate, within γ₅), and the ray's trip into
+        // object space and back: doubled.
+        s.error *= 2.0;
+#endif
 #ifdef SHADING
         if tri.shading != NONE {
             let sh = shading[tri.shading];
             if (sh.flags & SHADING_SMOOTH) != 0u {
-                let n = b.x * sh.n0 + b.y * sh.n1 + b.z * sh.n2;
+                var n = b.x * sh.n0 + b.y * sh.n1 + b.z * sh.n2;
+#ifdef INSTANCES
+                // Normals transform by the inverse transpose: the columns
+                // of the world-to-object rows.
+                n = n.x * inst.to_object_x.xyz + n.y * inst.to_object_y.xyz + n.z * inst.to_object_z.xyz;
+#endif
                 // Files with mixed winding: keep ns on ng's side.
                 if dot(n, n) > 0.0 {
                     let ns = normalize(n);

@@ -122,6 +122,24 @@ struct BvhNode {
     count: u32,
 }
 
+// One placement of a shared mesh (or the identity placement of the
+// world-space triangles): the rows of its affine maps, xyz the linear part
+// and w the translation, and its bottom-level BVH.
+struct Instance {
+    to_object_x: vec4<f32>,
+    to_object_y: vec4<f32>,
+    to_object_z: vec4<f32>,
+    to_world_x: vec4<f32>,
+    to_world_y: vec4<f32>,
+    to_world_z: vec4<f32>,
+    // Root of its bottom-level BVH in `nodes`.
+    root: u32,
+    // The material replacing its triangles' own, or NONE.
+    material: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
 // An RGBA8 sRGB image inside `texels`, rows from the top.
 struct Texture {
     offset: u32,
@@ -244,6 +262,10 @@ struct Ray {
     // their origins are exact), so intersection tests can tell a surface
     // through the spawn point from one truly ahead.
     origin_error: f32,
+    // With instancing: the instance of the triangle it leaves (NONE
+    // otherwise), so self-exclusion skips that triangle in that placement
+    // only.
+    source_instance: u32,
 }
 
 // `Ray.source` of a ray spawned at primitive `prim` of `kind`; `inward` when
@@ -264,6 +286,24 @@ struct Hit {
     kind: u32,
     // Barycentrics of v1 and v2 for triangles.
     bary: vec2<f32>,
+    // With instancing: a triangle's instance (index into `instances`);
+    // NONE otherwise.
+    instance: u32,
+}
+
+// The affine map with rows x, y, z (xyz linear, w translation) applied to
+// a point, and its linear part to a vector.
+fn affine_point(x: vec4<f32>, y: vec4<f32>, z: vec4<f32>, p: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(x.xyz, p) + x.w, dot(y.xyz, p) + y.w, dot(z.xyz, p) + z.w);
+}
+
+fn linear_vector(x: vec4<f32>, y: vec4<f32>, z: vec4<f32>, d: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(x.xyz, d), dot(y.xyz, d), dot(z.xyz, d));
+}
+
+// Nothing hit before t_max.
+fn no_hit(t_max: f32) -> Hit {
+    return Hit(t_max, 0u, PRIM_NONE, vec2<f32>(0.0), NONE);
 }
 
 // The local geometry at a hit.

@@ -282,6 +282,15 @@ pub const ENV_CELLS: Binding = Binding {
     access: Access::Read,
     used_by: &[(TRACE, "ENVIRONMENT"), (SAMPLING, "ENVIRONMENT")],
 };
+/// Instancing: the placements of shared meshes (`Instance`), the leaves of
+/// the top-level BVH (root `INSTANCE_ROOT` in `nodes`).
+pub const INSTANCES: Binding = Binding {
+    number: 22,
+    name: "instances",
+    ty: "array<Instance>",
+    access: Access::Read,
+    used_by: &[(TRACE, "INSTANCES"), (PROBE, "INSTANCES")],
+};
 /// Every binding, by number.
 pub const ALL: &[Binding] = &[
     FRAME,
@@ -306,6 +315,7 @@ pub const ALL: &[Binding] = &[
     ENVIRONMENT,
     ENV_TEXELS,
     ENV_CELLS,
+    INSTANCES,
 ];
 
 /// The bindings `kernel` declares in a scene that `has` the features named.

@@ -167,6 +167,26 @@ pub struct GpuBvhNode {
     pub count: u32,
 }
 
+/// Mirror of WGSL `Instance`: one placement of a shared mesh (or the
+/// identity placement of the world-space triangles): the rows of its affine
+/// maps (xyz linear part, w translation) and its bottom-level BVH.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuInstance {
+    pub to_object_x: [f32; 4],
+    pub to_object_y: [f32; 4],
+    pub to_object_z: [f32; 4],
+    pub to_world_x: [f32; 4],
+    pub to_world_y: [f32; 4],
+    pub to_world_z: [f32; 4],
+    /// Root of its bottom-level BVH in the node array.
+    pub root: u32,
+    /// The material replacing its triangles' own, or [`NONE`](super::constants::NONE).
+    pub material: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+}
+
 /// Mirror of WGSL `Texture`: where its RGBA8 texels start in the texel array.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
@@ -218,6 +238,9 @@ pub struct GpuProbeHit {
     pub prim: u32,
     /// 0 none, 1 sphere, 2 triangle.
     pub kind: u32,
+    /// A triangle's instance (index in the flattened instances), or
+    /// [`NONE`](super::constants::NONE) without instancing.
+    pub instance: u32,
     /// Bit 0: something lies before `t_max`; bit 1 (cleared by
     /// [`crate::probe::probe`], which fails instead): the device's loop
     /// limit cut the queries short.
@@ -339,6 +362,22 @@ pub fn host_layouts() -> Vec<HostLayout> {
             [n0, _pad0, n1, _pad1, n2, flags, uv0, uv1, uv2, _pad2, _pad3]
         ),
         host_layout!(GpuBvhNode, "BvhNode", [min, left_or_first, max, count]),
+        host_layout!(
+            GpuInstance,
+            "Instance",
+            [
+                to_object_x,
+                to_object_y,
+                to_object_z,
+                to_world_x,
+                to_world_y,
+                to_world_z,
+                root,
+                material,
+                _pad0,
+                _pad1
+            ]
+        ),
         host_layout!(GpuTexture, "Texture", [offset, width, height, _pad0]),
         host_layout!(GpuSphere, "Sphere", [center, radius, material, emitter, _pad1, _pad2]),
         host_layout!(GpuPointLight, "PointLight", [position, _pad0, intensity, _pad1]),
@@ -378,6 +417,6 @@ pub fn sampling_layouts() -> Vec<HostLayout> {
 pub fn probe_layouts() -> Vec<HostLayout> {
     vec![
         host_layout!(GpuProbeRay, "ProbeRay", [origin, t_max, dir, _pad0]),
-        host_layout!(GpuProbeHit, "ProbeHit", [t, prim, kind, occluded]),
+        host_layout!(GpuProbeHit, "ProbeHit", [t, prim, kind, instance, occluded]),
     ]
 }

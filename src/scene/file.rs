@@ -244,6 +244,48 @@ struct MeshDef {
     smooth: Option<bool>,
 }
 
+/// The mesh files a scene's entries name, each read once: by index, its
+/// path, contents and (once an entry uses them) its MTL slots' materials.
+#[derive(Default)]
+struct MeshFiles {
+    paths: Vec<PathBuf>,
+    /// Canonical paths, to tell two spellings of one file apart from two files.
+    keys: Vec<PathBuf>,
+    raws: Vec<std::rc::Rc<mesh::RawMesh>>,
+    slots: Vec<Option<Vec<Option<u32>>>>,
+}
+
+impl MeshFiles {
+    /// The index of `path`'s contents, reading it if no entry has yet.
+    fn read(&mut self, path: &Path) -> Result<usize> {
+        let key = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
+        if let Some(i) = self.keys.iter().position(|k| *k == key) {
+            return Ok(i);
+        }
+        let raw = mesh::read(path)?;
+        self.paths.push(path.to_owned());
+        self.keys.push(key);
+        self.raws.push(std::rc::Rc::new(raw));
+        self.slots.push(None);
+        Ok(self.raws.len() - 1)
+    }
+}
+
+/// One `[[mesh]]` entry, checked: its file (index into [`MeshFiles`]), its
+/// placement and materials.
+struct MeshEntry {
+    file: usize,
+    placement: Placement,
+    /// Its `material`, which every face takes.
+    fixed: Option<u32>,
+    /// Without `material`: the scene material of each MTL slot.
+    slots: Option<Vec<Option<u32>>>,
+    /// The scene materials its faces use.
+    materials: Vec<u32>,
+    /// Whether one of them is textured (the mesh keeps its uvs).
+    textured: bool,
+}
+
 /// Mesh scale: one factor or one per axis.
 #[derive(Deserialize)]
 #[serde(untagged)]
@@ -356,11 +398,8 @@ impl Validator<'_> {
             .map(|(i, l)| self.light(i, l))
             .collect::<Result<Vec<_>>>()?;
 
-        let mut meshes = Vec::new();
         let mut warnings = Vec::new();
-        for (i, m) in def.mesh.iter().enumerate() {
-            meshes.push(self.mesh(i, m, &mut materials, &mut textures, &mut warnings)?);
-        }
+        let (meshes, instanced) = self.meshes(&def.mesh, &mut materials, &mut textures, &mut warnings)?;
 
         let environment = match &def.environment {
             Some(e) => Some(self.environment(e, &render)?),
@@ -374,6 +413,7 @@ impl Validator<'_> {
             materials,
             spheres,
             meshes,
+            instanced,
             textures,
             lights,
             environment,
@@ -709,17 +749,114 @@ impl Validator<'_> {
         })
     }
 
-    /// Loads, checks and places one `[[mesh]]`. Materials from its MTL file
-    /// (when no `material` is given) are appended to `materials` as diffuse
-    /// materials named `<file name>/<mtl name>`, their textures to `textures`.
-    fn mesh(
+    /// Loads, checks and places the `[[mesh]]` entries. Each file is read
+    /// once; a file that several entries place with the same `smooth` is
+    /// stored once in object space and drawn at each placement (instancing),
+    /// except where a placement emits light (area lights are sampled in
+    /// world space, so it is baked). Materials from an MTL file (for entries
+    /// without `material`) are appended to `materials` once per file, as
+    /// diffuse materials named `<file name>/<mtl name>`, their textures to
+    /// `textures`.
+    fn meshes(
+        &self,
+        defs: &[Spanned<MeshDef>],
+        materials: &mut Vec<Material>,
+        textures: &mut Vec<Texture>,
+        warnings: &mut Vec<String>,
+    ) -> Result<(Vec<super::Mesh>, Vec<super::InstancedMesh>)> {
+        let mut files = MeshFiles::default();
+        let entries = defs
+            .iter()
+            .enumerate()
+            .map(|(i, m)| self.mesh_entry(i, m, materials, textures, warnings, &mut files))
+            .collect::<Result<Vec<_>>>()?;
+        let emits = |e: &MeshEntry| e.materials.iter().any(|&m| materials[m as usize].emits());
+        // Entries per (file, smooth): the ones that share one object mesh.
+        let mut groups: Vec<((usize, bool), Vec<usize>)> = Vec::new();
+        for (k, e) in entries.iter().enumerate() {
+            let key = (e.file, e.placement.smooth);
+            match groups.iter_mut().find(|(g, _)| *g == key) {
+                Some((_, members)) => members.push(k),
+                None => groups.push((key, vec![k])),
+            }
+        }
+        let mut meshes = Vec::new();
+        let mut instanced = Vec::new();
+        let mut is_instance = vec![false; entries.len()];
+        for ((file, smooth), members) in &groups {
+            let shared: Vec<usize> = members.iter().copied().filter(|&k| !emits(&entries[k])).collect();
+            if shared.len() < 2 {
+                continue;
+            }
+            let (path, raw) = (&files.paths[*file], &files.raws[*file]);
+            // Triangles keep their MTL materials when some instance uses
+            // them; instances with a `material` override them.
+            let slots = shared.iter().find_map(|&k| entries[k].slots.as_ref());
+            let material_of = |slot: Option<usize>| slots.and_then(|s| slot.and_then(|slot| s[slot])).unwrap_or(0);
+            let textured = shared.iter().any(|&k| entries[k].textured);
+            let identity = Placement {
+                smooth: *smooth,
+                ..Placement::identity()
+            };
+            let (mesh, dropped) = mesh::place(path, raw, &identity, material_of, textured)?;
+            if dropped > 0 {
+                warnings.push(format!("{}: dropped {dropped} zero-area triangles", path.display()));
+            }
+            let (lo, hi) = mesh
+                .positions
+                .iter()
+                .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| {
+                    (lo.min(p), hi.max(p))
+                });
+            let mut instances = Vec::with_capacity(shared.len());
+            for &k in &shared {
+                let to_world = entries[k].placement.matrix();
+                // The box's corners bound every placed vertex.
+                let overflows = (0..8).any(|c| {
+                    let corner = Vec3::select(glam::BVec3::new(c & 1 != 0, c & 2 != 0, c & 4 != 0), hi, lo);
+                    !to_world.transform_point3(corner).is_finite()
+                });
+                if overflows {
+                    return Err(Error::Parse {
+                        path: path.clone(),
+                        message: format!("mesh[{k}]: a vertex overflows f32 once placed in the scene"),
+                    });
+                }
+                instances.push(super::Instance {
+                    to_world,
+                    material: entries[k].fixed,
+                });
+                is_instance[k] = true;
+            }
+            instanced.push(super::InstancedMesh { mesh, instances });
+        }
+        for (e, _) in entries.iter().zip(&is_instance).filter(|(_, &instance)| !instance) {
+            let (path, raw) = (&files.paths[e.file], &files.raws[e.file]);
+            let slots = e.slots.as_ref();
+            let fixed = e.fixed;
+            let material_of = |slot: Option<usize>| {
+                fixed.unwrap_or_else(|| slots.and_then(|s| slot.and_then(|slot| s[slot])).unwrap_or(0))
+            };
+            let (placed, dropped) = mesh::place(path, raw, &e.placement, material_of, e.textured)?;
+            if dropped > 0 {
+                warnings.push(format!("{}: dropped {dropped} zero-area triangles", path.display()));
+            }
+            meshes.push(placed);
+        }
+        Ok((meshes, instanced))
+    }
+
+    /// Checks one `[[mesh]]` entry, reads its file (unless an earlier entry
+    /// did) and resolves its materials.
+    fn mesh_entry(
         &self,
         i: usize,
         m: &Spanned<MeshDef>,
         materials: &mut Vec<Material>,
         textures: &mut Vec<Texture>,
         warnings: &mut Vec<String>,
-    ) -> Result<super::Mesh> {
+        files: &mut MeshFiles,
+    ) -> Result<MeshEntry> {
         let d = m.get_ref();
         let key = |k: &str| format!("mesh[{i}].{k}");
         let path: PathBuf = self.base.join(&d.file);
@@ -744,69 +881,17 @@ impl Validator<'_> {
             ),
             None => None,
         };
-        let raw = mesh::read(&path)?;
-        // Scene materials for the MTL slots this mesh uses.
-        let file_name = path
-            .file_name()
-            .map(|f| f.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let mut slot_material = vec![None; raw.library.len()];
-        let mut textured = false;
+        let file = files.read(&path)?;
+        let raw = files.raws[file].clone();
+        let mut textured = fixed.is_some_and(|f| materials[f as usize].texture.is_some());
         if let (None, Some(e)) = (fixed, &raw.library_error) {
             return Err(Error::Parse {
                 path: path.clone(),
                 message: format!("{e} (or set mesh[{i}].material in the scene)"),
             });
         }
+        let mut slots = None;
         if fixed.is_none() {
-            let used: std::collections::BTreeSet<usize> = raw.slots.iter().flatten().copied().collect();
-            for slot in used {
-                let mtl = &raw.library[slot];
-                if !mtl.diffuse.is_finite() || mtl.diffuse.min_element() < 0.0 {
-                    return Err(Error::Parse {
-                        path: path.clone(),
-                        message: format!(
-                            "material {:?}: Kd must be finite and >= 0, got {:?}",
-                            mtl.name,
-                            mtl.diffuse.to_array()
-                        ),
-                    });
-                }
-                if mtl.diffuse.max_element() > 1.0 {
-                    warnings.push(format!(
-                        "{}: material {:?}: Kd {:?} clamped to 1",
-                        path.display(),
-                        mtl.name,
-                        mtl.diffuse.to_array()
-                    ));
-                }
-                let texture = match &mtl.texture {
-                    Some(t) => Some(texture_index(textures, t)?),
-                    None => None,
-                };
-                let emission = mtl.emission.unwrap_or(Vec3::ZERO);
-                if !emission.is_finite() || emission.min_element() < 0.0 {
-                    return Err(Error::Parse {
-                        path: path.clone(),
-                        message: format!(
-                            "material {:?}: Ke must be one or three finite numbers >= 0, got {:?}",
-                            mtl.name,
-                            emission.to_array()
-                        ),
-                    });
-                }
-                textured |= texture.is_some();
-                materials.push(Material {
-                    texture,
-                    emission,
-                    ..Material::new(
-                        format!("{file_name}/{}", mtl.name),
-                        MaterialKind::Diffuse,
-                        mtl.diffuse.min(Vec3::ONE),
-                    )
-                });
-                slot_material[slot] = Some((materials.len() - 1) as u32);
-            }
             if raw.slots.iter().any(Option::is_none) {
                 return Err(self.err(
                     m,
@@ -814,20 +899,96 @@ impl Validator<'_> {
                     format!("{} has faces without a material: set one here", path.display()),
                 ));
             }
+            if files.slots[file].is_none() {
+                files.slots[file] = Some(self.mtl_materials(&path, &raw, materials, textures, warnings)?);
+            }
+            slots = files.slots[file].clone();
         }
-        let placement = Placement {
-            translate,
-            scale,
-            rotate,
-            smooth: d.smooth.unwrap_or(false),
+        let used: std::collections::BTreeSet<usize> = raw.slots.iter().flatten().copied().collect();
+        let entry_materials: Vec<u32> = match (fixed, &slots) {
+            (Some(f), _) => vec![f],
+            (None, Some(s)) => used.iter().filter_map(|&slot| s[slot]).collect(),
+            (None, None) => Vec::new(),
         };
-        let material_of =
-            |slot: Option<usize>| fixed.unwrap_or_else(|| slot.and_then(|s| slot_material[s]).unwrap_or(0));
-        let (placed, dropped) = mesh::place(&path, &raw, &placement, material_of, textured)?;
-        if dropped > 0 {
-            warnings.push(format!("{}: dropped {dropped} zero-area triangles", path.display()));
+        textured |= entry_materials.iter().any(|&m| materials[m as usize].texture.is_some());
+        Ok(MeshEntry {
+            file,
+            placement: Placement {
+                translate,
+                scale,
+                rotate,
+                smooth: d.smooth.unwrap_or(false),
+            },
+            fixed,
+            slots,
+            materials: entry_materials,
+            textured,
+        })
+    }
+
+    /// The scene materials of the MTL slots a mesh file uses (per slot;
+    /// `None` for slots no face uses), appended to `materials`.
+    fn mtl_materials(
+        &self,
+        path: &Path,
+        raw: &mesh::RawMesh,
+        materials: &mut Vec<Material>,
+        textures: &mut Vec<Texture>,
+        warnings: &mut Vec<String>,
+    ) -> Result<Vec<Option<u32>>> {
+        let file_name = path
+            .file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let mut slot_material = vec![None; raw.library.len()];
+        let used: std::collections::BTreeSet<usize> = raw.slots.iter().flatten().copied().collect();
+        for slot in used {
+            let mtl = &raw.library[slot];
+            if !mtl.diffuse.is_finite() || mtl.diffuse.min_element() < 0.0 {
+                return Err(Error::Parse {
+                    path: path.to_owned(),
+                    message: format!(
+                        "material {:?}: Kd must be finite and >= 0, got {:?}",
+                        mtl.name,
+                        mtl.diffuse.to_array()
+                    ),
+                });
+            }
+            if mtl.diffuse.max_element() > 1.0 {
+                warnings.push(format!(
+                    "{}: material {:?}: Kd {:?} clamped to 1",
+                    path.display(),
+                    mtl.name,
+                    mtl.diffuse.to_array()
+                ));
+            }
+            let texture = match &mtl.texture {
+                Some(t) => Some(texture_index(textures, t)?),
+                None => None,
+            };
+            let emission = mtl.emission.unwrap_or(Vec3::ZERO);
+            if !emission.is_finite() || emission.min_element() < 0.0 {
+                return Err(Error::Parse {
+                    path: path.to_owned(),
+                    message: format!(
+                        "material {:?}: Ke must be one or three finite numbers >= 0, got {:?}",
+                        mtl.name,
+                        emission.to_array()
+                    ),
+                });
+            }
+            materials.push(Material {
+                texture,
+                emission,
+                ..Material::new(
+                    format!("{file_name}/{}", mtl.name),
+                    MaterialKind::Diffuse,
+                    mtl.diffuse.min(Vec3::ONE),
+                )
+            });
+            slot_material[slot] = Some((materials.len() - 1) as u32);
         }
-        Ok(placed)
+        Ok(slot_material)
     }
 
     fn sphere(&self, i: usize, s: &Spanned<SphereDef>, materials: &[Material]) -> Result<Sphere> {

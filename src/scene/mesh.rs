@@ -11,19 +11,68 @@ use glam::{Mat3, Mat4, Vec2, Vec3};
 
 use crate::error::{Error, Result};
 
-/// A mesh in world space, ready to flatten.
+/// A mesh in world space, ready to flatten (or in object space, shared by
+/// the instances of an [`InstancedMesh`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mesh {
     /// The file it came from (for messages).
     pub source: PathBuf,
     pub positions: Vec<Vec3>,
-    /// Unit vertex normals (world space) when the mesh is smooth, else empty.
+    /// Vertex normals when the mesh is smooth, else empty: unit, but for a
+    /// baked instance's (see [`Instance::bake`]); the device normalises
+    /// after interpolating.
     pub normals: Vec<Vec3>,
     /// Texture coordinates per vertex when any triangle is textured, else empty.
     pub uvs: Vec<Vec2>,
     pub triangles: Vec<[u32; 3]>,
     /// Scene material index of each triangle.
     pub materials: Vec<u32>,
+}
+
+/// A mesh file that several `[[mesh]]` entries place: read and stored once,
+/// in object space, and drawn at each placement (instancing: one bottom-level
+/// BVH, its triangles and shading records shared by every instance; see
+/// src/flatten.rs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct InstancedMesh {
+    pub mesh: Mesh,
+    pub instances: Vec<Instance>,
+}
+
+/// One placement of an [`InstancedMesh`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Instance {
+    /// Object to world (world relative to [`crate::scene::Scene::origin`]).
+    pub to_world: Mat4,
+    /// The scene material of all its triangles, or `None`: each triangle's
+    /// own (its MTL material).
+    pub material: Option<u32>,
+}
+
+impl Instance {
+    /// The mesh placed by this instance, in world space: positions through
+    /// `to_world`, normals through its inverse transpose and not
+    /// renormalised (the device interpolates an instance's object-space
+    /// normals, then transforms and normalises: the same normal), materials
+    /// overridden.
+    pub fn bake(&self, mesh: &Mesh) -> Mesh {
+        let normal = Mat3::from_mat4(self.to_world).inverse().transpose();
+        Mesh {
+            source: mesh.source.clone(),
+            positions: mesh
+                .positions
+                .iter()
+                .map(|&p| self.to_world.transform_point3(p))
+                .collect(),
+            normals: mesh.normals.iter().map(|&n| normal * n).collect(),
+            uvs: mesh.uvs.clone(),
+            triangles: mesh.triangles.clone(),
+            materials: match self.material {
+                Some(m) => vec![m; mesh.materials.len()],
+                None => mesh.materials.clone(),
+            },
+        }
+    }
 }
 
 /// How a `[[mesh]]` table places and shades its file.
@@ -37,6 +86,16 @@ pub struct Placement {
 }
 
 impl Placement {
+    /// No transform, flat shading.
+    pub fn identity() -> Placement {
+        Placement {
+            translate: Vec3::ZERO,
+            scale: Vec3::ONE,
+            rotate: Vec3::ZERO,
+            smooth: false,
+        }
+    }
+
     /// Object-to-world: scale, then rotate about x, y, z, then translate.
     pub fn matrix(&self) -> Mat4 {
         let r = self.rotate * (std::f32::consts::PI / 180.0);

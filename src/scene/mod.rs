@@ -20,7 +20,7 @@ pub use camera::{Camera, CameraBasis};
 pub use environment::Environment;
 pub use file::{load, parse, parse_in, DEFAULT_SCENE};
 pub use material::{ConductorIndex, Fresnel, Material, MaterialKind};
-pub use mesh::Mesh;
+pub use mesh::{Instance, InstancedMesh, Mesh};
 pub use texture::Texture;
 
 /// Everything needed to render one image.
@@ -33,6 +33,10 @@ pub struct Scene {
     pub spheres: Vec<Sphere>,
     /// Triangle meshes, already in world space.
     pub meshes: Vec<Mesh>,
+    /// Mesh files placed by several `[[mesh]]` entries: each stored once in
+    /// object space, with its placements (none emits light: an emitting
+    /// placement is baked into `meshes`, where area lights are sampled).
+    pub instanced: Vec<InstancedMesh>,
     /// Textures that materials refer to by index.
     pub textures: Vec<Texture>,
     pub lights: Vec<PointLight>,
@@ -149,9 +153,23 @@ impl PointLight {
 }
 
 impl Scene {
-    /// Total triangle count over all meshes.
+    /// Total triangle count over all meshes, each instance counted.
     pub fn triangle_count(&self) -> usize {
-        self.meshes.iter().map(|m| m.triangles.len()).sum()
+        self.meshes.iter().map(|m| m.triangles.len()).sum::<usize>()
+            + self
+                .instanced
+                .iter()
+                .map(|m| m.mesh.triangles.len() * m.instances.len())
+                .sum::<usize>()
+    }
+
+    /// Replaces every instance by the world-space mesh it places (appended
+    /// to `meshes` in order): the same geometry without instancing, for
+    /// comparisons.
+    pub fn bake_instances(&mut self) {
+        for m in std::mem::take(&mut self.instanced) {
+            self.meshes.extend(m.instances.iter().map(|i| i.bake(&m.mesh)));
+        }
     }
 
     /// The largest number of pixels one render may have: width and height are
