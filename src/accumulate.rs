@@ -13,6 +13,7 @@ use crate::film::Accumulation;
 use crate::flatten::{self, Flattened};
 use crate::gpu::bindings::{self, Binding, Kernel};
 use crate::gpu::constants::{WORKGROUP_X, WORKGROUP_Y};
+use crate::gpu::split::{self, Windows};
 use crate::gpu::{GpuAccumRecord, GpuFrame, GpuMaterial, GpuStats};
 use crate::scene::{CameraBasis, Scene};
 use crate::specialise::{self, Features};
@@ -52,13 +53,28 @@ pub struct Renderer {
     dispatch_cap: u32,
 }
 
-/// How a film is split: bands of rows whose accumulation slice holds at
-/// most `band_bytes` (one dispatch and one binding each), in buffers of at
-/// most `part_bytes` holding whole bands.
+/// How a render is split over bindings and buffers: the film in bands of
+/// rows whose accumulation slice holds at most `band_bytes` (one dispatch
+/// and one binding each), in buffers of at most `part_bytes` holding whole
+/// bands; the scene's triangles, nodes and shading records in windows of at
+/// most `scene_binding_bytes` ([`crate::gpu::split`]). Each figure is capped
+/// at the device's limit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct FilmSplit {
+pub struct Split {
     pub band_bytes: u64,
     pub part_bytes: u64,
+    pub scene_binding_bytes: u64,
+}
+
+impl Split {
+    /// The largest the device allows.
+    pub fn device(limits: &wgpu::Limits) -> Split {
+        Split {
+            band_bytes: limits.max_storage_buffer_binding_size,
+            part_bytes: limits.max_buffer_size,
+            scene_binding_bytes: limits.max_storage_buffer_binding_size,
+        }
+    }
 }
 
 /// Rows `row_start .. row_start + rows` of the film in buffers of their own:
@@ -128,23 +144,18 @@ impl Renderer {
 
     /// As [`Renderer::new`], for a scene already flattened (BVHs built).
     pub fn with_flattened(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, flat: &Flattened) -> Result<Self> {
-        let limits = device.limits();
-        let split = FilmSplit {
-            band_bytes: limits.max_storage_buffer_binding_size,
-            part_bytes: limits.max_buffer_size,
-        };
-        Self::with_film_split(device, queue, scene, flat, split)
+        Self::with_split(device, queue, scene, flat, Split::device(&device.limits()))
     }
 
-    /// As [`Renderer::with_flattened`], the film split as `split` says (each
-    /// figure capped at the device's limit): the image is the same however
-    /// it is split (tests force small bands and parts).
-    pub fn with_film_split(
+    /// As [`Renderer::with_flattened`], split as `split` says: the image is
+    /// the same however it is split (tests force small bands, parts and
+    /// windows).
+    pub fn with_split(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         scene: &Scene,
         flat: &Flattened,
-        split: FilmSplit,
+        split: Split,
     ) -> Result<Self> {
         let (width, height) = (scene.film.width, scene.film.height);
         let limits = device.limits();
@@ -160,9 +171,10 @@ impl Renderer {
         // reported as what was asked for, not as a device error later.
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let buffers = SceneBuffers::new(device, flat)?;
-        let features = Features::of(scene);
-        let constants = specialise::overrides(scene, flat);
+        let buffers = SceneBuffers::new(device, flat, split.scene_binding_bytes)?;
+        let features = buffers.features(Features::of(scene));
+        let mut constants = specialise::overrides(scene, flat);
+        constants.extend(buffers.overrides());
         let kernel_source = specialise::compose_kernel(Kernel::Trace, &features).map_err(Error::Gpu)?;
         let kernel = specialised_pipeline(device, Kernel::Trace, &features, &constants)?;
 
@@ -225,12 +237,12 @@ impl Renderer {
                 }
             }
             let (first, count) = (pixels(row_start - part.row_start), pixels(rows));
-            let bind_group = kernel.bind_group_with(device, |b| match b.number {
+            let bind_group = kernel.bind_group(device, |b| match b.number {
                 n if n == bindings::FRAME.number => Some(frame_buffer.as_entire_buffer_binding()),
                 n if n == bindings::ACCUM.number => Some(slice(&part.accum, first * ACCUM_TEXEL, count * ACCUM_TEXEL)),
                 n if n == bindings::STATS.number => Some(stats_buffer.as_entire_buffer_binding()),
                 n if n == bindings::PROGRESS.number => Some(slice(&part.progress, first * 4, count * 4)),
-                _ => buffers.get(b).map(|b| b.as_entire_buffer_binding()),
+                _ => buffers.get(b),
             })?;
             bands.push(Band {
                 row_start,
@@ -598,18 +610,8 @@ pub(crate) struct SpecialisedKernel {
 
 impl SpecialisedKernel {
     /// The bind group of every binding the kernel declares, each buffer
-    /// found by `buffer`.
+    /// (or range of one) found by `buffer`.
     pub fn bind_group<'a>(
-        &self,
-        device: &wgpu::Device,
-        buffer: impl Fn(&Binding) -> Option<&'a wgpu::Buffer>,
-    ) -> Result<wgpu::BindGroup> {
-        self.bind_group_with(device, |b| buffer(b).map(|b| b.as_entire_buffer_binding()))
-    }
-
-    /// As [`SpecialisedKernel::bind_group`], each binding a range of its
-    /// buffer.
-    pub fn bind_group_with<'a>(
         &self,
         device: &wgpu::Device,
         buffer: impl Fn(&Binding) -> Option<wgpu::BufferBinding<'a>>,
@@ -761,12 +763,18 @@ pub(crate) fn map_and_wait(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Resu
 /// binding table; absent when the scene has none of it.
 pub struct SceneBuffers {
     buffers: Vec<(u32, wgpu::Buffer)>,
+    /// How the triangles, nodes and shading records are bound
+    /// ([`split::ARRAYS`] order), and their record counts.
+    windows: [Windows; 3],
+    records: [u64; 3],
 }
 
 impl SceneBuffers {
-    /// Uploads the buffers, first checking each against the device's storage
-    /// binding limit (a clear error instead of a wgpu panic).
-    pub fn new(device: &wgpu::Device, flat: &Flattened) -> Result<Self> {
+    /// Uploads the buffers, first checking each against the device's
+    /// limits (a clear error instead of a wgpu panic). Triangles, nodes and
+    /// shading records past one binding of `max_binding` bytes (at most the
+    /// device's) are bound as windows ([`crate::gpu::split`]).
+    pub fn new(device: &wgpu::Device, flat: &Flattened, max_binding: u64) -> Result<Self> {
         // The trace kernel always declares the material array; a scene
         // without objects still binds one (unused) record since bindings
         // can't be empty.
@@ -774,7 +782,11 @@ impl SceneBuffers {
         // Likewise the tables of a rough scene without a rough plastic.
         let no_tables = [0.0f32];
         let limits = device.limits();
+        let max_binding = max_binding.min(limits.max_storage_buffer_binding_size);
+        let alignment = u64::from(limits.min_storage_buffer_offset_alignment);
         let mut buffers = Vec::new();
+        let mut windows = [Windows { count: 1, shift: 31 }; 3];
+        let mut records = [0u64; 3];
         for binding in bindings::ALL {
             let Some((mut bytes, mut count)) = flat.contents(binding) else {
                 continue;
@@ -789,12 +801,26 @@ impl SceneBuffers {
                 continue;
             }
             let what = binding.name;
-            check_binding(
-                &format!("`{what}` buffer"),
-                bytes.len() as u64,
-                &limits,
-                &format!("{count} records"),
-            )?;
+            match split::window_of(binding) {
+                Some((a, 0)) => {
+                    let w = Windows::of(count as u64, (bytes.len() / count) as u64, max_binding, alignment);
+                    if w.count > split::MAX_WINDOWS || bytes.len() as u64 > limits.max_buffer_size {
+                        return Err(Error::DeviceLimit(format!(
+                            "the `{what}` buffer needs {} bytes ({count} records): more than {} bindings of this device's storage binding size ({max_binding} bytes) hold, or over its buffer size of {} bytes",
+                            bytes.len(),
+                            split::MAX_WINDOWS,
+                            limits.max_buffer_size,
+                        )));
+                    }
+                    (windows[a], records[a]) = (w, count as u64);
+                }
+                _ => check_binding(
+                    &format!("`{what}` buffer"),
+                    bytes.len() as u64,
+                    &limits,
+                    &format!("{count} records"),
+                )?,
+            }
             let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(what),
                 contents: bytes,
@@ -802,12 +828,53 @@ impl SceneBuffers {
             });
             buffers.push((binding.number, buffer));
         }
-        Ok(SceneBuffers { buffers })
+        Ok(SceneBuffers {
+            buffers,
+            windows,
+            records,
+        })
     }
 
-    /// The buffer of `binding`, if the scene has one.
-    pub fn get(&self, binding: &Binding) -> Option<&wgpu::Buffer> {
-        self.buffers.iter().find(|(n, _)| *n == binding.number).map(|(_, b)| b)
+    /// The buffer (or window of one) bound at `binding`, if the scene has it.
+    pub fn get(&self, binding: &Binding) -> Option<wgpu::BufferBinding<'_>> {
+        let Some((a, k)) = split::window_of(binding) else {
+            return self.buffer(binding.number).map(|b| b.as_entire_buffer_binding());
+        };
+        let buffer = self.buffer(split::ARRAYS[a].first.number)?;
+        let w = self.windows[a];
+        if w.count == 1 {
+            return (k == 0).then(|| buffer.as_entire_buffer_binding());
+        }
+        let first = u64::from(k) * w.records();
+        let record = buffer.size() / self.records[a];
+        let count = w.records().min(self.records[a].checked_sub(first)?);
+        Some(wgpu::BufferBinding {
+            buffer,
+            offset: first * record,
+            size: std::num::NonZeroU64::new(count * record),
+        })
+    }
+
+    fn buffer(&self, number: u32) -> Option<&wgpu::Buffer> {
+        self.buffers.iter().find(|(n, _)| *n == number).map(|(_, b)| b)
+    }
+
+    /// `features` with the windows these buffers are bound in.
+    pub fn features(&self, features: Features) -> Features {
+        Features {
+            windows: self.windows.map(|w| w.count as u8),
+            ..features
+        }
+    }
+
+    /// The override constants giving the shader each split array's
+    /// window size.
+    pub fn overrides(&self) -> Vec<(&'static str, f64)> {
+        split::ARRAYS
+            .iter()
+            .zip(&self.windows)
+            .map(|(a, w)| (a.shift_constant, f64::from(w.shift)))
+            .collect()
     }
 }
 

@@ -58,11 +58,26 @@ impl Probe {
         flat: &Flattened,
         query: Query,
     ) -> Result<Self> {
+        Self::with_binding_limit(device, queue, scene, flat, query, u64::MAX)
+    }
+
+    /// As [`Probe::new`], the triangles, nodes and shading records bound in
+    /// windows of at most `max_binding` bytes (tests force small ones).
+    pub fn with_binding_limit(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        flat: &Flattened,
+        query: Query,
+        max_binding: u64,
+    ) -> Result<Self> {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let buffers = SceneBuffers::new(device, flat)?;
+        let buffers = SceneBuffers::new(device, flat, max_binding)?;
         let mut constants = specialise::geometry_overrides(flat);
+        constants.extend(buffers.overrides());
         constants.push(("PROBE_QUERY", f64::from(query as u32)));
-        let kernel = specialised_pipeline(device, Kernel::Probe, &Features::of(scene), &constants)?;
+        let features = buffers.features(Features::of(scene));
+        let kernel = specialised_pipeline(device, Kernel::Probe, &features, &constants)?;
         // Only `limit_probe` is read.
         let frame = GpuFrame {
             limit_probe: 2,
@@ -108,9 +123,9 @@ impl Probe {
             mapped_at_creation: false,
         });
         let bind_group = self.kernel.bind_group(device, |b| match b.number {
-            n if n == bindings::FRAME.number => Some(&self.frame_buffer),
-            n if n == bindings::PROBE_RAYS.number => Some(&ray_buffer),
-            n if n == bindings::PROBE_HITS.number => Some(&hit_buffer),
+            n if n == bindings::FRAME.number => Some(self.frame_buffer.as_entire_buffer_binding()),
+            n if n == bindings::PROBE_RAYS.number => Some(ray_buffer.as_entire_buffer_binding()),
+            n if n == bindings::PROBE_HITS.number => Some(hit_buffer.as_entire_buffer_binding()),
             _ => self.buffers.get(b),
         })?;
         if let Some(e) = pollster::block_on(scope.pop()) {

@@ -27,13 +27,10 @@ pub fn draw(
 ) -> Result<Vec<[[f32; 4]; 3]>> {
     let flat = flatten::flatten(scene);
     let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let buffers = SceneBuffers::new(device, &flat)?;
-    let kernel = specialised_pipeline(
-        device,
-        Kernel::Sampling,
-        &Features::of(scene),
-        &specialise::geometry_overrides(&flat),
-    )?;
+    let buffers = SceneBuffers::new(device, &flat, u64::MAX)?;
+    let mut constants = specialise::geometry_overrides(&flat);
+    constants.extend(buffers.overrides());
+    let kernel = specialised_pipeline(device, Kernel::Sampling, &buffers.features(Features::of(scene)), &constants)?;
     let query_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some(bindings::SAMPLE_QUERY.name),
         contents: bytemuck::bytes_of(query),
@@ -46,8 +43,8 @@ pub fn draw(
         mapped_at_creation: false,
     });
     let bind_group = kernel.bind_group(device, |b| match b.number {
-        n if n == bindings::SAMPLE_QUERY.number => Some(&query_buffer),
-        n if n == bindings::SAMPLE_OUT.number => Some(&out),
+        n if n == bindings::SAMPLE_QUERY.number => Some(query_buffer.as_entire_buffer_binding()),
+        n if n == bindings::SAMPLE_OUT.number => Some(out.as_entire_buffer_binding()),
         _ => buffers.get(b),
     })?;
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {

@@ -91,6 +91,10 @@ pub struct Features {
     /// over placements (the instances binding), each placement's ray in
     /// its object space.
     pub instances: bool,
+    /// How many bindings the triangles, the BVH nodes and the shading
+    /// records each take (0 or 1: one; see src/gpu/split.rs):
+    /// `TRIANGLES_2` .. `TRIANGLES_4` and the like.
+    pub windows: [u8; 3],
 }
 
 impl Features {
@@ -133,6 +137,7 @@ impl Features {
             microfacet: used(|k| k.alpha() > 0.0 && !k.index_matched()),
             environment: scene.environment.is_some(),
             instances: !scene.instanced.is_empty(),
+            windows: [1; 3],
         }
     }
 
@@ -155,6 +160,7 @@ impl Features {
             microfacet: true,
             environment: true,
             instances: true,
+            windows: [4; 3],
         }
     }
 
@@ -183,6 +189,13 @@ impl Features {
             microfacet: late & 4 != 0,
             environment: late & 8 != 0,
             instances: late & 16 != 0,
+            // Windowed arrays in one of four variants.
+            windows: match bits % 7 {
+                0 => [2, 1, 1],
+                1 => [3, 4, 2],
+                2 => [1, 1, 4],
+                _ => [1; 3],
+            },
         };
         let mixed = (0u32..2048).map(move |bits| make(bits, (bits.wrapping_mul(0x9e37_79b9) >> 27) & 31));
         let late = (0u32..32).flat_map(move |late| [make(0, late), make(2047, late)]);
@@ -224,8 +237,24 @@ impl Features {
             "MICROFACET" => self.microfacet,
             "ENVIRONMENT" => self.environment,
             "INSTANCES" => self.instances,
-            _ => return None,
+            _ => return self.window_feature(name),
         })
+    }
+}
+
+impl Features {
+    /// `TRIANGLES_n`, `NODES_n`, `SHADING_n` (n = 2 .. 4): the array takes
+    /// at least n bindings (and the feature of the array itself is on).
+    fn window_feature(&self, name: &str) -> Option<bool> {
+        let (array, n) = name.rsplit_once('_')?;
+        let n: u8 = n.parse().ok().filter(|n| (2..=4).contains(n))?;
+        let (k, on) = match array {
+            "TRIANGLES" => (0, self.triangles),
+            "NODES" => (1, self.spheres || self.triangles),
+            "SHADING" => (2, self.shading),
+            _ => return None,
+        };
+        Some(on && self.windows[k] >= n)
     }
 }
 

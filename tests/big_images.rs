@@ -10,7 +10,7 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use caustica::accumulate::FilmSplit;
+use caustica::accumulate::Split;
 use caustica::film::Image;
 use caustica::state::State;
 use caustica::Renderer;
@@ -29,15 +29,17 @@ fn a_split_film_is_the_same_image() {
     scene.film.width = 48;
     scene.film.height = 200;
     let flat = caustica::flatten::flatten(&scene);
-    let whole_film = FilmSplit {
+    let whole_film = Split {
         band_bytes: u64::MAX,
         part_bytes: u64::MAX,
+        scene_binding_bytes: u64::MAX,
     };
-    let small = FilmSplit {
+    let small = Split {
         band_bytes: 48 * 64 * 32,
         part_bytes: 2 * 48 * 64 * 32,
+        ..whole_film
     };
-    let renderer = |split| Renderer::with_film_split(&device, &queue, &scene, &flat, split).unwrap();
+    let renderer = |split| Renderer::with_split(&device, &queue, &scene, &flat, split).unwrap();
     let mut whole = renderer(whole_film);
     let mut split = renderer(small);
     assert_eq!(whole.bands(), (1, 1));

@@ -16,6 +16,30 @@
 #endif
 
 #ifdef BVH
+// The node at index i, from its window (see scene.wgsl).
+fn node_at(i: u32) -> BvhNode {
+#ifdef NODES_2
+    let j = i & ((1u << NODE_WINDOW_SHIFT) - 1u);
+    let window = i >> NODE_WINDOW_SHIFT;
+#ifdef NODES_4
+    if window == 3u {
+        return nodes_3[j];
+    }
+#endif
+#ifdef NODES_3
+    if window == 2u {
+        return nodes_2[j];
+    }
+#endif
+    if window == 1u {
+        return nodes_1[j];
+    }
+    return nodes[j];
+#else
+    return nodes[i];
+#endif
+}
+
 // The build caps depth at 64 and a depth-first walk holds at most one
 // deferred node per level.
 const BVH_STACK: u32 = 64u;
@@ -71,7 +95,7 @@ fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: 
 #ifdef TRIANGLES
         if kind == PRIM_TRIANGLE {
             // A ray leaving a triangle's plane never meets it again.
-            let r = intersect_triangle(frame, triangles[i], (*hit).t);
+            let r = intersect_triangle(frame, triangle_at(i), (*hit).t);
             t = select(r.x, T_INFINITY, i == self_index);
             bary = r.yz;
         }
@@ -122,7 +146,7 @@ fn traverse(ray: Ray, root: u32, kind: u32, hit: ptr<function, Hit>, any_hit: bo
 #else
     let frame = RayFrame();
 #endif
-    let root_node = nodes[root];
+    let root_node = node_at(root);
     // A root leaf (a handful of spheres): test them, no box, no stack.
     if root_node.count > 0u {
         return test_leaf(ray, frame, root_node.left_or_first, root_node.count, kind, hit, any_hit);
@@ -154,15 +178,15 @@ fn traverse_tree(
     var found = false;
     loop {
         // Interior nodes, until a leaf (or nothing is left to visit).
-        var node = nodes[index];
+        var node = node_at(index);
         loop {
             if node.count > 0u {
                 break;
             }
             let left = index + 1u;
             let right = node.left_or_first;
-            let t_left = slab(nodes[left], ray.origin, inv_dir, (*hit).t);
-            let t_right = slab(nodes[right], ray.origin, inv_dir, (*hit).t);
+            let t_left = slab(node_at(left), ray.origin, inv_dir, (*hit).t);
+            let t_right = slab(node_at(right), ray.origin, inv_dir, (*hit).t);
             if t_left != T_INFINITY && t_right != T_INFINITY {
                 // Both: visit the nearer first, defer the other.
                 index = select(right, left, t_left <= t_right);
@@ -180,7 +204,7 @@ fn traverse_tree(
                 sp -= 1u;
                 index = bvh_stack[sp];
             }
-            node = nodes[index];
+            node = node_at(index);
         }
         if index == NONE {
             break;
@@ -240,7 +264,7 @@ fn test_instances(ray: Ray, first: u32, count: u32, hit: ptr<function, Hit>, any
 // The triangles of every placement: the top-level BVH walked near child
 // first, each leaf's instances tested as above.
 fn traverse_instances(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool {
-    let root_node = nodes[INSTANCE_ROOT];
+    let root_node = node_at(INSTANCE_ROOT);
     if root_node.count > 0u {
         return test_instances(ray, root_node.left_or_first, root_node.count, hit, any_hit);
     }
@@ -252,7 +276,7 @@ fn traverse_instances(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool 
     var index = INSTANCE_ROOT;
     var found = false;
     loop {
-        let node = nodes[index];
+        let node = node_at(index);
         if node.count > 0u {
             if test_instances(ray, node.left_or_first, node.count, hit, any_hit) {
                 found = true;
@@ -263,8 +287,8 @@ fn traverse_instances(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool 
         } else {
             let left = index + 1u;
             let right = node.left_or_first;
-            let t_left = slab(nodes[left], ray.origin, inv_dir, (*hit).t);
-            let t_right = slab(nodes[right], ray.origin, inv_dir, (*hit).t);
+            let t_left = slab(node_at(left), ray.origin, inv_dir, (*hit).t);
+            let t_right = slab(node_at(right), ray.origin, inv_dir, (*hit).t);
             if t_left != T_INFINITY && t_right != T_INFINITY {
                 index = select(right, left, t_left <= t_right);
                 instance_stack[sp] = select(left, right, t_left <= t_right);

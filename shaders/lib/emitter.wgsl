@@ -135,7 +135,7 @@ fn sample_emitter(p: vec3<f32>, u: vec2<f32>, v: vec2<f32>) -> LightSample {
 #endif
 #ifdef TRIANGLES
     if e.kind == PRIM_TRIANGLE {
-        ls = sample_triangle_light(triangles[e.prim], e.area, p, v);
+        ls = sample_triangle_light(triangle_at(e.prim), e.area, p, v);
     }
 #endif
     ls.pdf *= e.pmf;
@@ -157,7 +157,7 @@ fn emitter_pdf(kind: u32, prim: u32, origin: vec3<f32>, dir: vec3<f32>, t: f32, 
 #endif
 #ifdef TRIANGLES
     if kind == PRIM_TRIANGLE {
-        let tri = triangles[prim];
+        let tri = triangle_at(prim);
         if tri.emitter != NONE {
             let e = emitters[tri.emitter];
             pdf = e.pmf * t * t / (e.area * max(abs(dot(ng, dir)), 1e-12));

@@ -15,7 +15,7 @@ fn prim_material(kind: u32, prim: u32, instance: u32) -> u32 {
 #endif
 #ifdef TRIANGLES
     if kind == PRIM_TRIANGLE {
-        m = triangles[prim].material;
+        m = triangle_at(prim).material;
 #ifdef INSTANCES
         let placed = instances[instance].material;
         m = select(m, placed, placed != NONE);

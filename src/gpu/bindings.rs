@@ -291,6 +291,42 @@ pub const INSTANCES: Binding = Binding {
     access: Access::Read,
     used_by: &[(TRACE, "INSTANCES"), (PROBE, "INSTANCES")],
 };
+/// The windows past the first of the arrays that may exceed one storage
+/// binding (see [`crate::gpu::split`]): a scene with `TRIANGLES_2` binds a
+/// second window of the triangle buffer, and so on up to four.
+const fn window(number: u32, name: &'static str, ty: &'static str, used_by: &'static [(Kernel, &'static str)]) -> Binding {
+    Binding {
+        number,
+        name,
+        ty,
+        access: Access::Read,
+        used_by,
+    }
+}
+pub const TRIANGLES_1: Binding = window(
+    23,
+    "triangles_1",
+    "array<Triangle>",
+    &[(TRACE, "TRIANGLES_2"), (PROBE, "TRIANGLES_2"), (SAMPLING, "TRIANGLES_2")],
+);
+pub const TRIANGLES_2: Binding = window(
+    24,
+    "triangles_2",
+    "array<Triangle>",
+    &[(TRACE, "TRIANGLES_3"), (PROBE, "TRIANGLES_3"), (SAMPLING, "TRIANGLES_3")],
+);
+pub const TRIANGLES_3: Binding = window(
+    25,
+    "triangles_3",
+    "array<Triangle>",
+    &[(TRACE, "TRIANGLES_4"), (PROBE, "TRIANGLES_4"), (SAMPLING, "TRIANGLES_4")],
+);
+pub const NODES_1: Binding = window(26, "nodes_1", "array<BvhNode>", &[(TRACE, "NODES_2"), (PROBE, "NODES_2")]);
+pub const NODES_2: Binding = window(27, "nodes_2", "array<BvhNode>", &[(TRACE, "NODES_3"), (PROBE, "NODES_3")]);
+pub const NODES_3: Binding = window(28, "nodes_3", "array<BvhNode>", &[(TRACE, "NODES_4"), (PROBE, "NODES_4")]);
+pub const SHADING_1: Binding = window(29, "shading_1", "array<TriangleShading>", &[(TRACE, "SHADING_2")]);
+pub const SHADING_2: Binding = window(30, "shading_2", "array<TriangleShading>", &[(TRACE, "SHADING_3")]);
+pub const SHADING_3: Binding = window(31, "shading_3", "array<TriangleShading>", &[(TRACE, "SHADING_4")]);
 /// Every binding, by number.
 pub const ALL: &[Binding] = &[
     FRAME,
@@ -316,6 +352,15 @@ pub const ALL: &[Binding] = &[
     ENV_TEXELS,
     ENV_CELLS,
     INSTANCES,
+    TRIANGLES_1,
+    TRIANGLES_2,
+    TRIANGLES_3,
+    NODES_1,
+    NODES_2,
+    NODES_3,
+    SHADING_1,
+    SHADING_2,
+    SHADING_3,
 ];
 
 /// The bindings `kernel` declares in a scene that `has` the features named.

@@ -6,6 +6,7 @@
 pub mod bindings;
 pub mod constants;
 pub mod layout;
+pub mod split;
 
 pub use bindings::Kernel;
 pub use layout::*;

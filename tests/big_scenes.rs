@@ -1,0 +1,115 @@
+//! Scenes past one storage binding: triangles, BVH nodes and shading
+//! records bound as windows of one buffer (src/gpu/split.rs). With windows
+//! forced small, a scene's hits and its image are those of the scene bound
+//! whole: the same records reached through other bindings.
+
+mod common;
+
+use caustica::accumulate::Split;
+use caustica::gpu::split::Windows;
+use caustica::probe::{GpuProbeRay, Probe, Query};
+use caustica::Renderer;
+
+/// Two bunnies (instanced) on a floor under a point light and a sky; `smooth`
+/// adds a shading record per triangle.
+fn scene(smooth: bool) -> caustica::Scene {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let bunny = |x: f64, turn: f64| {
+        format!(
+            "[[mesh]]\nfile = \"{root}/scenes/meshes/bunny.obj\"\nmaterial = \"w\"\nsmooth = {smooth}\n\
+             rotate = [0, {turn}, 0]\ntranslate = [{x}, 0, 0]\n"
+        )
+    };
+    common::scene(&format!(
+        "[camera]\nposition = [0, 12, 40]\nlook_at = [0, 4, 0]\nvfov = 40\n\
+         [film]\nwidth = 40\nheight = 32\n[render]\nspp = 8\nmax_bounces = 3\nbackground = [0.3, 0.4, 0.5]\n\
+         [[material]]\nname = \"w\"\ntype = \"diffuse\"\nalbedo = [0.7, 0.6, 0.5]\n\
+         [[light]]\ntype = \"point\"\nposition = [10, 30, 20]\npower = 20000\n\
+         [[mesh]]\nfile = \"{root}/scenes/meshes/cornell-box.obj\"\nmaterial = \"w\"\nscale = [0.4, 0.01, 0.4]\n\
+         {}{}",
+        bunny(-6.0, 20.0),
+        bunny(6.0, 200.0)
+    ))
+}
+
+/// The window counts a binding limit gives the scene's three arrays.
+fn windows(flat: &caustica::flatten::Flattened, limit: u64) -> [u32; 3] {
+    let of = |records: usize, record: usize| Windows::of(records as u64, record as u64, limit, 256).count;
+    [
+        of(flat.triangles.len(), 48),
+        of(flat.nodes.len(), 32),
+        of(flat.shading.len(), 80),
+    ]
+}
+
+/// Flat bunnies at 64 KiB bindings (triangles in 4 windows, nodes in 2) and
+/// smooth ones at 128 KiB (triangles in 2, shading records in 4): every
+/// probe answer equals the whole binding's, bit for bit (the same test on
+/// the same records), and so does the image but for the f32 rounding of
+/// merged dispatches (1e-6 relative, as for split films).
+#[test]
+fn windowed_scenes_match_whole_ones() {
+    let Some((device, queue)) = common::gpu() else { return };
+    for (smooth, limit, want) in [(false, 64u64 << 10, [4, 2, 1]), (true, 128 << 10, [2, 1, 4])] {
+        let scene = scene(smooth);
+        let flat = caustica::flatten::flatten(&scene);
+        assert_eq!(windows(&flat, limit), want, "smooth {smooth}: windows at {limit} bytes");
+        // Probe: a grid of camera rays.
+        let origin = glam::Vec3::new(0.0, 12.0, 40.0) - scene.origin.as_vec3();
+        let rays: Vec<GpuProbeRay> = (0..48 * 48)
+            .map(|k| {
+                let target = glam::Vec3::new(-14.0 + (k % 48) as f32 * 0.6, 14.0 - (k / 48) as f32 * 0.3, 0.0)
+                    - scene.origin.as_vec3();
+                GpuProbeRay {
+                    origin: origin.to_array(),
+                    t_max: 45.0,
+                    dir: (target - origin).normalize().to_array(),
+                    _pad0: 0,
+                }
+            })
+            .collect();
+        let answers = |limit: u64| {
+            let probe = Probe::with_binding_limit(&device, &queue, &scene, &flat, Query::Both, limit).unwrap();
+            let batch = probe.upload(&rays).unwrap();
+            probe.run(&batch).unwrap();
+            probe.hits(&batch).unwrap()
+        };
+        let (whole, windowed) = (answers(u64::MAX), answers(limit));
+        assert_eq!(whole, windowed, "smooth {smooth}: probe answers");
+        let hits = whole.iter().filter(|h| h.kind == 2).count();
+        assert!(hits > 500, "{hits} triangle hits");
+        // Render.
+        let render = |limit: u64| {
+            let split = Split {
+                scene_binding_bytes: limit,
+                ..Split::device(&device.limits())
+            };
+            let mut r = Renderer::with_split(&device, &queue, &scene, &flat, split).unwrap();
+            r.accumulate(4).unwrap();
+            r.accumulate(4).unwrap();
+            r.read_back().unwrap().image()
+        };
+        let (a, b) = (render(u64::MAX), render(limit));
+        let worst = common::max_relative_difference(&a, &b);
+        assert!(worst <= 1e-6, "smooth {smooth}: windowed vs whole image: {worst}");
+        assert!(a.pixels.iter().any(|p| p[0] > 0.5));
+    }
+}
+
+/// A binding limit that would need more than four windows is refused with
+/// the sizes, not left to the driver.
+#[test]
+fn too_many_windows_is_a_clear_error() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let scene = scene(false);
+    let flat = caustica::flatten::flatten(&scene);
+    let split = Split {
+        scene_binding_bytes: 16 << 10,
+        ..Split::device(&device.limits())
+    };
+    let e = Renderer::with_split(&device, &queue, &scene, &flat, split)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(e.contains("`triangles` buffer") && e.contains("177792 bytes") && e.contains("4 bindings"), "{e}");
+}
