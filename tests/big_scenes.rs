@@ -113,3 +113,69 @@ fn too_many_windows_is_a_clear_error() {
         .to_string();
     assert!(e.contains("`triangles` buffer") && e.contains("177792 bytes") && e.contains("4 bindings"), "{e}");
 }
+
+/// The four-dragon scene (scenes/four-dragons.toml: four different
+/// 871k-triangle meshes, 3.49M triangles, 167 MB of triangles and 279 MB of
+/// shading records, past lavapipe's 128 MiB bindings) on the device against
+/// the CPU twin of the BVH traversal over the same triangles, on a 64x64
+/// grid of camera rays: the same triangle at the same distance (1e-5
+/// relative), or at a tie on a shared edge another hit at that distance.
+/// Ignored by default: the meshes are not in the repository (see the
+/// scene's header); run with `cargo test --release --test big_scenes --
+/// --ignored` once they are made.
+#[test]
+#[ignore]
+fn four_dragons_match_the_cpu_twin() {
+    use caustica::accel::bvh::{closest_hit, Aabb, Bvh, CpuRay, MAX_LEAF};
+    use caustica::accel::triangle::{intersect, RayFrame};
+    use glam::Vec3;
+    let Some((device, queue)) = common::gpu() else { return };
+    let mut scene = common::repo_scene("four-dragons");
+    // Triangles only: the probe's sphere hits (the room) are not compared.
+    scene.spheres.clear();
+    assert!(scene.instanced.is_empty() && scene.triangle_count() > 3_400_000);
+    let flat = caustica::flatten::flatten(&scene);
+    let limits = device.limits();
+    let triangle_windows = Windows::of(flat.triangles.len() as u64, 48, limits.max_storage_buffer_binding_size, 256);
+    eprintln!(
+        "{} triangles, {} nodes, {} shading records; triangles in {} windows",
+        flat.triangles.len(),
+        flat.nodes.len(),
+        flat.shading.len(),
+        triangle_windows.count
+    );
+    let rays = caustica::raybench::primary_rays(&scene, 64 * 64);
+    let hits = caustica::probe::probe(&device, &queue, &scene, &flat, &rays).unwrap();
+    let vertices = |i: usize| {
+        let t = &flat.triangles[i];
+        [Vec3::from(t.v0), Vec3::from(t.v1), Vec3::from(t.v2)]
+    };
+    let bounds: Vec<Aabb> = (0..flat.triangles.len()).map(|i| Aabb::of_points(&vertices(i))).collect();
+    let twin = Bvh::build(&bounds, MAX_LEAF);
+    let mut triangle_hits = 0;
+    for (k, (r, h)) in rays.iter().zip(&hits).enumerate() {
+        let ray = CpuRay {
+            origin: Vec3::from(r.origin),
+            dir: Vec3::from(r.dir),
+        };
+        let frame = RayFrame::new(ray.origin, ray.dir);
+        let test = |i: usize, t_max: f32| {
+            let v = vertices(i);
+            intersect(&frame, v[0], v[1], v[2], t_max).map(|x| x.0)
+        };
+        match closest_hit(&twin, &ray, |i, t_max| test(i as usize, t_max)) {
+            None => assert_eq!(h.kind, 0, "ray {k}: device {h:?}, twin nothing"),
+            Some((i, t)) => {
+                assert_eq!(h.kind, 2, "ray {k}: device {h:?}, twin triangle {i} at {t}");
+                assert!((h.t - t).abs() <= 1e-5 * t, "ray {k}: t {} vs {t}", h.t);
+                if h.prim != i {
+                    let alt = test(h.prim as usize, f32::MAX);
+                    assert!(alt.is_some_and(|a| (a - t).abs() <= 1e-5 * t), "ray {k}: device {}, twin {i}", h.prim);
+                }
+                triangle_hits += 1;
+            }
+        }
+    }
+    assert!(triangle_hits > 400, "{triangle_hits} dragon hits");
+    eprintln!("{triangle_hits} of {} rays hit a dragon, all as the twin", rays.len());
+}
