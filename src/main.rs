@@ -499,6 +499,9 @@ fn render(
     // Fault injection for the tests: the device is destroyed once this many
     // samples per pixel are in, as a driver reset would leave it.
     let lose_device_at: Option<u32> = std::env::var(LOSE_DEVICE_ENV).ok().and_then(|v| v.parse().ok());
+    // The latest film read back, kept (without a checkpoint file to hold
+    // it) so a lost device still leaves the image so far.
+    let mut so_far: Option<caustica::Accumulation> = None;
     let rendered = caustica::render_budget(&mut renderer, &limits, |r, elapsed| {
         if signals.received().is_some() {
             return Ok(true);
@@ -523,6 +526,8 @@ fn render(
             if checkpoint_due {
                 last_checkpoint = Instant::now();
                 state_of(acc, fingerprint).write(long.checkpoint.as_deref().unwrap())?;
+            } else if long.checkpoint.is_none() {
+                so_far = Some(acc);
             }
         }
         let this_run = r.samples() - resumed_spp;
@@ -536,14 +541,11 @@ fn render(
         Ok(false)
     });
     // A device lost mid-render: nothing more can be read from it; the last
-    // checkpoint on disk (written whole, then renamed) holds the work.
-    let (acc, took, stop) = rendered.map_err(|e| match (&e, &long.checkpoint) {
-        (Error::Gpu(message), Some(path)) if path.exists() => Error::Gpu(format!(
-            "{message}; the last checkpoint {} holds the samples up to then: go on with `--resume {}`",
-            path.display(),
-            path.display()
-        )),
-        _ => e,
+    // checkpoint on disk (written whole, then renamed) holds the work, and
+    // the image so far is written beside each output.
+    let (acc, took, stop) = rendered.map_err(|e| match e {
+        Error::Gpu(message) => Error::Gpu(lost_device_note(message, &long, so_far, outputs, &scene)),
+        e => e,
     })?;
     progress.finish();
     let seconds = took.as_secs_f64();
@@ -602,6 +604,55 @@ fn render(
         return Ok(Finish::Signal(signal));
     }
     Ok(Finish::Done)
+}
+
+/// What a device failure mid-render leaves: the last checkpoint (to
+/// resume) and the image so far (the checkpoint's, else the latest film
+/// read back), written as `<output>.partial.<ext>` beside each output; the
+/// outputs themselves are not written. Returns `message` with both named.
+fn lost_device_note(
+    message: String,
+    long: &LongRunArgs,
+    so_far: Option<caustica::Accumulation>,
+    outputs: &[PathBuf],
+    scene: &caustica::Scene,
+) -> String {
+    let mut note = message;
+    let checkpoint = long.checkpoint.as_ref().filter(|p| p.exists());
+    if let Some(path) = checkpoint {
+        note.push_str(&format!(
+            "; the last checkpoint {} holds the samples up to then: go on with `--resume {}`",
+            path.display(),
+            path.display()
+        ));
+    }
+    let acc = match checkpoint {
+        Some(path) => State::read(path).ok().map(|s| s.acc),
+        None => so_far,
+    };
+    let Some(acc) = acc.filter(|a| a.samples > 0) else {
+        return note;
+    };
+    let image = acc.image();
+    let mut written = Vec::new();
+    for o in outputs {
+        let partial = o.with_extension(format!(
+            "partial.{}",
+            o.extension().and_then(|e| e.to_str()).unwrap_or("png")
+        ));
+        match image.save(&partial, scene.film.exposure, scene.film.gamma) {
+            Ok(()) => written.push(partial.display().to_string()),
+            Err(e) => note.push_str(&format!("; the image so far could not be written: {e}")),
+        }
+    }
+    if !written.is_empty() {
+        note.push_str(&format!(
+            "; the image so far ({} spp) is in {}",
+            acc.samples,
+            written.join(", ")
+        ));
+    }
+    note
 }
 
 /// `caustica preview`: the live window.

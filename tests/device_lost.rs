@@ -1,7 +1,8 @@
 //! A device lost mid-render (destroyed under the renderer, as a driver
 //! reset or a removed GPU leaves it): the next dispatch and the read-back
 //! fail with a clear error, never a panic; through the CLI the last
-//! checkpoint is kept, named in the message, and resumes.
+//! checkpoint is kept, named in the message, and resumes, and the image so
+//! far is written beside the output (`out.partial.png`), never as it.
 
 mod common;
 
@@ -24,7 +25,7 @@ fn a_lost_device_fails_the_next_dispatch_cleanly() {
 }
 
 #[test]
-fn the_cli_keeps_the_last_checkpoint_when_the_device_is_lost() {
+fn the_cli_keeps_the_last_checkpoint_and_the_image_so_far_when_the_device_is_lost() {
     let Some(_) = common::gpu() else { return };
     let dir = common::Dir::new("device-lost");
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/fig7.toml");
@@ -53,6 +54,12 @@ fn the_cli_keeps_the_last_checkpoint_when_the_device_is_lost() {
         "{stderr}"
     );
     assert!(!out.exists(), "no image is written from a lost device");
+    // The image so far: the last checkpoint's, beside the output.
+    let partial = dir.path("out.partial.png");
+    assert!(stderr.contains("out.partial.png"), "{stderr}");
+    let img = image::open(&partial).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (16, 16));
+    assert!(img.pixels().any(|p| p.0 != [0, 0, 0]), "the image so far is blank");
     let kept = caustica::state::State::read(&state).unwrap();
     assert!(
         kept.acc.samples > 0 && kept.acc.samples <= 4096,
