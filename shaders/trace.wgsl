@@ -33,13 +33,14 @@
 @compute @workgroup_size(WORKGROUP_X, WORKGROUP_Y, 1)
 fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
     frame = frame_buffer;
-    // This dispatch renders the band of rows from frame.row_start; `accum`
-    // and `progress` are bound from that row on, so `pixel` counts from it.
+    // This dispatch renders rows from frame.row_start on; `accum` and
+    // `progress` are bound from row frame.binding_row_start on, so `pixel`
+    // counts from that.
     let image_pixel = vec2<u32>(gid.x, gid.y + frame.row_start);
     if gid.x >= frame.width || image_pixel.y >= frame.height {
         return;
     }
-    let pixel = gid.y * frame.width + gid.x;
+    let pixel = (image_pixel.y - frame.binding_row_start) * frame.width + gid.x;
     let start = progress[pixel];
     let end = frame.sample_offset + frame.samples_per_dispatch;
     let n = min(end - start, frame.pixel_budget);

@@ -5,6 +5,7 @@
 //! an image.
 
 use std::sync::mpsc;
+use std::time::{Duration, Instant};
 
 use wgpu::util::DeviceExt;
 
@@ -51,6 +52,10 @@ pub struct Renderer {
     /// Most samples per pixel one dispatch may add on this device (see
     /// [`Renderer::max_samples_per_dispatch`]).
     dispatch_cap: u32,
+    /// Rows per dispatch (a band is rendered in slices of this many), sized
+    /// from the last dispatch's rate so none runs past `dispatch_limit`.
+    slice_rows: u32,
+    dispatch_limit: Duration,
 }
 
 /// How a render is split over bindings and buffers: the film in bands of
@@ -95,6 +100,17 @@ struct Band {
     bind_group: wgpu::BindGroup,
 }
 
+/// Pixels of the very first dispatch, before any rate is known: at the
+/// slowest rate measured on lavapipe (the four-dragon scene, 0.07
+/// Msamples/s) one sample each takes 0.23 s, under the pacer's 0.25 s.
+pub const FIRST_DISPATCH_PIXELS: u32 = 16384;
+
+/// Rows of the first dispatch of a film `width` wide: whole workgroup rows
+/// of about [`FIRST_DISPATCH_PIXELS`], at least one.
+fn first_slice_rows(width: u32) -> u32 {
+    (FIRST_DISPATCH_PIXELS / width.max(1) / WORKGROUP_Y * WORKGROUP_Y).max(WORKGROUP_Y)
+}
+
 /// Rows per band for a film `width` wide when one binding may hold
 /// `binding_bytes`: all of them if they fit, else the most that fit, a
 /// multiple of 64 so each band's byte offset (a multiple of 64·width·4 in
@@ -124,6 +140,8 @@ pub struct DispatchReport {
     pub dispatches: u32,
     /// Samples the device's loop limit cut short (rendered again).
     pub truncated: u64,
+    /// The longest single dispatch (submission to results back).
+    pub longest_dispatch: Duration,
 }
 
 /// First samples-per-dispatch cap on a CPU device (lavapipe), whose loop
@@ -288,7 +306,16 @@ impl Renderer {
             } else {
                 GPU_DISPATCH_CAP
             },
+            slice_rows: first_slice_rows(width),
+            dispatch_limit: crate::DISPATCH_TARGET,
         })
+    }
+
+    /// Bounds how long one dispatch may run (the pacer's target; a GPU
+    /// watchdog resets a device whose dispatch runs for seconds): a band is
+    /// dispatched in slices of rows sized to it, from the first dispatch on.
+    pub fn set_dispatch_limit(&mut self, limit: Duration) {
+        self.dispatch_limit = limit;
     }
 
     /// Discards the accumulated samples: the next sample is sample 0 again.
@@ -466,16 +493,61 @@ impl Renderer {
             .next
             .checked_add(k)
             .ok_or_else(|| Error::Gpu("sample index would overflow u32".into()))?;
+        let width = self.scene.film.width;
+        let mut slice_rows = self.slice_rows;
+        let mut totals = self.totals;
         for band in &self.bands {
-            let mut frame = flatten::frame(&self.scene, &self.basis, self.next, k);
-            frame.row_start = band.row_start;
+            let band_end = band.row_start + band.rows;
+            let mut row = band.row_start;
+            while row < band_end {
+                let rows = slice_rows.min(band_end - row);
+                let mut frame = flatten::frame(&self.scene, &self.basis, self.next, k);
+                (frame.row_start, frame.binding_row_start) = (row, band.row_start);
+                let start = Instant::now();
+                let first = self.dispatch_slice(&mut frame, band, rows, &mut report, &mut totals)?;
+                // The next slice's rows: as many as the rate of this one's
+                // first dispatch renders within the limit (at most 4x as
+                // many, whole workgroup rows, at least one).
+                let samples = f64::from(rows) * f64::from(width) * f64::from(first.min(k));
+                let rate = samples / start.elapsed().as_secs_f64().max(1e-6);
+                let fit = rate * self.dispatch_limit.as_secs_f64() / (f64::from(width) * f64::from(k));
+                let fit =
+                    (fit.min(f64::from(rows) * 4.0).min(f64::from(u32::MAX / 2)) as u32) / WORKGROUP_Y * WORKGROUP_Y;
+                slice_rows = fit.max(WORKGROUP_Y);
+                row += rows;
+            }
+        }
+        (self.slice_rows, self.totals) = (slice_rows, totals);
+        if report.truncated > 0 {
+            self.dispatch_cap = (k / 2).clamp(1, self.dispatch_cap);
+        }
+        self.next = total;
+        Ok(report)
+    }
+
+    /// Renders `rows` rows from `frame.row_start` of `band` to the end of
+    /// the frame's range: one dispatch, then catch-ups while the device's
+    /// loop limit cuts samples short (see [`Renderer::accumulate`]).
+    /// Returns the first dispatch's per-pixel budget.
+    fn dispatch_slice(
+        &self,
+        frame: &mut GpuFrame,
+        band: &Band,
+        rows: u32,
+        report: &mut DispatchReport,
+        totals: &mut Totals,
+    ) -> Result<u32> {
+        let first = frame.pixel_budget;
+        {
             loop {
-                let stats = self.dispatch(&frame, band)?;
+                let start = Instant::now();
+                let stats = self.dispatch(frame, band, rows)?;
+                report.longest_dispatch = report.longest_dispatch.max(start.elapsed());
                 report.dispatches += 1;
                 report.truncated += u64::from(stats.truncated);
-                self.totals.nonfinite += u64::from(stats.nonfinite);
-                self.totals.truncated += u64::from(stats.truncated);
-                self.totals.skipped += u64::from(stats.skipped);
+                totals.nonfinite += u64::from(stats.nonfinite);
+                totals.truncated += u64::from(stats.truncated);
+                totals.skipped += u64::from(stats.skipped);
                 if stats.unfinished == 0 {
                     break;
                 }
@@ -489,16 +561,12 @@ impl Renderer {
                 }
             }
         }
-        if report.truncated > 0 {
-            self.dispatch_cap = (k / 2).clamp(1, self.dispatch_cap);
-        }
-        self.next = total;
-        Ok(report)
+        Ok(first)
     }
 
-    /// One dispatch of the trace kernel over `band` with `frame`; returns
-    /// its counters.
-    fn dispatch(&self, frame: &GpuFrame, band: &Band) -> Result<GpuStats> {
+    /// One dispatch of the trace kernel over `rows` rows of `band` from
+    /// `frame.row_start`; returns its counters.
+    fn dispatch(&self, frame: &GpuFrame, band: &Band, rows: u32) -> Result<GpuStats> {
         self.queue
             .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(frame));
         let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -515,7 +583,7 @@ impl Renderer {
             pass.set_bind_group(0, &band.bind_group, &[]);
             pass.dispatch_workgroups(
                 self.scene.film.width.div_ceil(WORKGROUP_X),
-                band.rows.div_ceil(WORKGROUP_Y),
+                rows.div_ceil(WORKGROUP_Y),
                 1,
             );
         }

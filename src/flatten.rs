@@ -585,6 +585,7 @@ pub fn frame(scene: &Scene, basis: &CameraBasis, sample_offset: u32, samples_per
         limit_probe: 2,
         skip_stalled: 0,
         row_start: 0,
+        ..Default::default()
     }
 }
 

@@ -95,6 +95,9 @@ impl Pacer {
     /// One dispatch of at most `max` samples per pixel; returns how many.
     pub fn step(&mut self, renderer: &mut Renderer, max: u32) -> Result<u32> {
         let step = self.k.min(max).min(renderer.max_samples_per_dispatch()).max(1);
+        // No single dispatch past the target either: a film whose one
+        // sample per pixel takes longer is dispatched in slices of rows.
+        renderer.set_dispatch_limit(self.target);
         let start = Instant::now();
         renderer.accumulate(step)?;
         let took = start.elapsed();

@@ -544,7 +544,7 @@ fn render(
     // checkpoint on disk (written whole, then renamed) holds the work, and
     // the image so far is written beside each output.
     let (acc, took, stop) = rendered.map_err(|e| match e {
-        Error::Gpu(message) => Error::Gpu(lost_device_note(message, &long, so_far, outputs, &scene)),
+        Error::Gpu(message) => Error::Gpu(lost_device_note(message, long, so_far, outputs, &scene)),
         e => e,
     })?;
     progress.finish();

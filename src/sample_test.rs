@@ -30,7 +30,12 @@ pub fn draw(
     let buffers = SceneBuffers::new(device, &flat, u64::MAX)?;
     let mut constants = specialise::geometry_overrides(&flat);
     constants.extend(buffers.overrides());
-    let kernel = specialised_pipeline(device, Kernel::Sampling, &buffers.features(Features::of(scene)), &constants)?;
+    let kernel = specialised_pipeline(
+        device,
+        Kernel::Sampling,
+        &buffers.features(Features::of(scene)),
+        &constants,
+    )?;
     let query_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some(bindings::SAMPLE_QUERY.name),
         contents: bytemuck::bytes_of(query),

@@ -100,3 +100,32 @@ fn a_4k_frame_renders_on_lavapipe() {
         assert!(lit > 3000, "row {y}: {lit} lit pixels");
     }
 }
+
+/// Dispatches follow the dispatch limit from the first one on, so no
+/// dispatch runs long enough to trip a GPU watchdog: the first covers about
+/// 16384 pixels (32 rows of 512), and each next slice as many rows as the
+/// last one's rate fills the limit with (at most 4x as many): with no time
+/// allowed every later slice is one workgroup row (8 rows), with all the
+/// time in the world they grow 32, 128, 352 rows. Counted, not timed. The
+/// image is the same however the film was sliced (1e-6: f32 rounding of
+/// merged dispatches, as for bands).
+#[test]
+fn dispatches_are_sliced_to_the_limit_from_the_first_on() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let mut scene = common::repo_scene("fig7");
+    scene.film.width = 512;
+    scene.film.height = 512;
+    let image = |limit: std::time::Duration, dispatches: u32| {
+        let mut r = Renderer::new(&device, &queue, &scene).unwrap();
+        r.set_dispatch_limit(limit);
+        let report = r.accumulate(1).unwrap();
+        assert_eq!(report.truncated, 0);
+        assert_eq!(report.dispatches, dispatches, "limit {limit:?}");
+        r.accumulate(1).unwrap();
+        r.read_back().unwrap().image()
+    };
+    let sliced = image(std::time::Duration::ZERO, 1 + (512 - 32) / 8);
+    let grown = image(std::time::Duration::from_secs(3600), 3);
+    let worst = common::max_relative_difference(&sliced, &grown);
+    assert!(worst <= 1e-6, "sliced vs grown: relative difference {worst}");
+}

@@ -111,7 +111,10 @@ fn too_many_windows_is_a_clear_error() {
         .err()
         .expect("refused")
         .to_string();
-    assert!(e.contains("`triangles` buffer") && e.contains("177792 bytes") && e.contains("4 bindings"), "{e}");
+    assert!(
+        e.contains("`triangles` buffer") && e.contains("177792 bytes") && e.contains("4 bindings"),
+        "{e}"
+    );
 }
 
 /// The four-dragon scene (scenes/four-dragons.toml: four different
@@ -136,7 +139,12 @@ fn four_dragons_match_the_cpu_twin() {
     assert!(scene.instanced.is_empty() && scene.triangle_count() > 3_400_000);
     let flat = caustica::flatten::flatten(&scene);
     let limits = device.limits();
-    let triangle_windows = Windows::of(flat.triangles.len() as u64, 48, limits.max_storage_buffer_binding_size, 256);
+    let triangle_windows = Windows::of(
+        flat.triangles.len() as u64,
+        48,
+        limits.max_storage_buffer_binding_size,
+        256,
+    );
     eprintln!(
         "{} triangles, {} nodes, {} shading records; triangles in {} windows",
         flat.triangles.len(),
@@ -150,7 +158,9 @@ fn four_dragons_match_the_cpu_twin() {
         let t = &flat.triangles[i];
         [Vec3::from(t.v0), Vec3::from(t.v1), Vec3::from(t.v2)]
     };
-    let bounds: Vec<Aabb> = (0..flat.triangles.len()).map(|i| Aabb::of_points(&vertices(i))).collect();
+    let bounds: Vec<Aabb> = (0..flat.triangles.len())
+        .map(|i| Aabb::of_points(&vertices(i)))
+        .collect();
     let twin = Bvh::build(&bounds, MAX_LEAF);
     let mut triangle_hits = 0;
     for (k, (r, h)) in rays.iter().zip(&hits).enumerate() {
@@ -170,7 +180,11 @@ fn four_dragons_match_the_cpu_twin() {
                 assert!((h.t - t).abs() <= 1e-5 * t, "ray {k}: t {} vs {t}", h.t);
                 if h.prim != i {
                     let alt = test(h.prim as usize, f32::MAX);
-                    assert!(alt.is_some_and(|a| (a - t).abs() <= 1e-5 * t), "ray {k}: device {}, twin {i}", h.prim);
+                    assert!(
+                        alt.is_some_and(|a| (a - t).abs() <= 1e-5 * t),
+                        "ray {k}: device {}, twin {i}",
+                        h.prim
+                    );
                 }
                 triangle_hits += 1;
             }

@@ -577,7 +577,10 @@ fn albedo_textures_map_onto_meshes_by_their_uvs() {
         let want = texel.map(common::srgb_to_linear);
         for c in 0..3 {
             // As for the sphere: under 1% noise at 64 samples.
-            assert!((got[c] - want[c]).abs() <= 0.03 * want[c], "pixel {x}: {got:?} vs {want:?}");
+            assert!(
+                (got[c] - want[c]).abs() <= 0.03 * want[c],
+                "pixel {x}: {got:?} vs {want:?}"
+            );
         }
     }
 }

@@ -39,10 +39,17 @@ struct Frame {
     // 1: a pixel whose next sample is cut short even alone skips it
     // (counted in Stats.skipped) rather than stall the render.
     skip_stalled: u32,
-    // The first image row of this dispatch: the film is rendered in bands
+    // The first image row of this dispatch. The film is rendered in bands
     // of rows, each binding its own slice of `accum` and `progress` (a
-    // binding holds at most the device's storage binding size).
+    // binding holds at most the device's storage binding size), that slice
+    // starting at image row `binding_row_start`; a band is dispatched in
+    // slices of whole workgroup rows, sized so no dispatch runs past the
+    // pacer's target (a GPU watchdog's bound).
     row_start: u32,
+    binding_row_start: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 struct Material {

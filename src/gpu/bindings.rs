@@ -294,7 +294,12 @@ pub const INSTANCES: Binding = Binding {
 /// The windows past the first of the arrays that may exceed one storage
 /// binding (see [`crate::gpu::split`]): a scene with `TRIANGLES_2` binds a
 /// second window of the triangle buffer, and so on up to four.
-const fn window(number: u32, name: &'static str, ty: &'static str, used_by: &'static [(Kernel, &'static str)]) -> Binding {
+const fn window(
+    number: u32,
+    name: &'static str,
+    ty: &'static str,
+    used_by: &'static [(Kernel, &'static str)],
+) -> Binding {
     Binding {
         number,
         name,
@@ -307,23 +312,50 @@ pub const TRIANGLES_1: Binding = window(
     23,
     "triangles_1",
     "array<Triangle>",
-    &[(TRACE, "TRIANGLES_2"), (PROBE, "TRIANGLES_2"), (SAMPLING, "TRIANGLES_2")],
+    &[
+        (TRACE, "TRIANGLES_2"),
+        (PROBE, "TRIANGLES_2"),
+        (SAMPLING, "TRIANGLES_2"),
+    ],
 );
 pub const TRIANGLES_2: Binding = window(
     24,
     "triangles_2",
     "array<Triangle>",
-    &[(TRACE, "TRIANGLES_3"), (PROBE, "TRIANGLES_3"), (SAMPLING, "TRIANGLES_3")],
+    &[
+        (TRACE, "TRIANGLES_3"),
+        (PROBE, "TRIANGLES_3"),
+        (SAMPLING, "TRIANGLES_3"),
+    ],
 );
 pub const TRIANGLES_3: Binding = window(
     25,
     "triangles_3",
     "array<Triangle>",
-    &[(TRACE, "TRIANGLES_4"), (PROBE, "TRIANGLES_4"), (SAMPLING, "TRIANGLES_4")],
+    &[
+        (TRACE, "TRIANGLES_4"),
+        (PROBE, "TRIANGLES_4"),
+        (SAMPLING, "TRIANGLES_4"),
+    ],
 );
-pub const NODES_1: Binding = window(26, "nodes_1", "array<BvhNode>", &[(TRACE, "NODES_2"), (PROBE, "NODES_2")]);
-pub const NODES_2: Binding = window(27, "nodes_2", "array<BvhNode>", &[(TRACE, "NODES_3"), (PROBE, "NODES_3")]);
-pub const NODES_3: Binding = window(28, "nodes_3", "array<BvhNode>", &[(TRACE, "NODES_4"), (PROBE, "NODES_4")]);
+pub const NODES_1: Binding = window(
+    26,
+    "nodes_1",
+    "array<BvhNode>",
+    &[(TRACE, "NODES_2"), (PROBE, "NODES_2")],
+);
+pub const NODES_2: Binding = window(
+    27,
+    "nodes_2",
+    "array<BvhNode>",
+    &[(TRACE, "NODES_3"), (PROBE, "NODES_3")],
+);
+pub const NODES_3: Binding = window(
+    28,
+    "nodes_3",
+    "array<BvhNode>",
+    &[(TRACE, "NODES_4"), (PROBE, "NODES_4")],
+);
 pub const SHADING_1: Binding = window(29, "shading_1", "array<TriangleShading>", &[(TRACE, "SHADING_2")]);
 pub const SHADING_2: Binding = window(30, "shading_2", "array<TriangleShading>", &[(TRACE, "SHADING_3")]);
 pub const SHADING_3: Binding = window(31, "shading_3", "array<TriangleShading>", &[(TRACE, "SHADING_4")]);

@@ -23,8 +23,13 @@ pub struct GpuFrame {
     pub pixel_budget: u32,
     pub limit_probe: u32,
     pub skip_stalled: u32,
-    /// The first image row of this dispatch's band (see trace.wgsl).
+    /// The first image row of this dispatch (see trace.wgsl).
     pub row_start: u32,
+    /// The image row at which the bound slice of the film starts.
+    pub binding_row_start: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
 }
 
 /// Mirror of WGSL `Material`.
@@ -319,7 +324,11 @@ pub fn host_layouts() -> Vec<HostLayout> {
                 pixel_budget,
                 limit_probe,
                 skip_stalled,
-                row_start
+                row_start,
+                binding_row_start,
+                _pad0,
+                _pad1,
+                _pad2
             ]
         ),
         host_layout!(

@@ -108,7 +108,7 @@ mod tests {
             for max in [12_288u64, 65_536, 1 << 20] {
                 let w = Windows::of(records, 80, max, 256);
                 assert!(w.count as u64 * w.records() >= records);
-                assert!(w.count == 1 || (w.records() * 80) % 256 == 0);
+                assert!(w.count == 1 || (w.records() * 80).is_multiple_of(256));
                 assert!(w.count == 1 || w.records() * 80 <= max.max(256 * 80));
             }
         }
