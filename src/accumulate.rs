@@ -136,8 +136,11 @@ struct Totals {
 /// What one [`Renderer::accumulate`] call did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct DispatchReport {
-    /// Dispatches it took: 1, plus catch-ups after cut samples.
+    /// Dispatches it took: one per slice of rows, plus catch-ups.
     pub dispatches: u32,
+    /// Of those, the catch-ups: dispatches rendering again samples the
+    /// device's loop limit cut short.
+    pub catch_ups: u32,
     /// Samples the device's loop limit cut short (rendered again).
     pub truncated: u64,
     /// The longest single dispatch (submission to results back).
@@ -538,27 +541,28 @@ impl Renderer {
         totals: &mut Totals,
     ) -> Result<u32> {
         let first = frame.pixel_budget;
-        {
-            loop {
-                let start = Instant::now();
-                let stats = self.dispatch(frame, band, rows)?;
-                report.longest_dispatch = report.longest_dispatch.max(start.elapsed());
-                report.dispatches += 1;
-                report.truncated += u64::from(stats.truncated);
-                totals.nonfinite += u64::from(stats.nonfinite);
-                totals.truncated += u64::from(stats.truncated);
-                totals.skipped += u64::from(stats.skipped);
-                if stats.unfinished == 0 {
-                    break;
+        let mut catching_up = false;
+        loop {
+            let start = Instant::now();
+            let stats = self.dispatch(frame, band, rows)?;
+            report.longest_dispatch = report.longest_dispatch.max(start.elapsed());
+            report.catch_ups += u32::from(catching_up);
+            catching_up = true;
+            report.dispatches += 1;
+            report.truncated += u64::from(stats.truncated);
+            totals.nonfinite += u64::from(stats.nonfinite);
+            totals.truncated += u64::from(stats.truncated);
+            totals.skipped += u64::from(stats.skipped);
+            if stats.unfinished == 0 {
+                break;
+            }
+            frame.skip_stalled = 0;
+            if stats.truncated > 0 {
+                if frame.pixel_budget == 1 {
+                    // Even one sample per pixel is cut: skip those samples.
+                    frame.skip_stalled = 1;
                 }
-                frame.skip_stalled = 0;
-                if stats.truncated > 0 {
-                    if frame.pixel_budget == 1 {
-                        // Even one sample per pixel is cut: skip those samples.
-                        frame.skip_stalled = 1;
-                    }
-                    frame.pixel_budget = (frame.pixel_budget / 2).max(1);
-                }
+                frame.pixel_budget = (frame.pixel_budget / 2).max(1);
             }
         }
         Ok(first)

@@ -23,6 +23,7 @@ pub mod display;
 pub mod error;
 pub mod film;
 pub mod flatten;
+pub mod fuzzing;
 pub mod gpu;
 pub mod limits;
 pub mod metrics;

@@ -264,7 +264,7 @@ fn samples_cut_by_the_loop_limit_are_rendered_again() {
         for _ in 0..times {
             let report = r.accumulate(k).unwrap();
             // A cut dispatch is followed by catch-ups, an uncut one is alone.
-            assert_eq!(report.dispatches > 1, report.truncated > 0, "{report:?}");
+            assert_eq!(report.catch_ups > 0, report.truncated > 0, "{report:?}");
             cut += report.truncated;
         }
         let acc = r.read_back().unwrap();

@@ -1,10 +1,8 @@
-//! The OBJ reader on arbitrary bytes (written to a file of this process,
-//! as the loader reads paths): an error or a mesh, never a panic.
+//! The OBJ reader on arbitrary bytes: the checks are caustica::fuzzing::obj
+//! (shared with tests/fuzz_regressions.rs, which replays what was found).
 #![no_main]
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let path = std::env::temp_dir().join(format!("caustica-fuzz-{}.obj", std::process::id()));
-    std::fs::write(&path, data).unwrap();
-    let _ = caustica::scene::mesh::read(&path);
+    caustica::fuzzing::obj(data);
 });

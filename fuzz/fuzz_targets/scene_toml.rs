@@ -1,12 +1,8 @@
-//! The scene loader on arbitrary text: an error or a scene, never a panic,
-//! and a scene it accepts flattens (BVHs, emitters) without one.
+//! The scene loader on arbitrary text: the checks are caustica::fuzzing::scene_toml
+//! (shared with tests/fuzz_regressions.rs, which replays what was found).
 #![no_main]
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    if let Ok(text) = std::str::from_utf8(data) {
-        if let Ok(scene) = caustica::scene::parse(text, "<fuzz>") {
-            let _ = caustica::flatten::flatten(&scene);
-        }
-    }
+    caustica::fuzzing::scene_toml(data);
 });
