@@ -73,8 +73,11 @@ pub fn state_sealed(data: &[u8]) -> bool {
     state(&sealed)
 }
 
+/// A target's check: whether the input was accepted.
+pub type Check = fn(&[u8]) -> bool;
+
 /// Every target by name (the fuzz/ folder names).
-pub const TARGETS: &[(&str, fn(&[u8]) -> bool)] = &[
+pub const TARGETS: &[(&str, Check)] = &[
     ("scene_toml", scene_toml),
     ("obj", obj),
     ("ply", ply),
