@@ -10,8 +10,8 @@ use caustica::gpu::split::Windows;
 use caustica::probe::{GpuProbeRay, Probe, Query};
 use caustica::Renderer;
 
-/// Two bunnies (instanced) on a floor under a point light and a sky; `smooth`
-/// adds a shading record per triangle.
+/// Two bunnies (stored placed: too small to instance) on a floor under a
+/// point light and a sky; `smooth` adds a shading record per triangle.
 fn scene(smooth: bool) -> caustica::Scene {
     let root = env!("CARGO_MANIFEST_DIR");
     let bunny = |x: f64, turn: f64| {
@@ -42,15 +42,15 @@ fn windows(flat: &caustica::flatten::Flattened, limit: u64) -> [u32; 3] {
     ]
 }
 
-/// Flat bunnies at 64 KiB bindings (triangles in 4 windows, nodes in 2) and
-/// smooth ones at 128 KiB (triangles in 2, shading records in 4): every
+/// Flat bunnies at 128 KiB bindings (triangles in 4 windows, nodes in 2) and
+/// smooth ones at 256 KiB (triangles in 2, shading records in 4): every
 /// probe answer equals the whole binding's, bit for bit (the same test on
 /// the same records), and so does the image but for the f32 rounding of
 /// merged dispatches (1e-6 relative, as for split films).
 #[test]
 fn windowed_scenes_match_whole_ones() {
     let Some((device, queue)) = common::gpu() else { return };
-    for (smooth, limit, want) in [(false, 64u64 << 10, [4, 2, 1]), (true, 128 << 10, [2, 1, 4])] {
+    for (smooth, limit, want) in [(false, 128u64 << 10, [4, 2, 1]), (true, 256 << 10, [2, 1, 4])] {
         let scene = scene(smooth);
         let flat = caustica::flatten::flatten(&scene);
         assert_eq!(windows(&flat, limit), want, "smooth {smooth}: windows at {limit} bytes");
@@ -112,7 +112,7 @@ fn too_many_windows_is_a_clear_error() {
         .expect("refused")
         .to_string();
     assert!(
-        e.contains("`triangles` buffer") && e.contains("177792 bytes") && e.contains("4 bindings"),
+        e.contains("`triangles` buffer") && e.contains("354144 bytes") && e.contains("4 bindings"),
         "{e}"
     );
 }

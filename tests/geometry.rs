@@ -15,12 +15,7 @@ type Tri = [Vec3; 3];
 fn bunny() -> Vec<Tri> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/meshes/bunny.obj");
     let raw = mesh::read(&path).unwrap();
-    let placement = Placement {
-        translate: Vec3::ZERO,
-        scale: Vec3::ONE,
-        rotate: Vec3::ZERO,
-        smooth: false,
-    };
+    let placement = Placement::identity();
     let (m, _) = mesh::place(&path, &raw, &placement, |_| 0, false).unwrap();
     m.triangles.iter().map(|t| t.map(|i| m.positions[i as usize])).collect()
 }

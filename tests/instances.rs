@@ -268,49 +268,54 @@ fn instanced_render_matches_the_baked_scene() {
 }
 
 /// A placement that emits is baked into world space (area lights are
-/// sampled there); the others still share the file, if two or more remain.
+/// sampled there); the others still share the file, if enough remain to be
+/// worth it (a few small copies are stored placed: 1 MiB saved at least).
 #[test]
-fn emitting_placements_are_baked() {
+fn emitting_placements_are_baked_and_small_copies_stored_placed() {
     let root = env!("CARGO_MANIFEST_DIR");
-    let entry = |material: &str, x: f64| {
+    let entry = |material: &str, x: usize| {
         format!(
             "[[mesh]]\nfile = \"{root}/scenes/meshes/bunny.obj\"\nmaterial = \"{material}\"\ntranslate = [{x}, 0, 0]\n"
         )
     };
     let head = "[camera]\nposition = [0, 0, 50]\nlook_at = [0, 0, 0]\n[[material]]\nname = \"w\"\ntype = \"diffuse\"\n[[material]]\nname = \"lamp\"\ntype = \"diffuse\"\nemission = [1, 1, 1]\n";
-    let two = common::scene(&format!("{head}{}{}", entry("w", 0.0), entry("lamp", 20.0)));
-    assert!(two.instanced.is_empty());
-    assert_eq!(two.meshes.len(), 2);
-    let three = common::scene(&format!(
-        "{head}{}{}{}",
-        entry("w", 0.0),
-        entry("lamp", 20.0),
-        entry("w", 40.0)
-    ));
-    assert_eq!(three.instanced.len(), 1);
-    assert_eq!(three.instanced[0].instances.len(), 2);
-    assert_eq!(three.meshes.len(), 1);
-    let flat = caustica::flatten::flatten(&three);
-    assert_eq!(flat.emitters.len(), three.meshes[0].triangles.len());
-    assert!(caustica::specialise::Features::of(&three).emitters);
+    // Three bunnies: 2 x 176 kB of copies, stored placed.
+    let three: String = (0..3)
+        .map(|i| entry(if i == 1 { "lamp" } else { "w" }, 20 * i))
+        .collect();
+    let three = common::scene(&format!("{head}{three}"));
+    assert!(three.instanced.is_empty());
+    assert_eq!(three.meshes.len(), 3);
+    // Ten, one a lamp: nine shared (8 x 176 kB saved), the lamp placed.
+    let ten: String = (0..10)
+        .map(|i| entry(if i == 1 { "lamp" } else { "w" }, 20 * i))
+        .collect();
+    let ten = common::scene(&format!("{head}{ten}"));
+    assert_eq!(ten.instanced.len(), 1);
+    assert_eq!(ten.instanced[0].instances.len(), 9);
+    assert_eq!(ten.meshes.len(), 1);
+    let flat = caustica::flatten::flatten(&ten);
+    assert_eq!(flat.emitters.len(), ten.meshes[0].triangles.len());
+    assert!(caustica::specialise::Features::of(&ten).emitters);
 }
 
 /// A placement that sends a vertex past f32's range is an error naming the
-/// file and the entry, as a mesh placed alone is.
+/// file and the entry, instanced or stored placed.
 #[test]
 fn an_overflowing_placement_is_an_error() {
     let root = env!("CARGO_MANIFEST_DIR");
     let entry = |scale: &str| {
         format!("[[mesh]]\nfile = \"{root}/scenes/meshes/bunny.obj\"\nmaterial = \"w\"\nscale = {scale}\n")
     };
-    let text = format!(
-        "[camera]\nposition = [0, 0, 50]\nlook_at = [0, 0, 0]\n[[material]]\nname = \"w\"\ntype = \"diffuse\"\n{}{}",
-        entry("1"),
-        entry("1e38")
-    );
-    let e = caustica::scene::parse(&text, "t.toml").unwrap_err().to_string();
-    assert!(
-        e.contains("bunny.obj") && e.contains("mesh[1]") && e.contains("overflows"),
-        "{e}"
-    );
+    for copies in [2, 10] {
+        let entries: String = (0..copies).map(|i| entry(if i == 1 { "1e38" } else { "1" })).collect();
+        let text = format!(
+            "[camera]\nposition = [0, 0, 50]\nlook_at = [0, 0, 0]\n[[material]]\nname = \"w\"\ntype = \"diffuse\"\n{entries}"
+        );
+        let e = caustica::scene::parse(&text, "t.toml").unwrap_err().to_string();
+        assert!(
+            e.contains("bunny.obj") && e.contains("mesh[1]") && e.contains("overflows"),
+            "{copies} copies: {e}"
+        );
+    }
 }

@@ -18,12 +18,24 @@ use super::{
     RenderSettings, SamplerKind, Scene, Sphere, Texture,
 };
 use crate::error::{Error, Result};
+use crate::gpu::GpuTriangle;
 
 /// The embedded default scene: the seed's three spheres (figure 7).
 pub const DEFAULT_SCENE: &str = include_str!("../../scenes/fig7.toml");
 
-/// Reads and validates a scene file.
+/// Reads and validates a scene file: caustica TOML, or a Mitsuba 3 XML
+/// scene (`.xml`, translated by [`super::mitsuba`]).
 pub fn load(path: &Path) -> Result<Scene> {
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("xml")) {
+        let converted = super::mitsuba::convert(path)?;
+        let mut scene = parse_in(
+            &converted.toml,
+            &format!("{} (as converted to TOML)", path.display()),
+            path.parent().unwrap_or(Path::new(".")),
+        )?;
+        scene.warnings.splice(0..0, converted.warnings);
+        return Ok(scene);
+    }
     crate::limits::check_file(path)?;
     let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
         path: path.to_owned(),
@@ -236,13 +248,21 @@ struct SphereDef {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct MeshDef {
-    file: String,
+    file: Option<String>,
+    shape: Option<mesh::Shape>,
     material: Option<String>,
     translate: Option<[f64; 3]>,
     scale: Option<Scale>,
     rotate: Option<[f32; 3]>,
+    /// Object to world, rows (instead of translate, scale and rotate).
+    matrix: Option<[[f64; 4]; 4]>,
     smooth: Option<bool>,
+    flip_normals: Option<bool>,
 }
+
+/// A file placed several times is instanced when that saves at least this
+/// many bytes of triangles (1 MiB: 100 bunnies are, two cubes are not).
+pub const INSTANCE_MIN_SAVED_BYTES: usize = 1 << 20;
 
 /// The mesh files a scene's entries name, each read once: by index, its
 /// path, contents and (once an entry uses them) its MTL slots' materials.
@@ -256,13 +276,20 @@ struct MeshFiles {
 }
 
 impl MeshFiles {
-    /// The index of `path`'s contents, reading it if no entry has yet.
-    fn read(&mut self, path: &Path) -> Result<usize> {
-        let key = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
+    /// The index of `path`'s contents, reading it if no entry has yet (a
+    /// built-in `shape` is made, its path a name in angle brackets).
+    fn read(&mut self, path: &Path, shape: Option<mesh::Shape>) -> Result<usize> {
+        let key = match shape {
+            Some(_) => path.to_owned(),
+            None => std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned()),
+        };
         if let Some(i) = self.keys.iter().position(|k| *k == key) {
             return Ok(i);
         }
-        let raw = mesh::read(path)?;
+        let raw = match shape {
+            Some(shape) => shape.mesh(),
+            None => mesh::read(path)?,
+        };
         self.paths.push(path.to_owned());
         self.keys.push(key);
         self.raws.push(std::rc::Rc::new(raw));
@@ -771,10 +798,11 @@ impl Validator<'_> {
             .map(|(i, m)| self.mesh_entry(i, m, materials, textures, warnings, &mut files))
             .collect::<Result<Vec<_>>>()?;
         let emits = |e: &MeshEntry| e.materials.iter().any(|&m| materials[m as usize].emits());
-        // Entries per (file, smooth): the ones that share one object mesh.
-        let mut groups: Vec<((usize, bool), Vec<usize>)> = Vec::new();
+        // Entries per (file, smooth, flip): the ones that share one object
+        // mesh.
+        let mut groups: Vec<((usize, bool, bool), Vec<usize>)> = Vec::new();
         for (k, e) in entries.iter().enumerate() {
-            let key = (e.file, e.placement.smooth);
+            let key = (e.file, e.placement.smooth, e.placement.flip);
             match groups.iter_mut().find(|(g, _)| *g == key) {
                 Some((_, members)) => members.push(k),
                 None => groups.push((key, vec![k])),
@@ -783,12 +811,17 @@ impl Validator<'_> {
         let mut meshes = Vec::new();
         let mut instanced = Vec::new();
         let mut is_instance = vec![false; entries.len()];
-        for ((file, smooth), members) in &groups {
+        for ((file, smooth, flip), members) in &groups {
             let shared: Vec<usize> = members.iter().copied().filter(|&k| !emits(&entries[k])).collect();
-            if shared.len() < 2 {
+            let (path, raw) = (&files.paths[*file], &files.raws[*file]);
+            // Small meshes placed a few times are stored placed: a
+            // top-level BVH and a transform per ray cost more than the
+            // copies (Mitsuba's Cornell box, its rectangles and cubes
+            // instanced: 0.10 Msamples/s on lavapipe; baked: 0.157).
+            let saved = raw.triangles.len() * shared.len().saturating_sub(1) * std::mem::size_of::<GpuTriangle>();
+            if shared.len() < 2 || saved < INSTANCE_MIN_SAVED_BYTES {
                 continue;
             }
-            let (path, raw) = (&files.paths[*file], &files.raws[*file]);
             // Triangles keep their MTL materials when some instance uses
             // them; instances with a `material` override them.
             let slots = shared.iter().find_map(|&k| entries[k].slots.as_ref());
@@ -796,6 +829,7 @@ impl Validator<'_> {
             let textured = shared.iter().any(|&k| entries[k].textured);
             let identity = Placement {
                 smooth: *smooth,
+                flip: *flip,
                 ..Placement::identity()
             };
             let (mesh, dropped) = mesh::place(path, raw, &identity, material_of, textured)?;
@@ -830,14 +864,21 @@ impl Validator<'_> {
             }
             instanced.push(super::InstancedMesh { mesh, instances });
         }
-        for (e, _) in entries.iter().zip(&is_instance).filter(|(_, &instance)| !instance) {
+        for (k, e) in entries.iter().enumerate().filter(|&(k, _)| !is_instance[k]) {
             let (path, raw) = (&files.paths[e.file], &files.raws[e.file]);
             let slots = e.slots.as_ref();
             let fixed = e.fixed;
             let material_of = |slot: Option<usize>| {
                 fixed.unwrap_or_else(|| slots.and_then(|s| slot.and_then(|slot| s[slot])).unwrap_or(0))
             };
-            let (placed, dropped) = mesh::place(path, raw, &e.placement, material_of, e.textured)?;
+            let (placed, dropped) =
+                mesh::place(path, raw, &e.placement, material_of, e.textured).map_err(|e| match e {
+                    Error::Parse { path, message } => Error::Parse {
+                        path,
+                        message: format!("mesh[{k}]: {message}"),
+                    },
+                    e => e,
+                })?;
             if dropped > 0 {
                 warnings.push(format!("{}: dropped {dropped} zero-area triangles", path.display()));
             }
@@ -859,7 +900,36 @@ impl Validator<'_> {
     ) -> Result<MeshEntry> {
         let d = m.get_ref();
         let key = |k: &str| format!("mesh[{i}].{k}");
-        let path: PathBuf = self.base.join(&d.file);
+        let path: PathBuf = match (&d.file, d.shape) {
+            (Some(file), None) => self.base.join(file),
+            (None, Some(shape)) => PathBuf::from(format!("<{}>", format!("{shape:?}").to_lowercase())),
+            _ => return Err(self.err(m, key("file"), "give either a `file` or a `shape`".into())),
+        };
+        let matrix = match d.matrix {
+            None => None,
+            Some(rows) => {
+                if d.translate.is_some() || d.scale.is_some() || d.rotate.is_some() {
+                    return Err(self.err(
+                        m,
+                        key("matrix"),
+                        "replaces translate, scale and rotate: give one or the other".into(),
+                    ));
+                }
+                let mut a = glam::DMat4::from_cols_array_2d(&rows).transpose();
+                // World positions are kept relative to the camera (see point3).
+                a.w_axis -= self.world_origin.extend(0.0);
+                let f = a.as_mat4();
+                let affine = rows[3] == [0.0, 0.0, 0.0, 1.0];
+                if !f.is_finite() || !affine || f.determinant() == 0.0 || !f.determinant().is_finite() {
+                    return Err(self.err(
+                        m,
+                        key("matrix"),
+                        "must be four rows of four finite numbers, affine (last row 0 0 0 1) and invertible".into(),
+                    ));
+                }
+                Some(f)
+            }
+        };
         let translate = self.point3(m, &key("translate"), d.translate.unwrap_or([0.0; 3]))?;
         let rotate = self.finite3(m, &key("rotate"), d.rotate.unwrap_or([0.0; 3]))?;
         let scale = match d.scale {
@@ -881,7 +951,7 @@ impl Validator<'_> {
             ),
             None => None,
         };
-        let file = files.read(&path)?;
+        let file = files.read(&path, d.shape)?;
         let raw = files.raws[file].clone();
         let mut textured = fixed.is_some_and(|f| materials[f as usize].texture.is_some());
         if let (None, Some(e)) = (fixed, &raw.library_error) {
@@ -918,6 +988,11 @@ impl Validator<'_> {
                 scale,
                 rotate,
                 smooth: d.smooth.unwrap_or(false),
+                matrix,
+                // A built-in shape faces the way its normal transforms (as
+                // Mitsuba's analytic shapes do), also when mirrored.
+                flip: d.flip_normals.unwrap_or(false)
+                    != (d.shape.is_some() && matrix.is_some_and(|m| m.determinant() < 0.0)),
             },
             fixed,
             slots,

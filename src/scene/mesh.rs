@@ -83,6 +83,10 @@ pub struct Placement {
     /// Degrees about x, then y, then z.
     pub rotate: Vec3,
     pub smooth: bool,
+    /// A whole object-to-world matrix instead of the three above.
+    pub matrix: Option<Mat4>,
+    /// Reverse every triangle's winding (its front side).
+    pub flip: bool,
 }
 
 impl Placement {
@@ -93,11 +97,17 @@ impl Placement {
             scale: Vec3::ONE,
             rotate: Vec3::ZERO,
             smooth: false,
+            matrix: None,
+            flip: false,
         }
     }
 
-    /// Object-to-world: scale, then rotate about x, y, z, then translate.
+    /// Object-to-world: scale, then rotate about x, y, z, then translate
+    /// (or the matrix given).
     pub fn matrix(&self) -> Mat4 {
+        if let Some(m) = self.matrix {
+            return m;
+        }
         let r = self.rotate * (std::f32::consts::PI / 180.0);
         Mat4::from_translation(self.translate)
             * Mat4::from_rotation_z(r.z)
@@ -137,6 +147,86 @@ fn parse_error(path: &Path, message: impl Into<String>) -> Error {
     Error::Parse {
         path: path.to_owned(),
         message: message.into(),
+    }
+}
+
+/// The shapes a `[[mesh]]` may name instead of a file: Mitsuba 3's
+/// `rectangle` (x, y in [-1, 1] at z = 0, facing +z), `cube` ([-1, 1]³,
+/// facing out) and `disk` (radius 1 at z = 0, facing +z; 256 segments, whose
+/// area falls short of the circle's by 1e-4), with their uvs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Shape {
+    Rectangle,
+    Cube,
+    Disk,
+}
+
+impl Shape {
+    pub const DISK_SEGMENTS: u32 = 256;
+
+    /// Its triangles, counter-clockwise seen from the side they face.
+    pub fn mesh(self) -> RawMesh {
+        let mut m = RawMesh::default();
+        let quad = |m: &mut RawMesh, corners: [Vec3; 4], normal: Vec3| {
+            let base = m.positions.len() as u32;
+            m.positions.extend(corners);
+            m.normals.extend([normal; 4]);
+            m.uvs.extend([
+                Vec2::new(0.0, 0.0),
+                Vec2::new(1.0, 0.0),
+                Vec2::new(1.0, 1.0),
+                Vec2::new(0.0, 1.0),
+            ]);
+            m.triangles.push([base, base + 1, base + 2]);
+            m.triangles.push([base, base + 2, base + 3]);
+        };
+        match self {
+            Shape::Rectangle => quad(
+                &mut m,
+                [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].map(|(x, y)| Vec3::new(x, y, 0.0)),
+                Vec3::Z,
+            ),
+            Shape::Cube => {
+                for axis in 0..3 {
+                    for sign in [-1.0f32, 1.0] {
+                        // (u, v, axis) right-handed: counter-clockwise about
+                        // +axis; reversed on the -axis face.
+                        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+                        let mut corners = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].map(|(a, b)| {
+                            let mut p = Vec3::ZERO;
+                            p[axis] = sign;
+                            p[u] = a;
+                            p[v] = b;
+                            p
+                        });
+                        if sign < 0.0 {
+                            corners.reverse();
+                        }
+                        let mut n = Vec3::ZERO;
+                        n[axis] = sign;
+                        quad(&mut m, corners, n);
+                    }
+                }
+            }
+            Shape::Disk => {
+                m.positions.push(Vec3::ZERO);
+                m.uvs.push(Vec2::new(0.0, 0.0));
+                let n = Self::DISK_SEGMENTS;
+                for i in 0..n {
+                    let phi = 2.0 * std::f32::consts::PI * i as f32 / n as f32;
+                    m.positions.push(Vec3::new(phi.cos(), phi.sin(), 0.0));
+                    // Mitsuba's disk uvs: (r, φ/2π).
+                    m.uvs.push(Vec2::new(1.0, i as f32 / n as f32));
+                }
+                m.normals = vec![Vec3::Z; m.positions.len()];
+                for i in 0..n {
+                    m.triangles.push([0, 1 + i, 1 + (i + 1) % n]);
+                }
+            }
+        }
+        m.slots = vec![None; m.triangles.len()];
+        m
     }
 }
 
@@ -430,7 +520,7 @@ pub fn place(
             dropped += 1;
             continue;
         }
-        triangles.push(*t);
+        triangles.push(if placement.flip { [t[0], t[2], t[1]] } else { *t });
         materials.push(material_of_slot(*slot));
     }
     if triangles.is_empty() {

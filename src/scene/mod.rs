@@ -12,6 +12,7 @@ pub mod environment;
 pub mod file;
 pub mod material;
 pub mod mesh;
+pub mod mitsuba;
 pub mod texture;
 
 use glam::{DVec3, Vec3};
