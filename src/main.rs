@@ -58,6 +58,15 @@ enum Command {
         #[arg(long)]
         state_out: Option<PathBuf>,
     },
+    /// Translate a Mitsuba 3 XML scene into caustica's TOML (the scene
+    /// `render` would draw from the XML; file paths made absolute).
+    Convert {
+        /// The Mitsuba scene (.xml).
+        input: PathBuf,
+        /// The TOML to write.
+        #[arg(short = 'o', long = "output")]
+        output: PathBuf,
+    },
     /// Watch the render converge in a window (S save, R restart, E
     /// exposure, drag to orbit, wheel to dolly, Esc quit).
     #[cfg(feature = "window")]
@@ -262,6 +271,7 @@ fn main() -> ExitCode {
             outputs,
             state_out,
         }) => merge(&parts, &outputs, state_out.as_deref()).map(|()| Finish::Done),
+        Some(Command::Convert { input, output }) => convert(&input, &output).map(|()| Finish::Done),
         Some(Command::Converge {
             scene,
             overrides,
@@ -653,6 +663,32 @@ fn lost_device_note(
         ));
     }
     note
+}
+
+/// `caustica convert`: a Mitsuba XML scene as TOML, checked to load as
+/// caustica would render it, written whole or not at all.
+fn convert(input: &Path, output: &Path) -> caustica::Result<()> {
+    let is_xml = input.extension().is_some_and(|e| e.eq_ignore_ascii_case("xml"));
+    if !is_xml {
+        return Err(Error::invalid(
+            "command line",
+            "convert",
+            format!("{}: reads Mitsuba XML scenes (.xml)", input.display()),
+        ));
+    }
+    let converted = caustica::scene::mitsuba::convert(input)?;
+    // The TOML must load (meshes, textures, values) before it is written.
+    caustica::scene::parse_in(
+        &converted.toml,
+        &format!("{} (as converted to TOML)", input.display()),
+        input.parent().unwrap_or(Path::new(".")),
+    )?;
+    for w in &converted.warnings {
+        eprintln!("caustica: warning: {w}");
+    }
+    caustica::film::write_atomically(output, |tmp| std::fs::write(tmp, &converted.toml))?;
+    println!("{} -> {}", input.display(), output.display());
+    Ok(())
 }
 
 /// `caustica preview`: the live window.

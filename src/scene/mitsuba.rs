@@ -991,10 +991,25 @@ impl Converter {
             }
             return Ok(());
         }
-        // Its BSDF and area emitter.
-        let bsdf = node
-            .children()
-            .find(|c| c.tag_name().name() == "bsdf" || (c.tag_name().name() == "ref" && self.refers_to(*c, "bsdf")));
+        // Its BSDF (nested or a ref; a ref must resolve) and area emitter.
+        let mut bsdf = None;
+        for c in node.children().filter(|c| c.is_element()) {
+            match c.tag_name().name() {
+                "bsdf" => bsdf = Some(c),
+                "ref" => {
+                    let target = self.resolve(c)?;
+                    if target.tag_name().name() == "bsdf" {
+                        bsdf = Some(c);
+                    } else {
+                        return Err(self.error(
+                            c,
+                            format!("a shape's ref names a <{}>, not a bsdf", target.tag_name().name()),
+                        ));
+                    }
+                }
+                _ => {}
+            }
+        }
         let mut emission = None;
         for e in node.children().filter(|c| c.tag_name().name() == "emitter") {
             if e.attribute("type") != Some("area") {
@@ -1067,10 +1082,6 @@ impl Converter {
         self.leftovers(node, &p);
         self.meshes.push(mesh);
         Ok(())
-    }
-
-    fn refers_to(&self, node: Node, tag: &str) -> bool {
-        self.resolve(node).is_ok_and(|n| n.tag_name().name() == tag)
     }
 
     fn emitter(&mut self, node: Node) -> Result<()> {
@@ -1150,14 +1161,15 @@ impl Converter {
             ));
         }
         doc.insert("render".into(), Value::Table(std::mem::take(&mut self.render)));
-        let tables = |v: Vec<Table>| Value::Array(v.into_iter().map(Value::Table).collect());
-        doc.insert(
-            "material".into(),
-            tables(self.materials.drain(..).map(|(_, t)| t).collect()),
-        );
-        doc.insert("sphere".into(), tables(std::mem::take(&mut self.spheres)));
-        doc.insert("mesh".into(), tables(std::mem::take(&mut self.meshes)));
-        doc.insert("light".into(), tables(std::mem::take(&mut self.lights)));
+        let mut tables = |key: &str, v: Vec<Table>| {
+            if !v.is_empty() {
+                doc.insert(key.into(), Value::Array(v.into_iter().map(Value::Table).collect()));
+            }
+        };
+        tables("material", self.materials.drain(..).map(|(_, t)| t).collect());
+        tables("sphere", std::mem::take(&mut self.spheres));
+        tables("mesh", std::mem::take(&mut self.meshes));
+        tables("light", std::mem::take(&mut self.lights));
         if let Some(e) = self.environment.take() {
             doc.insert("environment".into(), Value::Table(e));
         }
@@ -1256,7 +1268,8 @@ mod tests {
 
     #[test]
     fn euler_angles_rebuild_the_rotation() {
-        for (a, b, c) in [(1.0f64, 1.0f64, 1.0f64), 
+        for (a, b, c) in [
+            (1.0f64, 1.0f64, 1.0f64),
             (10.0f64, 20.0, 30.0),
             (-70.0, 5.0, 170.0),
             (0.0, 90.0, 0.0),

@@ -1,0 +1,337 @@
+//! Mitsuba 3 XML scenes (src/scene/mitsuba.rs): every supported plugin
+//! parsed from XML text with Mitsuba's defaults and conventions; the
+//! Cornell box as Mitsuba writes it rendered against Mitsuba's image; an
+//! XML and its converted TOML are the same scene; bad XML is a clear error
+//! naming the file and line.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use caustica::scene::{Filter, MaterialKind};
+use common::Dir;
+
+fn load(dir: &Dir, name: &str, xml: &str) -> caustica::Result<caustica::Scene> {
+    caustica::scene::load(&dir.write(name, xml))
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A scene with every plugin the importer reads, each value checked where
+/// it lands: the camera through a lookat with Mitsuba's default x fov axis,
+/// a thin lens, films and filters, the integrator's depth, shapes (obj with
+/// and without face normals, ply, sphere under a uniform scale, rectangle,
+/// cube, disk, a shapegroup instanced twice), BSDFs (diffuse with rgb and
+/// bitmap, twosided, dielectric with named indices, rough dielectric,
+/// conductor by eta/k and by name, rough conductor, plastic, rough
+/// plastic), emitters (area, point by intensity, envmap), `ref`, `default`
+/// with `$name` and `include`.
+#[test]
+fn every_supported_plugin_is_read_with_mitsubas_conventions() {
+    let d = Dir::new("mitsuba-plugins");
+    let bunny = root().join("scenes/meshes/bunny.obj");
+    let sky = root().join("scenes/env/sky.exr");
+    d.write(
+        "tri.ply",
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+         element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+    );
+    let mut img = image::RgbImage::new(2, 2);
+    img.put_pixel(0, 0, image::Rgb([255, 0, 0]));
+    img.save(d.path("albedo.png")).unwrap();
+    d.write(
+        "materials.xml",
+        r#"<scene version="3.0.0">
+            <bsdf type="roughconductor" id="rough-gold">
+                <string name="material" value="Au"/>
+                <float name="alpha" value="0.2"/>
+                <string name="distribution" value="ggx"/>
+            </bsdf>
+        </scene>"#,
+    );
+    let xml = format!(
+        r#"<?xml version="1.0"?>
+<scene version="3.0.0">
+    <default name="spp" value="32"/>
+    <default name="depth" value="6"/>
+    <include filename="materials.xml"/>
+    <sensor type="thinlens">
+        <float name="fov" value="60"/>
+        <float name="aperture_radius" value="0.1"/>
+        <float name="focus_distance" value="7"/>
+        <transform name="to_world">
+            <lookat origin="0, 2, 10" target="0, 2, 0" up="0, 1, 0"/>
+        </transform>
+        <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
+        <film type="hdrfilm">
+            <integer name="width" value="200"/>
+            <integer name="height" value="100"/>
+            <rfilter type="box"/>
+        </film>
+    </sensor>
+    <integrator type="path"><integer name="max_depth" value="$depth"/></integrator>
+    <bsdf type="twosided" id="white"><bsdf type="diffuse"><rgb name="reflectance" value="0.2, 0.4, 0.6"/></bsdf></bsdf>
+    <bsdf type="diffuse" id="textured"><texture type="bitmap" name="reflectance"><string name="filename" value="albedo.png"/></texture></bsdf>
+    <bsdf type="dielectric" id="water-glass">
+        <string name="int_ior" value="water"/>
+        <string name="ext_ior" value="vacuum"/>
+    </bsdf>
+    <bsdf type="roughdielectric" id="frosted"><float name="alpha" value="0.3"/><string name="distribution" value="ggx"/></bsdf>
+    <bsdf type="conductor" id="metal"><rgb name="eta" value="0.2, 0.9, 1.1"/><rgb name="k" value="3.9, 2.4, 2.1"/></bsdf>
+    <bsdf type="plastic" id="shiny"><rgb name="diffuse_reflectance" value="0.1, 0.2, 0.3"/></bsdf>
+    <bsdf type="roughplastic" id="matte"><float name="alpha" value="0.25"/><string name="distribution" value="ggx"/></bsdf>
+    <shape type="obj">
+        <string name="filename" value="{bunny}"/>
+        <ref id="white"/>
+    </shape>
+    <shape type="obj">
+        <string name="filename" value="{bunny}"/>
+        <boolean name="face_normals" value="true"/>
+        <transform name="to_world"><translate x="20"/></transform>
+        <ref id="rough-gold"/>
+    </shape>
+    <shape type="ply"><string name="filename" value="tri.ply"/><ref id="metal"/></shape>
+    <shape type="sphere">
+        <point name="center" x="1" y="0" z="0"/>
+        <float name="radius" value="0.5"/>
+        <transform name="to_world"><scale value="2"/><translate x="0" y="1" z="0"/></transform>
+        <ref id="water-glass"/>
+    </shape>
+    <shape type="rectangle">
+        <boolean name="flip_normals" value="true"/>
+        <ref id="textured"/>
+        <emitter type="area"><rgb name="radiance" value="5, 5, 5"/></emitter>
+    </shape>
+    <shape type="cube"><ref id="frosted"/></shape>
+    <shape type="disk"><transform name="to_world"><rotate x="1" angle="90"/></transform><ref id="shiny"/></shape>
+    <shape type="shapegroup" id="pair">
+        <shape type="cube"><transform name="to_world"><scale value="0.5"/></transform><ref id="matte"/></shape>
+    </shape>
+    <shape type="instance"><ref id="pair"/><transform name="to_world"><translate x="-3"/></transform></shape>
+    <shape type="instance"><ref id="pair"/><transform name="to_world"><translate x="3"/></transform></shape>
+    <emitter type="point">
+        <point name="position" x="0" y="5" z="0"/>
+        <rgb name="intensity" value="10, 10, 10"/>
+    </emitter>
+    <emitter type="envmap">
+        <string name="filename" value="{sky}"/>
+        <float name="scale" value="0.5"/>
+        <transform name="to_world"><rotate y="1" angle="90"/></transform>
+    </emitter>
+</scene>
+"#,
+        bunny = bunny.display(),
+        sky = sky.display()
+    );
+    let s = load(&d, "all.xml", &xml).unwrap_or_else(|e| panic!("{e}"));
+    // Camera: fov 60 about x (Mitsuba's default axis) at 2:1 is a vertical
+    // fov of 2·atan(tan 30° / 2).
+    let vfov = 2.0 * ((30.0f64.to_radians().tan() / 2.0).atan().to_degrees());
+    assert!((f64::from(s.camera.vfov) - vfov).abs() < 1e-4, "vfov {}", s.camera.vfov);
+    assert_eq!((s.film.width, s.film.height), (200, 100));
+    assert_eq!((s.camera.aperture, s.camera.focus_distance), (0.1, 7.0));
+    assert_eq!(s.render.spp, 32, "$spp from <default>");
+    assert_eq!(s.render.max_bounces, Some(5), "max_depth 6 counts the camera ray");
+    assert_eq!(s.render.filter, Filter::Box);
+    // Point light: intensity 10 W/sr is 40π W.
+    assert_eq!(s.lights.len(), 1);
+    assert!((s.lights[0].power.x - 40.0 * std::f32::consts::PI).abs() < 1e-3);
+    // Sphere: centre (1, 0, 0) scaled by 2 and moved up 1; radius 0.5 · 2.
+    assert_eq!(s.spheres.len(), 1);
+    assert!((s.spheres[0].radius - 1.0).abs() < 1e-6);
+    let world = |p: glam::Vec3| p.as_dvec3() + s.origin;
+    assert!((world(s.spheres[0].center) - glam::DVec3::new(2.0, 1.0, 0.0)).length() < 1e-5);
+    // Materials by kind, with Mitsuba's values.
+    let material = |name: &str| {
+        s.materials.iter().find(|m| m.name == name).unwrap_or_else(|| {
+            panic!(
+                "no material {name}: {:?}",
+                s.materials.iter().map(|m| &m.name).collect::<Vec<_>>()
+            )
+        })
+    };
+    assert_eq!(material("white").albedo, glam::Vec3::new(0.2, 0.4, 0.6));
+    assert!(matches!(material("white").kind, MaterialKind::Diffuse));
+    assert!(material("textured+emitter").texture.is_some());
+    assert_eq!(material("textured+emitter").emission, glam::Vec3::splat(5.0));
+    match material("water-glass").kind {
+        MaterialKind::Glass { ior, exterior_ior, .. } => assert_eq!((ior, exterior_ior), (1.333, 1.0)),
+        ref k => panic!("{k:?}"),
+    }
+    assert_eq!(material("frosted").kind.alpha(), 0.3);
+    assert!(matches!(
+        material("metal").kind,
+        MaterialKind::Conductor { index: Some(_), .. }
+    ));
+    assert!(
+        matches!(material("rough-gold").kind, MaterialKind::Conductor { index: Some(_), alpha, .. } if alpha == 0.2)
+    );
+    match material("shiny").kind {
+        MaterialKind::Plastic { ior, alpha, .. } => assert_eq!((ior, alpha), (1.49, 0.0)),
+        ref k => panic!("{k:?}"),
+    }
+    assert_eq!(material("shiny").albedo, glam::Vec3::new(0.1, 0.2, 0.3));
+    assert_eq!(material("matte").kind.alpha(), 0.25);
+    // Meshes: two bunnies (one smooth: Mitsuba interpolates the file's
+    // normals; bunny.obj has none, so both are flat), the PLY, the
+    // rectangle, the cube, the disk, the group's cube twice.
+    assert_eq!(s.meshes.len(), 8);
+    assert!(s.meshes.iter().all(|m| m.normals.is_empty()));
+    let disk = s.meshes.iter().find(|m| m.triangles.len() == 256).expect("the disk");
+    // Rotated 90° about x, its +z normal now points to -y.
+    let [a, b, c] = disk.triangles[0].map(|i| disk.positions[i as usize]);
+    let n = (b - a).cross(c - a).normalize();
+    assert!((n - glam::Vec3::NEG_Y).length() < 1e-5, "disk normal {n}");
+    // The envmap: scale and rotation.
+    let env = s.environment.as_ref().expect("envmap");
+    assert_eq!(env.scale, 0.5);
+    // A distribution other than GGX would be a warning; these are all GGX,
+    // and the one default Beckmann (none here) too: no warnings but the
+    // conductor's approximate RGB.
+    assert!(
+        s.warnings.iter().any(|w| w.contains("approximate RGB")),
+        "{:?}",
+        s.warnings
+    );
+}
+
+/// Mitsuba's `mi.cornell_box()` as XML (scenes/mitsuba/cornell-box.xml)
+/// rendered at 64x64 against Mitsuba's render of the same box
+/// (tests/reference/cornell-area-64-mitsuba.exr, box filter: the XML's
+/// gaussian filter is set to box here). The tolerance is the TOML
+/// Cornell box's (tests/reference.rs): noise alone gives relMSE 1.9e-3 at
+/// 256 spp; 2.6e-3 leaves ~35% for the spread, a light 3% off fails; the
+/// channel means within 0.5%.
+#[test]
+fn mitsubas_cornell_box_xml_matches_mitsubas_image() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let reference =
+        caustica::film::Image::load_exr(&root().join("tests/reference/cornell-area-64-mitsuba.exr")).unwrap();
+    let mut s = caustica::scene::load(&root().join("scenes/mitsuba/cornell-box.xml")).unwrap();
+    assert_eq!(s.render.max_bounces, Some(7));
+    assert_eq!(s.render.filter, Filter::Gaussian { sigma: 0.5 });
+    s.render.filter = Filter::Box;
+    s.film.width = 64;
+    s.film.height = 64;
+    s.render.spp = 256;
+    let image = common::render(&device, &queue, &s).image();
+    let err = caustica::metrics::rel_mse(&image, &reference);
+    eprintln!("cornell-box.xml: relMSE {err:.3e}");
+    assert!(err <= 2.6e-3, "relMSE {err}");
+    for c in 0..3 {
+        let mean = |img: &caustica::film::Image| {
+            img.pixels.iter().map(|p| f64::from(p[c])).sum::<f64>() / img.pixels.len() as f64
+        };
+        let (a, r) = (mean(&image), mean(&reference));
+        assert!((a / r - 1.0).abs() < 5e-3, "channel {c}: mean {a} vs reference {r}");
+    }
+}
+
+/// `caustica convert` writes a TOML that loads as the same scene as the
+/// XML (every value equal, so the same image), and renders.
+#[test]
+fn an_xml_and_its_converted_toml_are_the_same_scene() {
+    let d = Dir::new("mitsuba-convert");
+    let xml = root().join("scenes/mitsuba/cornell-box.xml");
+    let toml = d.path("cornell.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_caustica"))
+        .arg("convert")
+        .arg(&xml)
+        .arg("-o")
+        .arg(&toml)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (a, b) = (
+        caustica::scene::load(&xml).unwrap(),
+        caustica::scene::load(&toml).unwrap(),
+    );
+    assert_eq!(a.materials, b.materials);
+    assert_eq!(a.meshes, b.meshes);
+    assert_eq!((a.camera, &a.film, &a.render), (b.camera, &b.film, &b.render));
+    assert_eq!(a.origin, b.origin);
+    let Some((device, queue)) = common::gpu() else { return };
+    let mut small = [a, b];
+    for s in &mut small {
+        (s.film.width, s.film.height, s.render.spp) = (16, 16, 4);
+    }
+    let images: Vec<_> = small
+        .iter()
+        .map(|s| common::render(&device, &queue, s).image())
+        .collect();
+    let worst = common::max_relative_difference(&images[0], &images[1]);
+    assert!(worst <= 1e-6, "XML vs converted TOML: {worst}");
+}
+
+/// Bad XML: each a clear error naming the file and, where there is one,
+/// the line.
+#[test]
+fn bad_xml_is_a_clear_error() {
+    let d = Dir::new("mitsuba-bad");
+    let sensor = r#"<sensor type="perspective"><transform name="to_world"><lookat origin="0,0,5" target="0,0,0" up="0,1,0"/></transform></sensor>"#;
+    let cases: Vec<(&str, String, &[&str])> = vec![
+        ("malformed", "<scene version=\"3.0.0\"><shape type=\"obj\">\n</scene>".into(), &["malformed.xml", "not well-formed"]),
+        ("version", "<scene version=\"1.0\"></scene>".into(), &["version `1.0`"]),
+        (
+            "spot",
+            format!("<scene version=\"3.0.0\">{sensor}\n<emitter type=\"spot\"/></scene>"),
+            &["spot.xml", "line 2", "emitter `spot` is not supported"],
+        ),
+        (
+            "thin",
+            format!("<scene version=\"3.0.0\">{sensor}\n<shape type=\"cube\"><bsdf type=\"thindielectric\"/></shape></scene>"),
+            &["line 2", "thindielectric"],
+        ),
+        (
+            "missing-mesh",
+            format!("<scene version=\"3.0.0\">{sensor}<shape type=\"obj\"><string name=\"filename\" value=\"nope.obj\"/></shape></scene>"),
+            &["nope.obj"],
+        ),
+        (
+            "missing-include",
+            format!("<scene version=\"3.0.0\">{sensor}\n<include filename=\"gone.xml\"/></scene>"),
+            &["gone.xml", "cannot read"],
+        ),
+        (
+            "bad-ref",
+            format!("<scene version=\"3.0.0\">{sensor}\n<shape type=\"cube\"><ref id=\"nothing\"/></shape></scene>"),
+            &["line 2", "no object with id `nothing`"],
+        ),
+        ("no-sensor", "<scene version=\"3.0.0\"></scene>".into(), &["no <sensor>"]),
+        (
+            "nan",
+            format!("<scene version=\"3.0.0\">{sensor}\n<shape type=\"sphere\"><float name=\"radius\" value=\"nan\"/></shape></scene>"),
+            &["line 2", "not a finite number"],
+        ),
+        (
+            "cylinder",
+            format!("<scene version=\"3.0.0\">{sensor}\n<shape type=\"cylinder\"/></scene>"),
+            &["line 2", "shape `cylinder` is not supported"],
+        ),
+    ];
+    for (name, xml, wants) in cases {
+        let e = load(&d, &format!("{name}.xml"), &xml)
+            .err()
+            .unwrap_or_else(|| panic!("{name}: accepted"))
+            .to_string();
+        for w in wants {
+            assert!(e.contains(w), "{name}: {e:?} lacks {w:?}");
+        }
+    }
+    // Unsupported parameters are warnings naming the line, not errors.
+    let s = load(
+        &d,
+        "warn.xml",
+        &format!("<scene version=\"3.0.0\">{sensor}\n<shape type=\"cube\"><float name=\"wobble\" value=\"1\"/></shape></scene>"),
+    )
+    .unwrap();
+    assert!(
+        s.warnings.iter().any(|w| w.contains("line 2") && w.contains("wobble")),
+        "{:?}",
+        s.warnings
+    );
+    assert!(Path::new(&d.path("warn.xml")).exists());
+}
