@@ -58,10 +58,10 @@ enum Command {
         #[arg(long)]
         state_out: Option<PathBuf>,
     },
-    /// Translate a Mitsuba 3 XML scene into caustica's TOML (the scene
-    /// `render` would draw from the XML; file paths made absolute).
+    /// Translate a Mitsuba 3 XML or glTF 2.0 scene into caustica's TOML
+    /// (the scene `render` would draw from it; file paths made absolute).
     Convert {
-        /// The Mitsuba scene (.xml).
+        /// The scene (.xml, .gltf, .glb).
         input: PathBuf,
         /// The TOML to write.
         #[arg(short = 'o', long = "output")]
@@ -665,18 +665,10 @@ fn lost_device_note(
     note
 }
 
-/// `caustica convert`: a Mitsuba XML scene as TOML, checked to load as
+/// `caustica convert`: a Mitsuba XML or glTF scene as TOML, checked to load as
 /// caustica would render it, written whole or not at all.
 fn convert(input: &Path, output: &Path) -> caustica::Result<()> {
-    let is_xml = input.extension().is_some_and(|e| e.eq_ignore_ascii_case("xml"));
-    if !is_xml {
-        return Err(Error::invalid(
-            "command line",
-            "convert",
-            format!("{}: reads Mitsuba XML scenes (.xml)", input.display()),
-        ));
-    }
-    let converted = caustica::scene::mitsuba::convert(input)?;
+    let converted = caustica::scene::file::convert(input)?;
     // The TOML must load (meshes, textures, values) before it is written.
     caustica::scene::parse_in(
         &converted.toml,

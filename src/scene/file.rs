@@ -23,11 +23,26 @@ use crate::gpu::GpuTriangle;
 /// The embedded default scene: the seed's three spheres (figure 7).
 pub const DEFAULT_SCENE: &str = include_str!("../../scenes/fig7.toml");
 
-/// Reads and validates a scene file: caustica TOML, or a Mitsuba 3 XML
-/// scene (`.xml`, translated by [`super::mitsuba`]).
+/// A Mitsuba XML (`.xml`) or glTF (`.gltf`, `.glb`) scene translated into
+/// caustica TOML ([`super::mitsuba`], [`super::gltf`]).
+pub fn convert(path: &Path) -> Result<super::mitsuba::Converted> {
+    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("xml") => super::mitsuba::convert(path),
+        Some("gltf" | "glb") => super::gltf::convert(path),
+        _ => Err(Error::Parse {
+            path: path.to_owned(),
+            message: "converts Mitsuba XML (.xml) and glTF (.gltf, .glb) scenes".into(),
+        }),
+    }
+}
+
+/// Reads and validates a scene file: caustica TOML, a Mitsuba 3 XML scene
+/// or a glTF 2.0 one (translated by [`convert`]).
 pub fn load(path: &Path) -> Result<Scene> {
-    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("xml")) {
-        let converted = super::mitsuba::convert(path)?;
+    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+    if matches!(ext.as_deref(), Some("xml" | "gltf" | "glb")) {
+        let converted = convert(path)?;
         let mut scene = parse_in(
             &converted.toml,
             &format!("{} (as converted to TOML)", path.display()),
@@ -258,6 +273,8 @@ struct MeshDef {
     matrix: Option<[[f64; 4]; 4]>,
     smooth: Option<bool>,
     flip_normals: Option<bool>,
+    /// A glTF `file`'s mesh and primitive (`[mesh, primitive]`).
+    gltf_primitive: Option<[u32; 2]>,
 }
 
 /// A file placed several times is instanced when that saves at least this
@@ -278,17 +295,21 @@ struct MeshFiles {
 impl MeshFiles {
     /// The index of `path`'s contents, reading it if no entry has yet (a
     /// built-in `shape` is made, its path a name in angle brackets).
-    fn read(&mut self, path: &Path, shape: Option<mesh::Shape>) -> Result<usize> {
-        let key = match shape {
+    fn read(&mut self, path: &Path, shape: Option<mesh::Shape>, gltf: Option<[u32; 2]>) -> Result<usize> {
+        let mut key = match shape {
             Some(_) => path.to_owned(),
             None => std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned()),
         };
+        if let Some([m, p]) = gltf {
+            key.as_mut_os_string().push(format!("#{m}/{p}"));
+        }
         if let Some(i) = self.keys.iter().position(|k| *k == key) {
             return Ok(i);
         }
-        let raw = match shape {
-            Some(shape) => shape.mesh(),
-            None => mesh::read(path)?,
+        let raw = match (shape, gltf) {
+            (Some(shape), _) => shape.mesh(),
+            (None, Some([m, p])) => super::gltf::read_primitive(path, m, p)?,
+            (None, None) => mesh::read(path)?,
         };
         self.paths.push(path.to_owned());
         self.keys.push(key);
@@ -951,7 +972,17 @@ impl Validator<'_> {
             ),
             None => None,
         };
-        let file = files.read(&path, d.shape)?;
+        let is_gltf = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
+        if is_gltf != d.gltf_primitive.is_some() {
+            return Err(self.err(
+                m,
+                key("gltf_primitive"),
+                "a glTF file needs gltf_primitive = [mesh, primitive], and only a glTF file takes it".into(),
+            ));
+        }
+        let file = files.read(&path, d.shape, d.gltf_primitive)?;
         let raw = files.raws[file].clone();
         let mut textured = fixed.is_some_and(|f| materials[f as usize].texture.is_some());
         if let (None, Some(e)) = (fixed, &raw.library_error) {

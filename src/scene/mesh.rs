@@ -460,6 +460,12 @@ fn read_ply(path: &Path) -> Result<RawMesh> {
 }
 
 /// Rejects what a renderer must not trust: non-finite data, bad indices.
+/// The checks every mesh passes (finite values, indices in range, at
+/// least one triangle), for loaders outside this module.
+pub fn check_raw(path: &Path, raw: &RawMesh) -> Result<()> {
+    check(path, raw)
+}
+
 fn check(path: &Path, raw: &RawMesh) -> Result<()> {
     if let Some(i) = raw.positions.iter().position(|p| !p.is_finite()) {
         return Err(parse_error(

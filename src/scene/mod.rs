@@ -10,6 +10,7 @@
 pub mod camera;
 pub mod environment;
 pub mod file;
+pub mod gltf;
 pub mod material;
 pub mod mesh;
 pub mod mitsuba;

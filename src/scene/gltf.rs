@@ -1,0 +1,356 @@
+//! glTF 2.0 scenes (`.gltf` with its buffers, `.glb`): `caustica render
+//! model.glb` and `caustica convert`. As with Mitsuba XML, the file is
+//! translated into caustica's TOML: each triangle primitive placed by its
+//! node becomes a `[[mesh]]` naming the file and the primitive
+//! (`gltf_primitive = [mesh, primitive]`, read by [`read_primitive`]) with
+//! the node's world matrix, so nodes sharing a mesh share its file reading
+//! and, when large enough, its storage (instancing).
+//!
+//! Mapping (README "glTF scenes"): metallic-roughness materials to the
+//! nearest caustica BSDF (metallic: a conductor tinted by the base colour;
+//! `KHR_materials_transmission`: glass of `KHR_materials_ior`'s index;
+//! otherwise plastic, the diffuse base colour under a 1.5 coat), GGX alpha
+//! = roughness²; emissive × `KHR_materials_emissive_strength`; base-colour
+//! textures from image files; `KHR_lights_punctual` point lights (spot
+//! lights as points, warned); the first camera, or one framing the scene.
+
+use std::path::Path;
+
+use glam::{DMat4, DVec3, Mat4, Vec2, Vec3};
+use toml::{Table, Value};
+
+use super::mesh::RawMesh;
+use crate::error::{Error, Result};
+
+fn parse_error(path: &Path, message: impl Into<String>) -> Error {
+    Error::Parse {
+        path: path.to_owned(),
+        message: message.into(),
+    }
+}
+
+fn open(path: &Path) -> Result<(gltf::Document, Vec<gltf::buffer::Data>)> {
+    crate::limits::check_file(path)?;
+    if !path.is_file() {
+        return Err(match std::fs::File::open(path) {
+            Err(source) => Error::Read {
+                path: path.to_owned(),
+                source,
+            },
+            Ok(_) => parse_error(path, "not a regular file"),
+        });
+    }
+    let g = gltf::Gltf::open(path).map_err(|e| parse_error(path, format!("not a valid glTF 2.0 file: {e}")))?;
+    let buffers = gltf::import_buffers(&g.document, path.parent(), g.blob.clone())
+        .map_err(|e| parse_error(path, format!("its buffers cannot be read: {e}")))?;
+    Ok((g.document, buffers))
+}
+
+/// One triangle primitive of a glTF file, in the mesh's own space: its
+/// positions, normals, texture coordinates (v flipped: glTF counts v from
+/// the top) and triangles.
+pub fn read_primitive(path: &Path, mesh: u32, primitive: u32) -> Result<RawMesh> {
+    let (doc, buffers) = open(path)?;
+    let m = doc
+        .meshes()
+        .nth(mesh as usize)
+        .ok_or_else(|| parse_error(path, format!("no mesh {mesh}")))?;
+    let p = m
+        .primitives()
+        .nth(primitive as usize)
+        .ok_or_else(|| parse_error(path, format!("mesh {mesh} has no primitive {primitive}")))?;
+    let at = format!("mesh {mesh} primitive {primitive}");
+    if p.mode() != gltf::mesh::Mode::Triangles {
+        return Err(parse_error(
+            path,
+            format!("{at}: mode {:?}: only triangles are read", p.mode()),
+        ));
+    }
+    let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+    let positions: Vec<Vec3> = reader
+        .read_positions()
+        .ok_or_else(|| parse_error(path, format!("{at} has no positions")))?
+        .map(Vec3::from)
+        .collect();
+    let normals: Vec<Vec3> = reader
+        .read_normals()
+        .map(|n| n.map(Vec3::from).collect())
+        .unwrap_or_default();
+    let uvs: Vec<Vec2> = reader
+        .read_tex_coords(0)
+        .map(|t| t.into_f32().map(|[u, v]| Vec2::new(u, 1.0 - v)).collect())
+        .unwrap_or_default();
+    let indices: Vec<u32> = match reader.read_indices() {
+        Some(i) => i.into_u32().collect(),
+        None => (0..positions.len() as u32).collect(),
+    };
+    if !indices.len().is_multiple_of(3) {
+        return Err(parse_error(
+            path,
+            format!("{at}: {} indices, not whole triangles", indices.len()),
+        ));
+    }
+    let triangles: Vec<[u32; 3]> = indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    let raw = RawMesh {
+        slots: vec![None; triangles.len()],
+        normals: if normals.len() == positions.len() {
+            normals
+        } else {
+            Vec::new()
+        },
+        uvs: if uvs.len() == positions.len() { uvs } else { Vec::new() },
+        positions,
+        triangles,
+        ..Default::default()
+    };
+    super::mesh::check_raw(path, &raw)?;
+    Ok(raw)
+}
+
+/// A glTF scene as caustica TOML, with what could not be carried over.
+pub fn convert(path: &Path) -> Result<super::mitsuba::Converted> {
+    let (doc, _buffers) = open(path)?;
+    let mut warnings = Vec::new();
+    let file = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
+    let scene = doc
+        .default_scene()
+        .or_else(|| doc.scenes().next())
+        .ok_or_else(|| parse_error(path, "the file has no scene"))?;
+    // Every node with its world transform, depth first.
+    let mut placed: Vec<(gltf::Node, DMat4)> = Vec::new();
+    let mut stack: Vec<(gltf::Node, DMat4)> = scene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
+    while let Some((node, parent)) = stack.pop() {
+        if placed.len() > 1_000_000 {
+            return Err(parse_error(path, "over a million nodes (a cycle?)"));
+        }
+        let local = Mat4::from_cols_array_2d(&node.transform().matrix()).as_dmat4();
+        let world = parent * local;
+        stack.extend(node.children().map(|c| (c, world)));
+        placed.push((node, world));
+    }
+    placed.sort_by_key(|(n, _)| n.index());
+    // Materials, by glTF index (and one default).
+    let mut materials: Vec<Table> = Vec::new();
+    let mut material_names = Vec::new();
+    for (i, m) in doc.materials().enumerate() {
+        let name = format!("{}#{i}", m.name().unwrap_or("material"));
+        materials.push(material(path, &m, &name, &mut warnings));
+        material_names.push(name);
+    }
+    let default_material = "gltf-default".to_string();
+    let mut uses_default = false;
+    let mut meshes = Vec::new();
+    let mut lights = Vec::new();
+    let mut camera = None;
+    let mut bounds = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+    for (node, world) in &placed {
+        if let Some(mesh) = node.mesh() {
+            for p in mesh.primitives() {
+                if p.mode() != gltf::mesh::Mode::Triangles {
+                    warnings.push(format!(
+                        "{}: mesh {} primitive {}: mode {:?} is not triangles: skipped",
+                        path.display(),
+                        mesh.index(),
+                        p.index(),
+                        p.mode()
+                    ));
+                    continue;
+                }
+                let bb = p.bounding_box();
+                for c in 0..8 {
+                    let corner = DVec3::new(
+                        f64::from(if c & 1 == 0 { bb.min[0] } else { bb.max[0] }),
+                        f64::from(if c & 2 == 0 { bb.min[1] } else { bb.max[1] }),
+                        f64::from(if c & 4 == 0 { bb.min[2] } else { bb.max[2] }),
+                    );
+                    let w = world.transform_point3(corner);
+                    bounds = (bounds.0.min(w), bounds.1.max(w));
+                }
+                let material = match p.material().index() {
+                    Some(i) => material_names[i].clone(),
+                    None => {
+                        uses_default = true;
+                        default_material.clone()
+                    }
+                };
+                let mut t = Table::new();
+                t.insert("file".into(), Value::String(file.display().to_string()));
+                t.insert(
+                    "gltf_primitive".into(),
+                    Value::Array(vec![
+                        Value::Integer(mesh.index() as i64),
+                        Value::Integer(p.index() as i64),
+                    ]),
+                );
+                t.insert("material".into(), Value::String(material));
+                t.insert("matrix".into(), matrix(*world));
+                t.insert(
+                    "smooth".into(),
+                    Value::Boolean(p.get(&gltf::Semantic::Normals).is_some()),
+                );
+                // glTF: a node whose transform mirrors reverses the winding.
+                if world.determinant() < 0.0 {
+                    t.insert("flip_normals".into(), Value::Boolean(true));
+                }
+                meshes.push(Value::Table(t));
+            }
+        }
+        if let Some(light) = node.light() {
+            use gltf::khr_lights_punctual::Kind;
+            let at = world.transform_point3(DVec3::ZERO);
+            match light.kind() {
+                Kind::Point | Kind::Spot { .. } => {
+                    if matches!(light.kind(), Kind::Spot { .. }) {
+                        warnings.push(format!(
+                            "{}: light {}: a spot light is read as a point light (caustica has no spot lights)",
+                            path.display(),
+                            light.index()
+                        ));
+                    }
+                    // Candela read as W/sr: power = 4π·intensity·colour.
+                    let power = light
+                        .color()
+                        .map(|c| f64::from(c) * f64::from(light.intensity()) * 4.0 * std::f64::consts::PI);
+                    let mut l = Table::new();
+                    l.insert("type".into(), "point".into());
+                    l.insert("position".into(), vec3(at.to_array()));
+                    l.insert("power".into(), vec3(power));
+                    lights.push(Value::Table(l));
+                }
+                Kind::Directional => warnings.push(format!(
+                    "{}: light {}: directional lights are not supported: skipped",
+                    path.display(),
+                    light.index()
+                )),
+            }
+        }
+        if let (Some(cam), None) = (node.camera(), &camera) {
+            match cam.projection() {
+                gltf::camera::Projection::Perspective(p) => {
+                    let origin = world.transform_point3(DVec3::ZERO);
+                    let dir = world.transform_vector3(DVec3::NEG_Z).normalize();
+                    let up = world.transform_vector3(DVec3::Y).normalize();
+                    let mut c = Table::new();
+                    c.insert("position".into(), vec3(origin.to_array()));
+                    c.insert("look_at".into(), vec3((origin + dir).to_array()));
+                    c.insert("up".into(), vec3(up.to_array()));
+                    c.insert("vfov".into(), Value::Float(f64::from(p.yfov()).to_degrees()));
+                    camera = Some((c, p.aspect_ratio()));
+                }
+                gltf::camera::Projection::Orthographic(_) => warnings.push(format!(
+                    "{}: camera {}: orthographic cameras are not supported",
+                    path.display(),
+                    cam.index()
+                )),
+            }
+        }
+    }
+    if meshes.is_empty() {
+        return Err(parse_error(path, "the scene has no triangle meshes"));
+    }
+    let (camera, aspect) = camera.unwrap_or_else(|| {
+        // None given: one looking down -z at the scene's bounds, framing
+        // its bounding sphere in a 45° vertical field.
+        let centre = 0.5 * (bounds.0 + bounds.1);
+        let radius = 0.5 * (bounds.1 - bounds.0).length().max(1e-6);
+        let distance = radius / (22.5f64.to_radians().sin()) * 1.05;
+        let mut c = Table::new();
+        c.insert("position".into(), vec3((centre + DVec3::Z * distance).to_array()));
+        c.insert("look_at".into(), vec3(centre.to_array()));
+        c.insert("vfov".into(), Value::Float(45.0));
+        warnings.push(format!("{}: no camera: one framing the scene is used", path.display()));
+        (c, None)
+    });
+    let mut doc_out = Table::new();
+    doc_out.insert("camera".into(), Value::Table(camera));
+    if let Some(a) = aspect.filter(|a| a.is_finite() && *a > 0.0) {
+        let mut film = Table::new();
+        let height: i64 = 512;
+        film.insert(
+            "width".into(),
+            Value::Integer((f64::from(a) * height as f64).round().max(1.0) as i64),
+        );
+        film.insert("height".into(), Value::Integer(height));
+        doc_out.insert("film".into(), Value::Table(film));
+    }
+    if uses_default {
+        let mut t = Table::new();
+        t.insert("name".into(), Value::String(default_material));
+        t.insert("type".into(), "plastic".into());
+        t.insert("albedo".into(), vec3([1.0; 3]));
+        t.insert("ior".into(), Value::Float(1.5));
+        t.insert("alpha".into(), Value::Float(1.0));
+        materials.push(t);
+    }
+    doc_out.insert(
+        "material".into(),
+        Value::Array(materials.into_iter().map(Value::Table).collect()),
+    );
+    doc_out.insert("mesh".into(), Value::Array(meshes));
+    if !lights.is_empty() {
+        doc_out.insert("light".into(), Value::Array(lights));
+    }
+    let body =
+        toml::to_string(&doc_out).map_err(|e| parse_error(path, format!("cannot write the converted scene: {e}")))?;
+    Ok(super::mitsuba::Converted {
+        toml: format!("# Converted by caustica from the glTF scene {}\n{body}", path.display()),
+        warnings,
+    })
+}
+
+/// The nearest caustica material to a glTF metallic-roughness one.
+fn material(path: &Path, m: &gltf::Material, name: &str, warnings: &mut Vec<String>) -> Table {
+    let pbr = m.pbr_metallic_roughness();
+    let [r, g, b, _] = pbr.base_color_factor().map(f64::from);
+    let roughness = f64::from(pbr.roughness_factor()).clamp(0.0, 1.0);
+    let alpha = roughness * roughness;
+    let mut t = Table::new();
+    t.insert("name".into(), Value::String(name.to_string()));
+    let transmission = m.transmission().map_or(0.0, |t| t.transmission_factor());
+    let ior = f64::from(m.ior().unwrap_or(1.5));
+    if transmission > 0.5 {
+        t.insert("type".into(), "glass".into());
+        t.insert("ior".into(), Value::Float(ior));
+        t.insert("albedo".into(), vec3([r, g, b]));
+    } else if pbr.metallic_factor() > 0.5 {
+        // F = 1 tinted by the base colour: glTF's metal F0.
+        t.insert("type".into(), "conductor".into());
+        t.insert("albedo".into(), vec3([r, g, b]));
+    } else {
+        t.insert("type".into(), "plastic".into());
+        t.insert("ior".into(), Value::Float(ior));
+        t.insert("albedo".into(), vec3([r, g, b]));
+    }
+    t.insert("alpha".into(), Value::Float(alpha));
+    if let Some(info) = pbr.base_color_texture() {
+        match info.texture().source().source() {
+            gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => {
+                let file = path.parent().unwrap_or(Path::new(".")).join(uri);
+                // A texture replaces the colour (caustica does not multiply).
+                t.insert("albedo".into(), Value::String(file.display().to_string()));
+            }
+            _ => warnings.push(format!(
+                "{}: material {name}: an embedded base-colour texture is not supported: its factor is used",
+                path.display()
+            )),
+        }
+    }
+    let strength = f64::from(m.emissive_strength().unwrap_or(1.0));
+    let e = m.emissive_factor().map(|c| f64::from(c) * strength);
+    if e.iter().any(|&c| c > 0.0) {
+        t.insert("emission".into(), vec3(e));
+    }
+    t
+}
+
+fn vec3(v: [f64; 3]) -> Value {
+    Value::Array(v.iter().map(|&x| Value::Float(x)).collect())
+}
+
+fn matrix(m: DMat4) -> Value {
+    Value::Array(
+        (0..4)
+            .map(|r| Value::Array(m.row(r).to_array().iter().map(|&x| Value::Float(x)).collect()))
+            .collect(),
+    )
+}
