@@ -1229,11 +1229,16 @@ mod tests {
 
     #[test]
     fn every_shipped_scene_parses() {
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes"));
         let mut n = 0;
-        for entry in std::fs::read_dir(dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.extension().is_some_and(|e| e == "toml") {
+        let files = ["", "mitsuba", "gltf"]
+            .iter()
+            .flat_map(|sub| std::fs::read_dir(dir.join(sub)).unwrap().map(|e| e.unwrap().path()));
+        for path in files {
+            if path
+                .extension()
+                .is_some_and(|e| e == "toml" || e == "xml" || e == "gltf" || e == "glb")
+            {
                 match load(&path) {
                     Ok(_) => {}
                     // The dragon meshes are fetched by the user, never
@@ -1248,7 +1253,7 @@ mod tests {
                 n += 1;
             }
         }
-        assert!(n >= 7);
+        assert!(n >= 9);
         parse(DEFAULT_SCENE, "default").unwrap();
     }
 }
