@@ -15,7 +15,7 @@ use crate::gpu::bindings::{self, Binding};
 use crate::gpu::constants::{
     CONDUCTOR_COMPENSATED, CONDUCTOR_PERFECT, EMIT_TWO_SIDED, FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK,
     MATERIAL_CONDUCTOR, MATERIAL_DIFFUSE, MATERIAL_GLASS, MATERIAL_MIRROR, MATERIAL_PLASTIC, NONE, PRIM_SPHERE,
-    PRIM_TRIANGLE, SHADING_SMOOTH, SHADING_UV,
+    PRIM_TRIANGLE, SCATTER_ONE_SIDED, SHADING_SMOOTH, SHADING_UV,
 };
 use crate::gpu::{
     GpuBvhNode, GpuEmitter, GpuEnvCell, GpuEnvironment, GpuFrame, GpuInstance, GpuMaterial, GpuPointLight, GpuSphere,
@@ -127,7 +127,7 @@ fn flatten_material(m: &Material, tables: &mut Vec<f32>) -> GpuMaterial {
     let mut g = GpuMaterial {
         albedo: m.albedo.to_array(),
         emission: m.emission.to_array(),
-        flags: if m.two_sided { EMIT_TWO_SIDED } else { 0 },
+        flags: if m.two_sided { EMIT_TWO_SIDED } else { 0 } | if m.one_sided { SCATTER_ONE_SIDED } else { 0 },
         ior: m.kind.relative_ior(),
         fresnel: FRESNEL_EXACT,
         texture: m.texture.unwrap_or(NONE),

@@ -584,3 +584,28 @@ fn albedo_textures_map_onto_meshes_by_their_uvs() {
         }
     }
 }
+
+/// `one_sided`: a diffuse quad facing away from the camera under a uniform
+/// background of 1 is black (opaque, no lobe behind it) where a two-sided
+/// one reads ρ·1; from the front both read ρ·1. Noise at 64 samples is
+/// under 1%; 3% allowed.
+#[test]
+fn one_sided_surfaces_are_black_from_behind() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let dir = common::Dir::new("one-sided");
+    let quad = dir.write("quad.obj", "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n");
+    for (one_sided, z, want) in [(true, -5.0, 0.0f32), (false, -5.0, 0.5), (true, 5.0, 0.5)] {
+        let s = common::scene(&format!(
+            "[camera]\nposition = [0, 0, {z}]\nlook_at = [0, 0, 0]\nvfov = 5\n[film]\nwidth = 1\nheight = 1\n\
+             [render]\nspp = 64\nbackground = [1, 1, 1]\nmax_bounces = 1\n\
+             [[material]]\nname = \"d\"\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]\none_sided = {one_sided}\n\
+             [[mesh]]\nfile = \"{}\"\nmaterial = \"d\"\n",
+            quad.display()
+        ));
+        let got = common::render(&device, &queue, &s).image().get(0, 0)[1];
+        assert!(
+            (got - want).abs() <= 0.03 * want.max(0.5),
+            "one_sided {one_sided}, camera at z = {z}: {got} vs {want}"
+        );
+    }
+}

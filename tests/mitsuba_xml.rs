@@ -154,6 +154,9 @@ fn every_supported_plugin_is_read_with_mitsubas_conventions() {
         })
     };
     assert_eq!(material("white").albedo, glam::Vec3::new(0.2, 0.4, 0.6));
+    // One-sided as Mitsuba's, unless wrapped in twosided.
+    assert!(!material("white").one_sided && material("shiny").one_sided && material("metal").one_sided);
+    assert!(!material("water-glass").one_sided);
     assert!(matches!(material("white").kind, MaterialKind::Diffuse));
     assert!(material("textured+emitter").texture.is_some());
     assert_eq!(material("textured+emitter").emission, glam::Vec3::splat(5.0));

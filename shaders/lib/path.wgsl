@@ -149,6 +149,11 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
     // Normals on the side the ray came from: diffuse and mirror surfaces
     // act alike on both sides.
     let front = dot(ray.dir, surf.ng) < 0.0;
+    // A one-sided surface seen from behind is black and opaque (Mitsuba's
+    // diffuse, conductor and plastic: no lobe below their frame).
+    if !front && (m.flags & SCATTER_ONE_SIDED) != 0u {
+        return false;
+    }
     let n = select(-surf.ng, surf.ng, front);
     let ns = select(-surf.ns, surf.ns, front);
     // Glass tells inside from outside by the outward normal, the shading

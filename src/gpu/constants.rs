@@ -43,6 +43,9 @@ pub const EMIT_TWO_SIDED: u32 = 1;
 pub const CONDUCTOR_PERFECT: u32 = 2;
 /// `Material.flags` bit: a conductor with Kulla-Conty energy compensation.
 pub const CONDUCTOR_COMPENSATED: u32 = 4;
+/// `Material.flags` bit: the surface scatters from its front only, black
+/// and opaque from behind (Mitsuba's diffuse, conductors and plastic).
+pub const SCATTER_ONE_SIDED: u32 = 8;
 
 /// Entries of a compensated conductor's E(μ) table (over cos θ in [0, 1];
 /// then E_avg and F_ms per channel).
@@ -107,6 +110,7 @@ const SHARED: &[(&str, u32)] = &[
     ("EMIT_TWO_SIDED", EMIT_TWO_SIDED),
     ("CONDUCTOR_PERFECT", CONDUCTOR_PERFECT),
     ("CONDUCTOR_COMPENSATED", CONDUCTOR_COMPENSATED),
+    ("SCATTER_ONE_SIDED", SCATTER_ONE_SIDED),
     ("CONDUCTOR_TABLE_SIZE", CONDUCTOR_TABLE_SIZE),
     ("PLASTIC_TABLE_SIZE", PLASTIC_TABLE_SIZE),
     ("LIGHT_SAMPLING_MIS", LIGHT_SAMPLING_MIS),

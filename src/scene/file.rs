@@ -189,6 +189,7 @@ struct MaterialDef {
     fresnel: Option<FresnelName>,
     emission: Option<[f32; 3]>,
     two_sided: Option<bool>,
+    one_sided: Option<bool>,
     alpha: Option<f32>,
     eta: Option<[f32; 3]>,
     k: Option<[f32; 3]>,
@@ -236,10 +237,10 @@ impl MaterialName {
     /// The material keys beyond name, type, albedo and emission it reads.
     fn keys(self) -> &'static [&'static str] {
         match self {
-            MaterialName::Diffuse | MaterialName::Mirror => &[],
+            MaterialName::Diffuse | MaterialName::Mirror => &["one_sided"],
             MaterialName::Glass => &["ior", "exterior_ior", "fresnel", "alpha"],
-            MaterialName::Conductor => &["eta", "k", "alpha", "energy_compensation"],
-            MaterialName::Plastic => &["ior", "exterior_ior", "alpha"],
+            MaterialName::Conductor => &["eta", "k", "alpha", "energy_compensation", "one_sided"],
+            MaterialName::Plastic => &["ior", "exterior_ior", "alpha", "one_sided"],
         }
     }
 }
@@ -693,6 +694,7 @@ impl Validator<'_> {
             ("eta", d.eta.is_some()),
             ("k", d.k.is_some()),
             ("energy_compensation", d.energy_compensation.is_some()),
+            ("one_sided", d.one_sided.is_some()),
         ];
         for (name, is_given) in given {
             if is_given && !d.kind.keys().contains(&name) {
@@ -792,6 +794,7 @@ impl Validator<'_> {
         Ok(Material {
             emission,
             two_sided: d.two_sided.unwrap_or(false),
+            one_sided: d.one_sided.unwrap_or(false),
             texture,
             ..Material::new(d.name.clone(), kind, albedo)
         })

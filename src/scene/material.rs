@@ -21,6 +21,9 @@ pub struct Material {
     /// (the outside of a sphere, the side a triangle's corners are
     /// counter-clockwise from), as Mitsuba's `area` emitter.
     pub two_sided: bool,
+    /// Whether it scatters from the front only (black and opaque from
+    /// behind, as Mitsuba's one-sided BSDFs); by default both sides alike.
+    pub one_sided: bool,
 }
 
 impl Material {
@@ -33,6 +36,7 @@ impl Material {
             texture: None,
             emission: Vec3::ZERO,
             two_sided: false,
+            one_sided: false,
         }
     }
 

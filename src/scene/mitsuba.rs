@@ -799,7 +799,11 @@ impl Converter {
                     self.warn(node, format!("{kind} is not supported: its nested bsdf is used alone"));
                 }
                 let inner = self.resolve(inner)?;
-                return self.bsdf(inner);
+                let mut t = self.bsdf(inner)?;
+                if kind == "twosided" {
+                    t.remove("one_sided");
+                }
+                return Ok(t);
             }
             "diffuse" => {
                 t.insert("type".into(), "diffuse".into());
@@ -913,6 +917,14 @@ impl Converter {
                 t.insert("albedo".into(), vec3([0.5; 3]));
                 return Ok(t);
             }
+        }
+        // Mitsuba's diffuse, conductors and plastic have no lobe below
+        // their surface: black from behind unless wrapped in twosided.
+        if matches!(
+            kind,
+            "diffuse" | "conductor" | "roughconductor" | "plastic" | "roughplastic"
+        ) {
+            t.insert("one_sided".into(), Value::Boolean(true));
         }
         self.leftovers(node, &p);
         Ok(t)
