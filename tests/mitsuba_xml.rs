@@ -338,3 +338,39 @@ fn bad_xml_is_a_clear_error() {
     );
     assert!(Path::new(&d.path("warn.xml")).exists());
 }
+
+/// A version 0.6 file's camelCase names (maxDepth, sampleCount, intIOR,
+/// toWorld, lookAt) read as Mitsuba 3 upgrades them; a constant emitter is
+/// the background; a uniform spectrum is a grey.
+#[test]
+fn version_0_6_files_and_constant_emitters() {
+    let d = Dir::new("mitsuba-0.6");
+    let s = load(
+        &d,
+        "old.xml",
+        r#"<scene version="0.6.0">
+    <integrator type="path"><integer name="maxDepth" value="3"/></integrator>
+    <sensor type="perspective">
+        <float name="fov" value="30"/>
+        <string name="fovAxis" value="y"/>
+        <transform name="toWorld"><lookAt origin="0, 0, 4" target="0, 0, 0" up="0, 1, 0"/></transform>
+        <sampler type="independent"><integer name="sampleCount" value="9"/></sampler>
+        <film type="hdrfilm"><integer name="width" value="32"/><integer name="height" value="16"/></film>
+    </sensor>
+    <shape type="sphere">
+        <bsdf type="dielectric"><float name="intIOR" value="1.7"/></bsdf>
+    </shape>
+    <emitter type="constant"><spectrum name="radiance" value="0.25"/></emitter>
+</scene>"#,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.render.max_bounces, Some(2));
+    assert_eq!(s.render.spp, 9);
+    assert!((s.camera.vfov - 30.0).abs() < 1e-5);
+    assert_eq!(s.render.background, glam::Vec3::splat(0.25));
+    match s.materials[0].kind {
+        MaterialKind::Glass { ior, .. } => assert_eq!(ior, 1.7),
+        ref k => panic!("{k:?}"),
+    }
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+}
