@@ -45,6 +45,38 @@ pub fn ply(data: &[u8]) -> bool {
     mesh(data, "ply")
 }
 
+/// An OBJ and its MTL library through the scene loader (the MTL's
+/// materials, colours, emissions and texture references become scene
+/// materials): the first two bytes give the OBJ part's length (little
+/// endian, modulo the rest's), the remainder is the MTL; the OBJ is read
+/// with `mtllib fuzz.mtl` before it, in a `[[mesh]]` without a `material`.
+pub fn obj_mtl(data: &[u8]) -> bool {
+    if data.len() < 2 {
+        return false;
+    }
+    let rest = &data[2..];
+    let split = usize::from(u16::from_le_bytes([data[0], data[1]])) % (rest.len() + 1);
+    let (obj, mtl) = rest.split_at(split);
+    let dir = std::env::temp_dir().join(format!(
+        "caustica-fuzz-{}-{:?}",
+        std::process::id(),
+        std::thread::current().id()
+    ));
+    std::fs::create_dir_all(&dir).expect("the fuzz folder is made");
+    let mut with_lib = b"mtllib fuzz.mtl\n".to_vec();
+    with_lib.extend_from_slice(obj);
+    std::fs::write(dir.join("m.obj"), with_lib).expect("the OBJ is written");
+    std::fs::write(dir.join("fuzz.mtl"), mtl).expect("the MTL is written");
+    let scene = "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\n[[mesh]]\nfile = \"m.obj\"\n";
+    match crate::scene::parse_in(scene, "<fuzz>", &dir) {
+        Ok(scene) => {
+            let _ = crate::flatten::flatten(&scene);
+            true
+        }
+        Err(_) => false,
+    }
+}
+
 /// State-file bytes: a state or an error; a state it accepts writes back to
 /// the same bytes.
 pub fn state(data: &[u8]) -> bool {
@@ -80,6 +112,7 @@ pub type Check = fn(&[u8]) -> bool;
 pub const TARGETS: &[(&str, Check)] = &[
     ("scene_toml", scene_toml),
     ("obj", obj),
+    ("obj_mtl", obj_mtl),
     ("ply", ply),
     ("state", state),
     ("state_sealed", state_sealed),
