@@ -277,7 +277,12 @@ pub fn compose_kernel(kernel: Kernel, features: &Features) -> Result<String, Str
 fn module_source(name: &str, kernel: Kernel, features: &Features) -> Option<(&'static str, Cow<'static, str>)> {
     match name {
         "constants" => Some(("constants", constants::wgsl().into())),
-        "bindings" => Some(("bindings", bindings::wgsl(features.bindings(kernel)).into())),
+        "bindings" => {
+            let declared: Vec<&bindings::Binding> = features.bindings(kernel).collect();
+            let mut source = bindings::wgsl(declared.iter().copied());
+            source.push_str(&crate::gpu::split::accessors(&declared));
+            Some(("bindings", source.into()))
+        }
         _ => MODULES
             .iter()
             .find(|(n, _)| *n == name)

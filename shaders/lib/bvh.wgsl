@@ -16,30 +16,6 @@
 #endif
 
 #ifdef BVH
-// The node at index i, from its window (see scene.wgsl).
-fn node_at(i: u32) -> BvhNode {
-#ifdef NODES_2
-    let j = i & ((1u << NODE_WINDOW_SHIFT) - 1u);
-    let window = i >> NODE_WINDOW_SHIFT;
-#ifdef NODES_4
-    if window == 3u {
-        return nodes_3[j];
-    }
-#endif
-#ifdef NODES_3
-    if window == 2u {
-        return nodes_2[j];
-    }
-#endif
-    if window == 1u {
-        return nodes_1[j];
-    }
-    return nodes[j];
-#else
-    return nodes[i];
-#endif
-}
-
 // The build caps depth at 64 and a depth-first walk holds at most one
 // deferred node per level.
 const BVH_STACK: u32 = 64u;

@@ -22,33 +22,9 @@ override INSTANCE_ROOT: u32 = 0u;
 // Arrays past one storage binding (src/gpu/split.rs): the triangles, BVH
 // nodes and shading records are bound as windows of 2^shift records each;
 // an index's high bits pick the window. A scene whose arrays fit one
-// binding compiles none of this: the accessors index the array. (node_at
-// is in bvh.wgsl, shading_at in surface.wgsl: the kernels that bind them.)
+// binding compiles none of this: the accessors (triangle_at, node_at,
+// shading_at, generated into the module `bindings` by src/gpu/split.rs for
+// the arrays a kernel binds) index the array.
 override TRIANGLE_WINDOW_SHIFT: u32 = 31u;
 override NODE_WINDOW_SHIFT: u32 = 31u;
 override SHADING_WINDOW_SHIFT: u32 = 31u;
-
-#ifdef TRIANGLES
-fn triangle_at(i: u32) -> Triangle {
-#ifdef TRIANGLES_2
-    let j = i & ((1u << TRIANGLE_WINDOW_SHIFT) - 1u);
-    let window = i >> TRIANGLE_WINDOW_SHIFT;
-#ifdef TRIANGLES_4
-    if window == 3u {
-        return triangles_3[j];
-    }
-#endif
-#ifdef TRIANGLES_3
-    if window == 2u {
-        return triangles_2[j];
-    }
-#endif
-    if window == 1u {
-        return triangles_1[j];
-    }
-    return triangles[j];
-#else
-    return triangles[i];
-#endif
-}
-#endif

@@ -4,32 +4,6 @@
 #import types
 #import scene
 
-// The shading record at index i, from its window (see scene.wgsl).
-#ifdef SHADING
-fn shading_at(i: u32) -> TriangleShading {
-#ifdef SHADING_2
-    let j = i & ((1u << SHADING_WINDOW_SHIFT) - 1u);
-    let window = i >> SHADING_WINDOW_SHIFT;
-#ifdef SHADING_4
-    if window == 3u {
-        return shading_3[j];
-    }
-#endif
-#ifdef SHADING_3
-    if window == 2u {
-        return shading_2[j];
-    }
-#endif
-    if window == 1u {
-        return shading_1[j];
-    }
-    return shading[j];
-#else
-    return shading[i];
-#endif
-}
-#endif
-
 // The surface at a hit. Triangle points are rebuilt from barycentrics (exact
 // to the triangle's own rounding, not the ray's), as Wächter & Binder's
 // offset assumes.

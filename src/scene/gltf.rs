@@ -30,16 +30,7 @@ fn parse_error(path: &Path, message: impl Into<String>) -> Error {
 }
 
 fn open(path: &Path) -> Result<(gltf::Document, Vec<gltf::buffer::Data>)> {
-    crate::limits::check_file(path)?;
-    if !path.is_file() {
-        return Err(match std::fs::File::open(path) {
-            Err(source) => Error::Read {
-                path: path.to_owned(),
-                source,
-            },
-            Ok(_) => parse_error(path, "not a regular file"),
-        });
-    }
+    super::mesh::check_readable(path)?;
     let g = gltf::Gltf::open(path).map_err(|e| parse_error(path, format!("not a valid glTF 2.0 file: {e}")))?;
     let buffers = gltf::import_buffers(&g.document, path.parent(), g.blob.clone())
         .map_err(|e| parse_error(path, format!("its buffers cannot be read: {e}")))?;

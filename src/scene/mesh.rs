@@ -230,10 +230,11 @@ impl Shape {
     }
 }
 
-/// Reads an OBJ or PLY file (chosen by extension).
-pub fn read(path: &Path) -> Result<RawMesh> {
+/// Fails unless `path` is a regular file small enough to load (see
+/// [`crate::limits::check_file`]), with the OS's reason when it cannot be
+/// opened (missing, permission, ...).
+pub fn check_readable(path: &Path) -> Result<()> {
     if !path.is_file() {
-        // Open it to get the OS's own reason (missing, permission, ...).
         return Err(match std::fs::File::open(path) {
             Err(source) => Error::Read {
                 path: path.to_owned(),
@@ -242,7 +243,12 @@ pub fn read(path: &Path) -> Result<RawMesh> {
             Ok(_) => parse_error(path, "not a regular file"),
         });
     }
-    crate::limits::check_file(path)?;
+    crate::limits::check_file(path)
+}
+
+/// Reads an OBJ or PLY file (chosen by extension).
+pub fn read(path: &Path) -> Result<RawMesh> {
+    check_readable(path)?;
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let raw = match ext.as_deref() {
         Some("obj") => read_obj(path)?,
