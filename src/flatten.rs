@@ -205,10 +205,28 @@ pub fn flatten(scene: &Scene) -> Flattened {
     let lights = scene
         .lights
         .iter()
-        .map(|l| GpuPointLight {
-            position: l.position.to_array(),
-            intensity: l.intensity().to_array(),
-            ..Default::default()
+        .map(|l| match l.spot {
+            None => GpuPointLight {
+                position: l.position.to_array(),
+                intensity: l.intensity().to_array(),
+                cos_cutoff: -2.0,
+                cos_beam: -2.0,
+                ..Default::default()
+            },
+            Some(s) => GpuPointLight {
+                position: l.position.to_array(),
+                intensity: l.intensity().to_array(),
+                cos_cutoff: s.cutoff.cos(),
+                cutoff: s.cutoff,
+                direction: s.direction.to_array(),
+                inv_transition: if s.cutoff > s.beam_width {
+                    1.0 / (s.cutoff - s.beam_width)
+                } else {
+                    0.0
+                },
+                cos_beam: s.beam_width.cos(),
+                ..Default::default()
+            },
         })
         .collect();
 

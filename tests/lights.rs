@@ -298,3 +298,60 @@ fn a_floor_inside_an_emitting_sphere_reads_albedo_times_radiance() {
         .collect();
     check_strategies(&device, &queue, &dir, &text, &image_of(expected), 256);
 }
+
+/// A spot light over a diffuse plane (Mitsuba's `spot`): radiance
+/// ρ/π · I · falloff(θ) · cos θ / r² with falloff 1 within the beam width,
+/// linear in angle to 0 at the cutoff. Three points under a spot 1 above the
+/// plane (cutoff 40°, beam 20°): on the axis (falloff 1), at 30° (0.5) and
+/// at 50° (0, outside). One path per pixel at a single point, so there is
+/// no noise: 1e-4 relative (f32) where the falloff is flat; 2e-3 on the
+/// ramp, where the direction's rounding (lavapipe's inverseSqrt is good to
+/// ~1e-4) moves the angle and the falloff by 1/(sin θ · transition) times
+/// as much. A falloff of another shape (glTF's, smooth in cos θ) reads 0.33
+/// there, not 0.5.
+#[test]
+fn spot_lights_fall_off_as_mitsubas() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let dir = common::Dir::new("spot");
+    let quad = dir.write(
+        "plane.obj",
+        "v -10 -10 0\nv 10 -10 0\nv 10 10 0\nv -10 10 0\nf 1 2 3\nf 1 3 4\n",
+    );
+    let (rho, intensity) = (0.5f64, 10.0f64);
+    for (theta, falloff) in [(0.0f64, 1.0f64), (30.0, 0.5), (50.0, 0.0)] {
+        let x = theta.to_radians().tan();
+        let s = common::scene(&format!(
+            "[camera]\nposition = [{x}, 0, 5]\nlook_at = [{x}, 0, 0]\nvfov = 0.001\n[film]\nwidth = 1\nheight = 1\n\
+             [render]\nspp = 4\nmax_bounces = 1\nfilter = \"point\"\n\
+             [[material]]\nname = \"d\"\ntype = \"diffuse\"\nalbedo = [{rho}, {rho}, {rho}]\n\
+             [[mesh]]\nfile = \"{}\"\nmaterial = \"d\"\n\
+             [[light]]\ntype = \"spot\"\nposition = [0, 0, 1]\nlook_at = [0, 0, 0]\nintensity = {intensity}\n\
+             cutoff = 40\nbeam_width = 20\n",
+            quad.display()
+        ));
+        let got = f64::from(common::render(&device, &queue, &s).image().get(0, 0)[0]);
+        let r2 = 1.0 + x * x;
+        let want = rho / std::f64::consts::PI * intensity * falloff * (1.0 / r2.sqrt()) / r2;
+        let tolerance = if falloff == 0.5 { 2e-3 } else { 1e-4 };
+        assert!(
+            (got - want).abs() <= tolerance * want.max(1e-3),
+            "θ = {theta}°: {got} vs {want}"
+        );
+    }
+    // Misuse: a spot without an aim, a beam wider than the cutoff, cone
+    // keys on a point light, power and intensity both.
+    for (extra, key) in [
+        ("type = \"spot\"\nintensity = 1", "look_at"),
+        (
+            "type = \"spot\"\nintensity = 1\nlook_at = [0, 0, 0]\ncutoff = 10\nbeam_width = 20",
+            "beam_width",
+        ),
+        ("type = \"point\"\nintensity = 1\ncutoff = 10", "type"),
+        ("type = \"point\"\nintensity = 1\npower = 1", "power"),
+    ] {
+        let text =
+            format!("[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\n[[light]]\nposition = [0, 0, 1]\n{extra}\n");
+        let e = caustica::scene::parse(&text, "spot.toml").unwrap_err().to_string();
+        assert!(e.contains(&format!("light[0].{key}")), "{extra}: {e}");
+    }
+}

@@ -279,9 +279,9 @@ fn bad_xml_is_a_clear_error() {
         ("malformed", "<scene version=\"3.0.0\"><shape type=\"obj\">\n</scene>".into(), &["malformed.xml", "not well-formed"]),
         ("version", "<scene version=\"1.0\"></scene>".into(), &["version `1.0`"]),
         (
-            "spot",
-            format!("<scene version=\"3.0.0\">{sensor}\n<emitter type=\"spot\"/></scene>"),
-            &["spot.xml", "line 2", "emitter `spot` is not supported"],
+            "directional",
+            format!("<scene version=\"3.0.0\">{sensor}\n<emitter type=\"directional\"/></scene>"),
+            &["directional.xml", "line 2", "emitter `directional` is not supported"],
         ),
         (
             "thin",
@@ -373,4 +373,24 @@ fn version_0_6_files_and_constant_emitters() {
         ref k => panic!("{k:?}"),
     }
     assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    // A spot: intensity, cutoff_angle and beam_width (its default 3/4 of the
+    // cutoff), aimed along its to_world's +z.
+    let spot = load(
+        &d,
+        "spot.xml",
+        r#"<scene version="3.0.0">
+    <sensor type="perspective"><transform name="to_world"><lookat origin="0, 0, 5" target="0, 0, 0"/></transform></sensor>
+    <emitter type="spot">
+        <transform name="to_world"><lookat origin="0, 3, 0" target="0, 0, 0" up="0, 0, 1"/></transform>
+        <rgb name="intensity" value="2, 2, 2"/>
+        <float name="cutoff_angle" value="30"/>
+    </emitter>
+</scene>"#,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let light = &spot.lights[0];
+    let cone = light.spot.expect("a spot light");
+    assert!((cone.direction - glam::Vec3::NEG_Y).length() < 1e-6);
+    assert!((cone.cutoff.to_degrees() - 30.0).abs() < 1e-4 && (cone.beam_width.to_degrees() - 22.5).abs() < 1e-4);
+    assert!((light.intensity().x - 2.0).abs() < 1e-5);
 }

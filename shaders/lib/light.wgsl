@@ -70,7 +70,7 @@ fn point_lights(b: Bsdf, f: BsdfFrame, o: ShadowOrigin) -> vec3<f32> {
         let to_light = light.position - p;
         let d2 = dot(to_light, to_light);
         let wi = to_light * inverseSqrt(d2);
-        let fcos = bsdf_eval(b, f, wi);
+        let fcos = bsdf_eval(b, f, wi) * spot_falloff(light, -wi);
         if all(fcos == vec3<f32>(0.0)) {
             continue;
         }

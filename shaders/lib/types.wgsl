@@ -155,12 +155,38 @@ struct Texture {
     _pad0: u32,
 }
 
+// A point light, or a spot light: a point light within a cone about
+// `direction`, at full intensity out to the beam width and falling off
+// linearly in angle to zero at the cutoff (Mitsuba's `spot`).
 struct PointLight {
     position: vec3<f32>,
-    _pad0: f32,
-    // Radiant intensity in W/sr: power / (4π).
+    // cos of the cutoff angle; -2 for a point light (every direction lit).
+    cos_cutoff: f32,
+    // Radiant intensity in W/sr (a point light's: power / (4π)).
     intensity: vec3<f32>,
+    // The cutoff angle in radians.
+    cutoff: f32,
+    direction: vec3<f32>,
+    // 1 / (cutoff − beam width), radians⁻¹.
+    inv_transition: f32,
+    // cos of the beam width; -2 for a point light.
+    cos_beam: f32,
+    _pad0: f32,
     _pad1: f32,
+    _pad2: f32,
+}
+
+// The share of a light's intensity it sends along unit `d` (from the
+// light): 1 for a point light.
+fn spot_falloff(light: PointLight, d: vec3<f32>) -> f32 {
+    let c = dot(d, light.direction);
+    if c >= light.cos_beam {
+        return 1.0;
+    }
+    if c <= light.cos_cutoff {
+        return 0.0;
+    }
+    return (light.cutoff - acos(clamp(c, -1.0, 1.0))) * light.inv_transition;
 }
 
 // An area light: an emitting sphere or triangle, with its entry of the

@@ -122,9 +122,21 @@ pub struct GpuSphere {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuPointLight {
     pub position: [f32; 3],
-    pub _pad0: f32,
+    /// Spot lights: cos of the cutoff angle; -2 for a point light.
+    pub cos_cutoff: f32,
     pub intensity: [f32; 3],
+    /// Spot lights: the cutoff angle (radians).
+    pub cutoff: f32,
+    /// Spot lights: the unit axis.
+    pub direction: [f32; 3],
+    /// Spot lights: 1 / (cutoff − beam width), radians⁻¹.
+    pub inv_transition: f32,
+    /// Spot lights: cos of the beam width (full intensity within); -2 for
+    /// a point light.
+    pub cos_beam: f32,
+    pub _pad0: f32,
     pub _pad1: f32,
+    pub _pad2: f32,
 }
 
 /// Mirror of WGSL `Triangle`: world-space vertices, in BVH leaf order.
@@ -389,7 +401,22 @@ pub fn host_layouts() -> Vec<HostLayout> {
         ),
         host_layout!(GpuTexture, "Texture", [offset, width, height, _pad0]),
         host_layout!(GpuSphere, "Sphere", [center, radius, material, emitter, _pad1, _pad2]),
-        host_layout!(GpuPointLight, "PointLight", [position, _pad0, intensity, _pad1]),
+        host_layout!(
+            GpuPointLight,
+            "PointLight",
+            [
+                position,
+                cos_cutoff,
+                intensity,
+                cutoff,
+                direction,
+                inv_transition,
+                cos_beam,
+                _pad0,
+                _pad1,
+                _pad2
+            ]
+        ),
         host_layout!(GpuStats, "Stats", [nonfinite, truncated, unfinished, skipped]),
         host_layout!(GpuAccumRecord, "AccumRecord", [mean, count]),
     ]

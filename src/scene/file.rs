@@ -349,13 +349,21 @@ struct LightDef {
     #[serde(rename = "type")]
     kind: LightName,
     position: [f64; 3],
-    power: Power,
+    power: Option<Power>,
+    /// Radiant intensity (W/sr) instead of power.
+    intensity: Option<Power>,
+    /// Spot lights: the point the axis passes through, the cutoff and the
+    /// beam width in degrees.
+    look_at: Option<[f64; 3]>,
+    cutoff: Option<f32>,
+    beam_width: Option<f32>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, PartialEq)]
 #[serde(rename_all = "lowercase")]
 enum LightName {
     Point,
+    Spot,
 }
 
 /// Light power: one number for white light or one per channel.
@@ -1126,14 +1134,57 @@ impl Validator<'_> {
 
     fn light(&self, i: usize, l: &Spanned<LightDef>) -> Result<PointLight> {
         let d = l.get_ref();
-        let LightName::Point = d.kind;
-        let position = self.point3(l, &format!("light[{i}].position"), d.position)?;
-        let power = match d.power {
+        let key = |k: &str| format!("light[{i}].{k}");
+        let position = self.point3(l, &key("position"), d.position)?;
+        let rgb = |p: &Power| match *p {
             Power::Gray(p) => [p; 3],
             Power::Rgb(rgb) => rgb,
         };
-        let power = self.non_negative3(l, &format!("light[{i}].power"), power)?;
-        Ok(PointLight { position, power })
+        let power = match (&d.power, &d.intensity) {
+            (Some(p), None) => self.non_negative3(l, &key("power"), rgb(p))?,
+            (None, Some(i)) => self.non_negative3(l, &key("intensity"), rgb(i))? * (4.0 * std::f32::consts::PI),
+            _ => return Err(self.err(l, key("power"), "give either power (W) or intensity (W/sr)".into())),
+        };
+        let spot = match d.kind {
+            LightName::Point => {
+                if d.look_at.is_some() || d.cutoff.is_some() || d.beam_width.is_some() {
+                    return Err(self.err(
+                        l,
+                        key("type"),
+                        "look_at, cutoff and beam_width apply to type = \"spot\"".into(),
+                    ));
+                }
+                None
+            }
+            LightName::Spot => {
+                let at = d
+                    .look_at
+                    .ok_or_else(|| self.err(l, key("look_at"), "a spot light needs a point to aim at".into()))?;
+                let target = self.point3(l, &key("look_at"), at)?;
+                let direction = (target - position).normalize_or_zero();
+                if direction == Vec3::ZERO {
+                    return Err(self.err(l, key("look_at"), "must differ from position".into()));
+                }
+                let cutoff = d.cutoff.unwrap_or(20.0);
+                if !(cutoff.is_finite() && cutoff > 0.0 && cutoff <= 180.0) {
+                    return Err(self.err(l, key("cutoff"), format!("must be in (0, 180] degrees, got {cutoff}")));
+                }
+                let beam = d.beam_width.unwrap_or(0.75 * cutoff);
+                if !(beam.is_finite() && beam > 0.0 && beam <= cutoff) {
+                    return Err(self.err(
+                        l,
+                        key("beam_width"),
+                        format!("must be in (0, cutoff = {cutoff}] degrees, got {beam}"),
+                    ));
+                }
+                Some(super::Spot {
+                    direction,
+                    cutoff: cutoff.to_radians(),
+                    beam_width: beam.to_radians(),
+                })
+            }
+        };
+        Ok(PointLight { position, power, spot })
     }
 }
 

@@ -11,8 +11,8 @@
 //! `KHR_materials_transmission`: glass of `KHR_materials_ior`'s index;
 //! otherwise plastic, the diffuse base colour under a 1.5 coat), GGX alpha
 //! = roughness²; emissive × `KHR_materials_emissive_strength`; base-colour
-//! textures from image files; `KHR_lights_punctual` point lights (spot
-//! lights as points, warned); the first camera, or one framing the scene.
+//! textures from image files; `KHR_lights_punctual` point and spot lights;
+//! the first camera, or one framing the scene.
 
 use std::path::Path;
 
@@ -189,23 +189,34 @@ pub fn convert(path: &Path) -> Result<super::mitsuba::Converted> {
         if let Some(light) = node.light() {
             use gltf::khr_lights_punctual::Kind;
             let at = world.transform_point3(DVec3::ZERO);
+            // Candela read as W/sr.
+            let intensity = light.color().map(|c| f64::from(c) * f64::from(light.intensity()));
+            let mut l = Table::new();
+            l.insert("position".into(), vec3(at.to_array()));
+            l.insert("intensity".into(), vec3(intensity));
             match light.kind() {
-                Kind::Point | Kind::Spot { .. } => {
-                    if matches!(light.kind(), Kind::Spot { .. }) {
-                        warnings.push(format!(
-                            "{}: light {}: a spot light is read as a point light (caustica has no spot lights)",
-                            path.display(),
-                            light.index()
-                        ));
-                    }
-                    // Candela read as W/sr: power = 4π·intensity·colour.
-                    let power = light
-                        .color()
-                        .map(|c| f64::from(c) * f64::from(light.intensity()) * 4.0 * std::f64::consts::PI);
-                    let mut l = Table::new();
+                Kind::Point => {
                     l.insert("type".into(), "point".into());
-                    l.insert("position".into(), vec3(at.to_array()));
-                    l.insert("power".into(), vec3(power));
+                    lights.push(Value::Table(l));
+                }
+                Kind::Spot {
+                    inner_cone_angle,
+                    outer_cone_angle,
+                } => {
+                    // Along the node's -z; glTF's smooth falloff in cos θ
+                    // between the cones becomes caustica's linear one in θ.
+                    let axis = world.transform_vector3(DVec3::NEG_Z).normalize();
+                    let outer = f64::from(outer_cone_angle).to_degrees().clamp(1e-3, 90.0);
+                    let inner = f64::from(inner_cone_angle).to_degrees().clamp(1e-3, outer);
+                    l.insert("type".into(), "spot".into());
+                    l.insert("look_at".into(), vec3((at + axis).to_array()));
+                    l.insert("cutoff".into(), Value::Float(outer));
+                    l.insert("beam_width".into(), Value::Float(inner));
+                    warnings.push(format!(
+                        "{}: light {}: the spot light's falloff between its cones is linear in angle here, glTF's is smooth in cos",
+                        path.display(),
+                        light.index()
+                    ));
                     lights.push(Value::Table(l));
                 }
                 Kind::Directional => warnings.push(format!(

@@ -11,7 +11,8 @@
 //! `shapegroup` + `instance`; BSDFs `diffuse`, `conductor`,
 //! `roughconductor`, `dielectric`, `roughdielectric`, `plastic`,
 //! `roughplastic`, `twosided`, `bitmap` reflectances; emitters `point`,
-//! `area`, `envmap`, `constant`; `ref`, `default` with `$name`, `include`.
+//! `spot`, `area`, `envmap`, `constant`; `ref`, `default` with `$name`,
+//! `include`.
 //! Parameters caustica cannot honour are warnings naming the line; plugins
 //! whose absence would change what the scene means are errors.
 
@@ -1100,6 +1101,28 @@ impl Converter {
         let kind = node.attribute("type").unwrap_or("");
         let mut p = self.params(node);
         match kind {
+            "spot" => {
+                let to_world = match p.take("to_world") {
+                    Some(t) => self.transform(t)?,
+                    None => DMat4::IDENTITY,
+                };
+                let position = to_world.transform_point3(DVec3::ZERO);
+                let axis = to_world.transform_vector3(DVec3::Z).normalize();
+                let intensity = match p.take("intensity") {
+                    Some(i) => self.rgb(i)?,
+                    None => [1.0; 3],
+                };
+                let cutoff = self.float(&mut p, "cutoff_angle", 20.0)?;
+                let beam = self.float(&mut p, "beam_width", cutoff * 0.75)?;
+                let mut l = Table::new();
+                l.insert("type".into(), "spot".into());
+                l.insert("position".into(), vec3(position.to_array()));
+                l.insert("look_at".into(), vec3((position + axis).to_array()));
+                l.insert("intensity".into(), vec3(intensity));
+                l.insert("cutoff".into(), Value::Float(cutoff));
+                l.insert("beam_width".into(), Value::Float(beam));
+                self.lights.push(l);
+            }
             "point" => {
                 let position = match (p.take("position"), p.take("to_world")) {
                     (Some(n), _) => DVec3::from(self.triple(n)?),
@@ -1146,7 +1169,7 @@ impl Converter {
             other => {
                 return Err(self.error(
                     node,
-                    format!("emitter `{other}` is not supported (point, area, envmap, constant are)"),
+                    format!("emitter `{other}` is not supported (point, spot, area, envmap, constant are)"),
                 ))
             }
         }

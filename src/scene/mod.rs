@@ -140,11 +140,25 @@ pub struct Sphere {
     pub material: u32,
 }
 
-/// An isotropic point light of power `power` watts per channel.
+/// An isotropic point light of power `power` watts per channel, or a spot
+/// light: the same within a cone (its `power` is then that of the point
+/// light of its intensity, 4π·I).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointLight {
     pub position: Vec3,
     pub power: Vec3,
+    pub spot: Option<Spot>,
+}
+
+/// A spot light's cone (Mitsuba's `spot`): full intensity within
+/// `beam_width` of the axis, falling linearly in angle to zero at `cutoff`
+/// (radians, 0 < beam_width <= cutoff <= π).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spot {
+    /// Unit axis, from the light.
+    pub direction: Vec3,
+    pub cutoff: f32,
+    pub beam_width: f32,
 }
 
 impl PointLight {
