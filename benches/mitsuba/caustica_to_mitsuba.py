@@ -199,14 +199,34 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
         if m["material"] in emitters:
             scene[f"mesh{i}"]["emitter"] = emitters[m["material"]]
     for i, l in enumerate(s.get("light", [])):
-        p = l["power"]
-        p = [p] * 3 if isinstance(p, (int, float)) else p
+        if "intensity" in l:
+            v = l["intensity"]
+            intensity = [v] * 3 if isinstance(v, (int, float)) else v
+        else:
+            p = l["power"]
+            p = [p] * 3 if isinstance(p, (int, float)) else p
+            intensity = [c / (4 * math.pi) for c in p]
         scene[f"light{i}"] = {
             "type": "point",
             "position": l["position"],
-            "intensity": {"type": "rgb", "value": [c / (4 * math.pi) for c in p]},
+            "intensity": {"type": "rgb", "value": intensity},
         }
+        if l.get("type") == "spot":
+            cutoff = l.get("cutoff", 20.0)
+            scene[f"light{i}"] = {
+                "type": "spot",
+                "to_world": T().look_at(origin=l["position"], target=l["look_at"], up=pick_up(l["position"], l["look_at"])),
+                "intensity": {"type": "rgb", "value": intensity},
+                "cutoff_angle": cutoff,
+                "beam_width": l.get("beam_width", 0.75 * cutoff),
+            }
     return scene
+
+
+def pick_up(origin, target):
+    """An up vector not parallel to the spot's axis (its roll is moot)."""
+    d = [t - o for t, o in zip(target, origin)]
+    return [1, 0, 0] if abs(d[1]) > 0.9 * math.sqrt(sum(x * x for x in d)) else [0, 1, 0]
 
 
 def split_by_material(obj_path):
