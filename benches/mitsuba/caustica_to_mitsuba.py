@@ -95,6 +95,7 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
         scene["background"] = {"type": "constant", "radiance": {"type": "rgb", "value": bg}}
 
     bsdfs, emitters = {}, {}
+    one_sided = {m["name"] for m in s.get("material", []) if m.get("one_sided", False)}
     for m in s.get("material", []):
         if any(c > 0 for c in m.get("emission", [0, 0, 0])):
             if m.get("two_sided", False):
@@ -191,9 +192,10 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             "filename": filename,
             "to_world": to_world,
             "face_normals": not m.get("smooth", False),
-            # caustica's diffuse shades both sides alike (OBJ winding is mixed).
+            # caustica's diffuse shades both sides alike (OBJ winding is
+            # mixed) unless it is one_sided, as Mitsuba's is.
             "bsdf": {"type": "twosided", "bsdf": bsdfs[m["material"]]}
-            if bsdfs[m["material"]]["type"] == "diffuse"
+            if bsdfs[m["material"]]["type"] == "diffuse" and m["material"] not in one_sided
             else bsdfs[m["material"]],
         }
         if m["material"] in emitters:
