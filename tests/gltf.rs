@@ -196,3 +196,54 @@ fn bad_gltf_files_are_clear_errors() {
     let e = caustica::scene::load(&d.path("absent.glb")).unwrap_err().to_string();
     assert!(e.contains("absent.glb") && e.contains("cannot read"), "{e}");
 }
+
+/// A base-colour texture embedded in the file's buffer (a PNG in a buffer
+/// view, as in a .glb) becomes the material's albedo texture, its texels
+/// as the PNG's.
+#[test]
+fn embedded_base_colour_textures_load() {
+    let d = Dir::new("gltf-texture");
+    let mut png = Vec::new();
+    let mut img = image::RgbImage::new(2, 1);
+    img.put_pixel(0, 0, image::Rgb([200, 40, 30]));
+    img.put_pixel(1, 0, image::Rgb([20, 60, 220]));
+    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    let mut b = buffer()[..140].to_vec();
+    let png_offset = b.len();
+    b.extend_from_slice(&png);
+    d.write("tex.bin", &b);
+    let json = format!(
+        r#"{{
+  "asset": {{"version": "2.0"}},
+  "scenes": [{{"nodes": [0]}}],
+  "nodes": [{{"mesh": 0}}],
+  "materials": [{{"pbrMetallicRoughness": {{"baseColorTexture": {{"index": 0}}, "metallicFactor": 0}}}}],
+  "textures": [{{"source": 0}}],
+  "images": [{{"bufferView": 4, "mimeType": "image/png"}}],
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "TEXCOORD_0": 1}}, "indices": 2, "material": 0}}]}}],
+  "buffers": [{{"uri": "tex.bin", "byteLength": {len}}}],
+  "bufferViews": [
+    {{"buffer": 0, "byteOffset": 0, "byteLength": 48}},
+    {{"buffer": 0, "byteOffset": 96, "byteLength": 32}},
+    {{"buffer": 0, "byteOffset": 128, "byteLength": 12}},
+    {{"buffer": 0, "byteOffset": 48, "byteLength": 48}},
+    {{"buffer": 0, "byteOffset": {png_offset}, "byteLength": {png_len}}}
+  ],
+  "accessors": [
+    {{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-1, -1, 0], "max": [1, 1, 0]}},
+    {{"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC2"}},
+    {{"bufferView": 2, "componentType": 5123, "count": 6, "type": "SCALAR"}}
+  ]
+}}"#,
+        len = b.len(),
+        png_len = png.len()
+    );
+    let s = caustica::scene::load(&d.write("tex.gltf", json)).unwrap_or_else(|e| panic!("{e}"));
+    let t = s.materials[0].texture.expect("a texture") as usize;
+    let tex = &s.textures[t];
+    assert_eq!((tex.width, tex.height), (2, 1));
+    assert_eq!(tex.texels[0].to_le_bytes(), [200, 40, 30, 255]);
+    assert_eq!(tex.texels[1].to_le_bytes(), [20, 60, 220, 255]);
+    assert!(!s.meshes[0].uvs.is_empty(), "a textured mesh keeps its uvs");
+}

@@ -11,7 +11,7 @@
 //! `KHR_materials_transmission`: glass of `KHR_materials_ior`'s index;
 //! otherwise plastic, the diffuse base colour under a 1.5 coat), GGX alpha
 //! = roughness²; emissive × `KHR_materials_emissive_strength`; base-colour
-//! textures from image files; `KHR_lights_punctual` point and spot lights;
+//! textures (embedded or files, `albedo = "file.glb#imageN"`); `KHR_lights_punctual` point and spot lights;
 //! the first camera, or one framing the scene.
 
 use std::path::Path;
@@ -96,6 +96,45 @@ pub fn read_primitive(path: &Path, mesh: u32, primitive: u32) -> Result<RawMesh>
     };
     super::mesh::check_raw(path, &raw)?;
     Ok(raw)
+}
+
+/// Image `index` of a glTF file (embedded in a buffer, a data URI or a
+/// file beside it), decoded: width, height and RGBA8 texels.
+pub fn read_image(path: &Path, index: usize) -> Result<(u32, u32, Vec<[u8; 4]>)> {
+    let (doc, buffers) = open(path)?;
+    let image = doc
+        .images()
+        .nth(index)
+        .ok_or_else(|| parse_error(path, format!("no image {index}")))?;
+    let data = gltf::image::Data::from_source(image.source(), path.parent(), &buffers)
+        .map_err(|e| parse_error(path, format!("image {index} cannot be read: {e}")))?;
+    use gltf::image::Format;
+    let n = (data.width as usize) * (data.height as usize);
+    let px = &data.pixels;
+    let texels: Vec<[u8; 4]> = match data.format {
+        Format::R8G8B8A8 => px.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect(),
+        Format::R8G8B8 => px.chunks_exact(3).map(|c| [c[0], c[1], c[2], 255]).collect(),
+        Format::R8G8 => px.chunks_exact(2).map(|c| [c[0], c[0], c[0], c[1]]).collect(),
+        Format::R8 => px.iter().map(|&c| [c, c, c, 255]).collect(),
+        other => {
+            return Err(parse_error(
+                path,
+                format!("image {index}: {other:?} texels are not read (8-bit images are)"),
+            ))
+        }
+    };
+    if texels.len() != n {
+        return Err(parse_error(
+            path,
+            format!(
+                "image {index}: {} texels for {}x{}",
+                texels.len(),
+                data.width,
+                data.height
+            ),
+        ));
+    }
+    Ok((data.width, data.height, texels))
 }
 
 /// A glTF scene as caustica TOML, with what could not be carried over.
@@ -325,16 +364,26 @@ fn material(path: &Path, m: &gltf::Material, name: &str, warnings: &mut Vec<Stri
     }
     t.insert("alpha".into(), Value::Float(alpha));
     if let Some(info) = pbr.base_color_texture() {
-        match info.texture().source().source() {
-            gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => {
-                let file = path.parent().unwrap_or(Path::new(".")).join(uri);
-                // A texture replaces the colour (caustica does not multiply).
-                t.insert("albedo".into(), Value::String(file.display().to_string()));
-            }
-            _ => warnings.push(format!(
-                "{}: material {name}: an embedded base-colour texture is not supported: its factor is used",
+        // The file's image `#imageN` (read by read_image); it replaces the
+        // colour factor (caustica does not multiply them).
+        let file = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
+        let image = info.texture().source().index();
+        t.insert(
+            "albedo".into(),
+            Value::String(format!("{}#image{image}", file.display())),
+        );
+        if info.tex_coord() != 0 {
+            warnings.push(format!(
+                "{}: material {name}: its base-colour texture uses TEXCOORD_{}: TEXCOORD_0 is used",
+                path.display(),
+                info.tex_coord()
+            ));
+        }
+        if [r, g, b] != [1.0; 3] {
+            warnings.push(format!(
+                "{}: material {name}: the base-colour factor is not multiplied into its texture",
                 path.display()
-            )),
+            ));
         }
     }
     let strength = f64::from(m.emissive_strength().unwrap_or(1.0));

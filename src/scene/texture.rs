@@ -15,8 +15,25 @@ pub struct Texture {
 }
 
 impl Texture {
-    /// Loads any image the image crate reads (PNG, JPEG).
+    /// Loads any image the image crate reads (PNG, JPEG), or, named
+    /// `file.glb#imageN` (or `.gltf`), image N of a glTF file.
     pub fn load(path: &Path) -> Result<Texture> {
+        let name = path.to_string_lossy();
+        if let Some((file, image)) = name.rsplit_once("#image") {
+            let file = Path::new(file);
+            let is_gltf = file
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
+            if let (true, Ok(index)) = (is_gltf, image.parse::<usize>()) {
+                let (width, height, texels) = super::gltf::read_image(file, index)?;
+                return Ok(Texture {
+                    source: path.to_owned(),
+                    width,
+                    height,
+                    texels: texels.into_iter().map(u32::from_le_bytes).collect(),
+                });
+            }
+        }
         let img = image::open(path).map_err(|e| match e {
             image::ImageError::IoError(source) => Error::Read {
                 path: path.to_owned(),
