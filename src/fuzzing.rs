@@ -77,6 +77,38 @@ pub fn obj_mtl(data: &[u8]) -> bool {
     }
 }
 
+/// A scene file's bytes through `scene::load` (written as `name` in a
+/// folder of this process): an error or a scene, which flattens.
+fn scene_file(data: &[u8], name: &str) -> bool {
+    let dir = std::env::temp_dir().join(format!(
+        "caustica-fuzz-{}-{:?}",
+        std::process::id(),
+        std::thread::current().id()
+    ));
+    std::fs::create_dir_all(&dir).expect("the fuzz folder is made");
+    let path = dir.join(name);
+    std::fs::write(&path, data).expect("the fuzz input's file is written");
+    match crate::scene::load(&path) {
+        Ok(scene) => {
+            let _ = crate::flatten::flatten(&scene);
+            true
+        }
+        Err(_) => false,
+    }
+}
+
+/// Mitsuba XML: the importer (src/scene/mitsuba.rs) and the TOML it
+/// writes through the loader.
+pub fn mitsuba_xml(data: &[u8]) -> bool {
+    scene_file(data, "scene.xml")
+}
+
+/// glTF JSON (buffers as data URIs or missing): the importer
+/// (src/scene/gltf.rs), its primitives and the TOML it writes.
+pub fn gltf(data: &[u8]) -> bool {
+    scene_file(data, "scene.gltf")
+}
+
 /// State-file bytes: a state or an error; a state it accepts writes back to
 /// the same bytes.
 pub fn state(data: &[u8]) -> bool {
@@ -116,4 +148,6 @@ pub const TARGETS: &[(&str, Check)] = &[
     ("ply", ply),
     ("state", state),
     ("state_sealed", state_sealed),
+    ("mitsuba_xml", mitsuba_xml),
+    ("gltf", gltf),
 ];

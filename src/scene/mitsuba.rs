@@ -33,7 +33,11 @@ pub struct Converted {
 
 /// Reads and translates a Mitsuba XML scene file.
 pub fn convert(path: &Path) -> Result<Converted> {
+    let texts = typed_arena::Arena::new();
+    let docs = typed_arena::Arena::new();
     let mut c = Converter {
+        texts: &texts,
+        docs: &docs,
         path: path.to_owned(),
         defaults: HashMap::new(),
         ids: HashMap::new(),
@@ -96,17 +100,18 @@ const CONDUCTORS: &[(&str, [f64; 3], [f64; 3])] = &[
     ("Al", [1.657, 0.880, 0.521], [9.224, 6.270, 4.837]),
 ];
 
-/// A parsed XML file. Its text and document are leaked (once per file a
-/// conversion reads: a scene and its includes) so nodes can be held
-/// anywhere in the conversion without a self-referential struct.
-struct Source {
+/// A parsed XML file (the scene or an include). Texts and documents live
+/// in arenas of the conversion, so nodes can be held anywhere in it.
+struct Source<'a> {
     path: PathBuf,
-    doc: &'static roxmltree::Document<'static>,
+    doc: &'a roxmltree::Document<'a>,
 }
 
-type Node = roxmltree::Node<'static, 'static>;
+type Node<'a> = roxmltree::Node<'a, 'a>;
 
-struct Converter {
+struct Converter<'a> {
+    texts: &'a typed_arena::Arena<String>,
+    docs: &'a typed_arena::Arena<roxmltree::Document<'a>>,
     path: PathBuf,
     defaults: HashMap<String, String>,
     /// Objects declared with an `id`, by id: (source index, node id).
@@ -122,7 +127,7 @@ struct Converter {
     camera: Option<Table>,
     film: Table,
     render: Table,
-    sources: Vec<Source>,
+    sources: Vec<Source<'a>>,
     /// A version 0.x / 2.x file: camelCase names are read as Mitsuba 3's
     /// snake_case ones (as Mitsuba 3 upgrades them).
     upgrade: bool,
@@ -130,12 +135,12 @@ struct Converter {
 
 /// The parameters of one plugin: its value children by name, each taken
 /// once; those never taken are warned about.
-struct Params {
-    values: Vec<(String, Node, bool)>,
+struct Params<'a> {
+    values: Vec<(String, Node<'a>, bool)>,
 }
 
-impl Params {
-    fn take(&mut self, name: &str) -> Option<Node> {
+impl<'a> Params<'a> {
+    fn take(&mut self, name: &str) -> Option<Node<'a>> {
         self.values.iter_mut().find(|(n, _, used)| n == name && !used).map(|v| {
             v.2 = true;
             v.1
@@ -164,7 +169,7 @@ fn snake_case(name: &str) -> String {
     }
 }
 
-impl Converter {
+impl<'a> Converter<'a> {
     /// Parses `path` (the scene or an included file) and returns its root.
     fn load(&mut self, path: &Path, depth: usize) -> Result<usize> {
         if depth > 16 {
@@ -175,19 +180,19 @@ impl Converter {
             path: path.to_owned(),
             source,
         })?;
-        let text: &'static str = Box::leak(text.into_boxed_str());
+        let text: &'a str = self.texts.alloc(text);
         let doc = roxmltree::Document::parse(text).map_err(|e| Error::Parse {
             path: path.to_owned(),
             message: format!("not well-formed XML: {e}"),
         })?;
         self.sources.push(Source {
             path: path.to_owned(),
-            doc: Box::leak(Box::new(doc)),
+            doc: self.docs.alloc(doc),
         });
         Ok(self.sources.len() - 1)
     }
 
-    fn line(&self, node: Node) -> (PathBuf, u32) {
+    fn line(&self, node: Node<'a>) -> (PathBuf, u32) {
         for s in &self.sources {
             if std::ptr::eq(node.document(), s.doc) {
                 return (s.path.clone(), s.doc.text_pos_at(node.range().start).row);
@@ -206,25 +211,25 @@ impl Converter {
         }
     }
 
-    fn error(&self, node: Node, message: impl Into<String>) -> Error {
+    fn error(&self, node: Node<'a>, message: impl Into<String>) -> Error {
         let (path, line) = self.line(node);
         self.error_at(&path, Some(line), message.into())
     }
 
-    fn warn(&mut self, node: Node, message: impl Into<String>) {
+    fn warn(&mut self, node: Node<'a>, message: impl Into<String>) {
         let (path, line) = self.line(node);
         self.warnings
             .push(format!("{}: line {line}: {}", path.display(), message.into()));
     }
 
     /// The folder relative file names of `node`'s file start from.
-    fn folder(&self, node: Node) -> PathBuf {
+    fn folder(&self, node: Node<'a>) -> PathBuf {
         let (path, _) = self.line(node);
         path.parent().map(Path::to_owned).unwrap_or_default()
     }
 
     /// An attribute with `$name` defaults substituted.
-    fn attr(&self, node: Node, name: &str) -> Option<String> {
+    fn attr(&self, node: Node<'a>, name: &str) -> Option<String> {
         let v = node.attribute(name)?;
         if !v.contains('$') {
             return Some(v.to_string());
@@ -239,14 +244,14 @@ impl Converter {
         Some(out)
     }
 
-    fn name_of(&self, node: Node) -> Option<String> {
+    fn name_of(&self, node: Node<'a>) -> Option<String> {
         self.attr(node, "name")
             .map(|n| if self.upgrade { snake_case(&n) } else { n })
     }
 
     /// The value children of a plugin node (and its nested objects, under
     /// their `name`).
-    fn params(&self, node: Node) -> Params {
+    fn params(&self, node: Node<'a>) -> Params<'a> {
         Params {
             values: node
                 .children()
@@ -257,7 +262,7 @@ impl Converter {
     }
 
     /// Warns about every parameter of `node` no handler took.
-    fn leftovers(&mut self, node: Node, params: &Params) {
+    fn leftovers(&mut self, node: Node<'a>, params: &Params<'a>) {
         let plugin = format!(
             "<{} type=\"{}\">",
             node.tag_name().name(),
@@ -273,7 +278,7 @@ impl Converter {
         }
     }
 
-    fn number(&self, node: Node) -> Result<f64> {
+    fn number(&self, node: Node<'a>) -> Result<f64> {
         let v = self
             .attr(node, "value")
             .ok_or_else(|| self.error(node, "a value is needed"))?;
@@ -284,14 +289,14 @@ impl Converter {
             .ok_or_else(|| self.error(node, format!("`{v}` is not a finite number")))
     }
 
-    fn float(&self, p: &mut Params, name: &str, default: f64) -> Result<f64> {
+    fn float(&self, p: &mut Params<'a>, name: &str, default: f64) -> Result<f64> {
         match p.take(name) {
             Some(n) => self.number(n),
             None => Ok(default),
         }
     }
 
-    fn boolean(&self, p: &mut Params, name: &str, default: bool) -> Result<bool> {
+    fn boolean(&self, p: &mut Params<'a>, name: &str, default: bool) -> Result<bool> {
         match p.take(name) {
             Some(n) => match self.attr(n, "value").as_deref() {
                 Some("true") => Ok(true),
@@ -302,13 +307,12 @@ impl Converter {
         }
     }
 
-    fn string(&self, p: &mut Params, name: &str) -> Option<(String, Node)> {
-        // Params borrow nodes of 'static documents.
+    fn string(&self, p: &mut Params<'a>, name: &str) -> Option<(String, Node<'a>)> {
         p.take(name).map(|n| (self.attr(n, "value").unwrap_or_default(), n))
     }
 
     /// Three numbers: `x`/`y`/`z` attributes or a value of one or three.
-    fn triple(&self, node: Node) -> Result<[f64; 3]> {
+    fn triple(&self, node: Node<'a>) -> Result<[f64; 3]> {
         if let Some(v) = self.attr(node, "value") {
             let parts: Vec<f64> = v
                 .split(|c: char| c == ',' || c.is_whitespace())
@@ -336,7 +340,7 @@ impl Converter {
         self.finite(node, t)
     }
 
-    fn finite(&self, node: Node, t: [f64; 3]) -> Result<[f64; 3]> {
+    fn finite(&self, node: Node<'a>, t: [f64; 3]) -> Result<[f64; 3]> {
         if t.iter().all(|x| x.is_finite()) {
             Ok(t)
         } else {
@@ -346,7 +350,7 @@ impl Converter {
 
     /// A colour: `rgb`, a uniform `spectrum` or `float`, or (returned as a
     /// path) a `bitmap` texture.
-    fn colour(&mut self, node: Node) -> Result<Colour> {
+    fn colour(&mut self, node: Node<'a>) -> Result<Colour> {
         let node = self.resolve(node)?;
         match node.tag_name().name() {
             "rgb" | "float" => Ok(Colour::Rgb(self.triple(node)?)),
@@ -395,7 +399,7 @@ impl Converter {
     }
 
     /// A `ref` node's target, or the node itself.
-    fn resolve(&self, node: Node) -> Result<Node> {
+    fn resolve(&self, node: Node<'a>) -> Result<Node<'a>> {
         if node.tag_name().name() != "ref" {
             return Ok(node);
         }
@@ -448,11 +452,11 @@ impl Converter {
         Ok(())
     }
 
-    fn static_root(&self, source: usize) -> Node {
+    fn static_root(&self, source: usize) -> Node<'a> {
         self.sources[source].doc.root_element()
     }
 
-    fn source_of(&self, node: Node) -> usize {
+    fn source_of(&self, node: Node<'a>) -> usize {
         self.sources
             .iter()
             .position(|s| std::ptr::eq(node.document(), s.doc))
@@ -461,7 +465,7 @@ impl Converter {
 
     /// The scene's children with `<default>` recorded and `<include>`d
     /// files spliced in.
-    fn expand(&mut self, root: Node, depth: usize) -> Result<Vec<Node>> {
+    fn expand(&mut self, root: Node<'a>, depth: usize) -> Result<Vec<Node<'a>>> {
         let mut out = Vec::new();
         for c in root.children().filter(|c| c.is_element()) {
             match c.tag_name().name() {
@@ -487,7 +491,7 @@ impl Converter {
     }
 
     /// A `to_world` transform: its operations applied in order.
-    fn transform(&self, node: Node) -> Result<DMat4> {
+    fn transform(&self, node: Node<'a>) -> Result<DMat4> {
         let mut m = DMat4::IDENTITY;
         for op in node.children().filter(|c| c.is_element()) {
             let t = match op.tag_name().name() {
@@ -568,7 +572,7 @@ impl Converter {
         Ok(m)
     }
 
-    fn sensor(&mut self, node: Node) -> Result<()> {
+    fn sensor(&mut self, node: Node<'a>) -> Result<()> {
         let kind = node.attribute("type").unwrap_or("");
         if !matches!(kind, "perspective" | "thinlens") {
             return Err(self.error(
@@ -703,7 +707,7 @@ impl Converter {
         Ok(())
     }
 
-    fn integrator(&mut self, node: Node) -> Result<()> {
+    fn integrator(&mut self, node: Node<'a>) -> Result<()> {
         let kind = node.attribute("type").unwrap_or("");
         if !matches!(kind, "path" | "volpath" | "volpathmis" | "direct") {
             self.warn(node, format!("integrator `{kind}` is read as a path tracer"));
@@ -738,7 +742,7 @@ impl Converter {
 
     /// The name of the caustica material for a `bsdf` (or ref) node,
     /// written once; `emission` makes a copy that emits.
-    fn material(&mut self, node: Option<Node>, emission: Option<[f64; 3]>) -> Result<String> {
+    fn material(&mut self, node: Option<Node<'a>>, emission: Option<[f64; 3]>) -> Result<String> {
         let (base, table) = match node {
             None => {
                 // Mitsuba's default BSDF: diffuse, reflectance 0.5.
@@ -786,7 +790,7 @@ impl Converter {
     }
 
     /// A BSDF's caustica material table (without its name).
-    fn bsdf(&mut self, node: Node) -> Result<Table> {
+    fn bsdf(&mut self, node: Node<'a>) -> Result<Table> {
         let kind = node.attribute("type").unwrap_or("");
         let mut p = self.params(node);
         let mut t = Table::new();
@@ -931,14 +935,14 @@ impl Converter {
         Ok(t)
     }
 
-    fn rgb(&mut self, node: Node) -> Result<[f64; 3]> {
+    fn rgb(&mut self, node: Node<'a>) -> Result<[f64; 3]> {
         match self.colour(node)? {
             Colour::Rgb(c) => Ok(c),
             Colour::Texture(_) => Err(self.error(node, "a texture is not supported here: give a colour")),
         }
     }
 
-    fn ior(&self, p: &mut Params, name: &str, default: f64) -> Result<f64> {
+    fn ior(&self, p: &mut Params<'a>, name: &str, default: f64) -> Result<f64> {
         match p.take(name) {
             None => Ok(default),
             Some(n) if n.tag_name().name() == "string" => {
@@ -954,7 +958,7 @@ impl Converter {
 
     /// GGX roughness: `alpha` (or the mean of `alpha_u`/`alpha_v`, with a
     /// warning), and a warning for another `distribution`.
-    fn alpha(&mut self, node: Node, p: &mut Params, default: f64) -> Result<f64> {
+    fn alpha(&mut self, node: Node<'a>, p: &mut Params<'a>, default: f64) -> Result<f64> {
         let distribution = self.string(p, "distribution").map(|(d, _)| d);
         if distribution.as_deref() != Some("ggx") {
             self.warn(
@@ -979,7 +983,7 @@ impl Converter {
     }
 
     /// A shape, placed by `parent` (an instance's transform) after its own.
-    fn shape(&mut self, node: Node, parent: DMat4) -> Result<()> {
+    fn shape(&mut self, node: Node<'a>, parent: DMat4) -> Result<()> {
         let kind = node.attribute("type").unwrap_or("").to_string();
         let mut p = self.params(node);
         let to_world = match p.take("to_world") {
@@ -1097,7 +1101,7 @@ impl Converter {
         Ok(())
     }
 
-    fn emitter(&mut self, node: Node) -> Result<()> {
+    fn emitter(&mut self, node: Node<'a>) -> Result<()> {
         let kind = node.attribute("type").unwrap_or("");
         let mut p = self.params(node);
         match kind {

@@ -1,0 +1,8 @@
+//! glTF scenes through the importer and loader: the checks are
+//! caustica::fuzzing::gltf (shared with tests/fuzz_regressions.rs).
+#![no_main]
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    caustica::fuzzing::gltf(data);
+});
