@@ -266,9 +266,37 @@ fn read_obj(path: &Path) -> Result<RawMesh> {
         ignore_points: true,
         ignore_lines: true,
     };
-    let (models, materials) =
-        tobj::load_obj(path, &options).map_err(|e| parse_error(path, format!("invalid OBJ: {e}")))?;
+    let file = std::fs::File::open(path).map_err(|source| Error::Read {
+        path: path.to_owned(),
+        source,
+    })?;
     let dir = path.parent().unwrap_or(Path::new("."));
+    // What is wrong with the MTL file, in words (tobj's errors carry none).
+    let mtl_problem = std::cell::RefCell::new(None);
+    let (models, materials) = tobj::load_obj_buf(&mut std::io::BufReader::new(file), &options, |mtl| {
+        let mtl_path = dir.join(mtl);
+        let text = std::fs::read_to_string(&mtl_path).map_err(|e| {
+            *mtl_problem.borrow_mut() = Some(format!("{}: {e}", mtl_path.display()));
+            tobj::LoadError::OpenFileFailed
+        })?;
+        // tobj 4.0.5 panics on a colour of fewer than three numbers: refuse
+        // it here, naming the line.
+        for (n, line) in text.lines().enumerate() {
+            let mut words = line.split_whitespace();
+            if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next() {
+                if words.count() < 3 {
+                    *mtl_problem.borrow_mut() = Some(format!(
+                        "{} line {}: {key} needs three numbers",
+                        mtl_path.display(),
+                        n + 1
+                    ));
+                    return Err(tobj::LoadError::MaterialParseError);
+                }
+            }
+        }
+        tobj::load_mtl_buf(&mut text.as_bytes())
+    })
+    .map_err(|e| parse_error(path, format!("invalid OBJ: {e}")))?;
     let mut library_error = None;
     let library = match materials {
         Ok(ms) => ms
@@ -281,7 +309,8 @@ fn read_obj(path: &Path) -> Result<RawMesh> {
             })
             .collect(),
         Err(e) => {
-            library_error = Some(format!("its MTL material library (mtllib) could not be loaded: {e}"));
+            let why = mtl_problem.borrow_mut().take().unwrap_or_else(|| e.to_string());
+            library_error = Some(format!("its MTL material library (mtllib) could not be loaded: {why}"));
             Vec::new()
         }
     };
