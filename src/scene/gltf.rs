@@ -37,6 +37,51 @@ fn open(path: &Path) -> Result<(gltf::Document, Vec<gltf::buffer::Data>)> {
     Ok((g.document, buffers))
 }
 
+/// The accessor types a triangle primitive must have before the gltf crate
+/// reads it (it asserts or unwraps on others): POSITION a VEC3 of floats
+/// with a 3-number min and max, NORMAL a VEC3 of floats, TEXCOORD_0 a VEC2
+/// (float, or normalised u8/u16), indices scalars of u8/u16/u32. Returns
+/// the POSITION bounds.
+fn checked_bounds(path: &Path, at: &str, p: &gltf::Primitive) -> Result<([f32; 3], [f32; 3])> {
+    use gltf::accessor::{DataType, Dimensions};
+    let bad = |what: &str| parse_error(path, format!("{at}: {what}"));
+    let position = p.get(&gltf::Semantic::Positions).ok_or_else(|| bad("no POSITION"))?;
+    if position.dimensions() != Dimensions::Vec3 || position.data_type() != DataType::F32 {
+        return Err(bad("POSITION must be a VEC3 of floats"));
+    }
+    let three = |v: Option<gltf::json::Value>| -> Option<[f32; 3]> {
+        let a = v?
+            .as_array()?
+            .iter()
+            .map(|x| x.as_f64().map(|f| f as f32))
+            .collect::<Option<Vec<f32>>>()?;
+        <[f32; 3]>::try_from(a).ok().filter(|a| a.iter().all(|x| x.is_finite()))
+    };
+    let (min, max) = match (three(position.min()), three(position.max())) {
+        (Some(min), Some(max)) => (min, max),
+        _ => return Err(bad("POSITION needs a min and a max of three finite numbers")),
+    };
+    if let Some(n) = p.get(&gltf::Semantic::Normals) {
+        if n.dimensions() != Dimensions::Vec3 || n.data_type() != DataType::F32 {
+            return Err(bad("NORMAL must be a VEC3 of floats"));
+        }
+    }
+    if let Some(t) = p.get(&gltf::Semantic::TexCoords(0)) {
+        if t.dimensions() != Dimensions::Vec2 || !matches!(t.data_type(), DataType::F32 | DataType::U8 | DataType::U16)
+        {
+            return Err(bad("TEXCOORD_0 must be a VEC2 of floats or normalised u8/u16"));
+        }
+    }
+    if let Some(i) = p.indices() {
+        if i.dimensions() != Dimensions::Scalar
+            || !matches!(i.data_type(), DataType::U8 | DataType::U16 | DataType::U32)
+        {
+            return Err(bad("indices must be scalars of u8, u16 or u32"));
+        }
+    }
+    Ok((min, max))
+}
+
 /// One triangle primitive of a glTF file, in the mesh's own space: its
 /// positions, normals, texture coordinates (v flipped: glTF counts v from
 /// the top) and triangles.
@@ -57,6 +102,7 @@ pub fn read_primitive(path: &Path, mesh: u32, primitive: u32) -> Result<RawMesh>
             format!("{at}: mode {:?}: only triangles are read", p.mode()),
         ));
     }
+    checked_bounds(path, &at, &p)?;
     let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
     let positions: Vec<Vec3> = reader
         .read_positions()
@@ -186,12 +232,13 @@ pub fn convert(path: &Path) -> Result<super::mitsuba::Converted> {
                     ));
                     continue;
                 }
-                let bb = p.bounding_box();
+                let at = format!("mesh {} primitive {}", mesh.index(), p.index());
+                let (lo, hi) = checked_bounds(path, &at, &p)?;
                 for c in 0..8 {
                     let corner = DVec3::new(
-                        f64::from(if c & 1 == 0 { bb.min[0] } else { bb.max[0] }),
-                        f64::from(if c & 2 == 0 { bb.min[1] } else { bb.max[1] }),
-                        f64::from(if c & 4 == 0 { bb.min[2] } else { bb.max[2] }),
+                        f64::from(if c & 1 == 0 { lo[0] } else { hi[0] }),
+                        f64::from(if c & 2 == 0 { lo[1] } else { hi[1] }),
+                        f64::from(if c & 4 == 0 { lo[2] } else { hi[2] }),
                     );
                     let w = world.transform_point3(corner);
                     bounds = (bounds.0.min(w), bounds.1.max(w));
