@@ -31,7 +31,31 @@ fn parse_error(path: &Path, message: impl Into<String>) -> Error {
 
 fn open(path: &Path) -> Result<(gltf::Document, Vec<gltf::buffer::Data>)> {
     super::mesh::check_readable(path)?;
-    let g = gltf::Gltf::open(path).map_err(|e| parse_error(path, format!("not a valid glTF 2.0 file: {e}")))?;
+    let bytes = std::fs::read(path).map_err(|source| Error::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    let invalid = |e: &dyn std::fmt::Display| parse_error(path, format!("not a valid glTF 2.0 file: {e}"));
+    // gltf-json 1.4's validation indexes the accessors a primitive names
+    // without a bounds check (a fuzzed file made it panic): check those
+    // indices first, on the file parsed without validation.
+    {
+        let raw = gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| invalid(&e))?;
+        let json = raw.document.as_json();
+        let accessors = json.accessors.len();
+        for (m, mesh) in json.meshes.iter().enumerate() {
+            for (k, p) in mesh.primitives.iter().enumerate() {
+                let out_of_range = p.attributes.values().any(|i| i.value() >= accessors)
+                    || p.indices.as_ref().is_some_and(|i| i.value() >= accessors);
+                if out_of_range {
+                    return Err(invalid(&format!(
+                        "mesh {m} primitive {k} names an accessor past the {accessors} given"
+                    )));
+                }
+            }
+        }
+    }
+    let g = gltf::Gltf::from_slice(&bytes).map_err(|e| invalid(&e))?;
     let buffers = gltf::import_buffers(&g.document, path.parent(), g.blob.clone())
         .map_err(|e| parse_error(path, format!("its buffers cannot be read: {e}")))?;
     Ok((g.document, buffers))
