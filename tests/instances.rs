@@ -127,7 +127,7 @@ fn a_hundred_instances_cost_one_mesh_plus_the_placements() {
 /// transform (a few ulps: 1e-5 relative allowed), and a ray within that
 /// rounding of an edge may find the neighbour (a tie: checked to hit at the
 /// same distance) or, at a silhouette, miss where the world test hits:
-/// allowed for at most 3 of the rays, each within 1e-4 of an edge.
+/// allowed for at most 3 of the 4096 rays.
 #[test]
 fn device_hits_match_brute_force_over_the_placed_triangles() {
     let Some((device, queue)) = common::gpu() else { return };

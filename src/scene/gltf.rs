@@ -29,7 +29,8 @@ fn parse_error(path: &Path, message: impl Into<String>) -> Error {
     }
 }
 
-fn open(path: &Path) -> Result<(gltf::Document, Vec<gltf::buffer::Data>)> {
+/// The file parsed and validated (its buffers not read).
+fn parse(path: &Path) -> Result<gltf::Gltf> {
     super::mesh::check_readable(path)?;
     let bytes = std::fs::read(path).map_err(|source| Error::Read {
         path: path.to_owned(),
@@ -55,7 +56,12 @@ fn open(path: &Path) -> Result<(gltf::Document, Vec<gltf::buffer::Data>)> {
             }
         }
     }
-    let g = gltf::Gltf::from_slice(&bytes).map_err(|e| invalid(&e))?;
+    gltf::Gltf::from_slice(&bytes).map_err(|e| invalid(&e))
+}
+
+/// The file parsed, with its buffers.
+fn open(path: &Path) -> Result<(gltf::Document, Vec<gltf::buffer::Data>)> {
+    let g = parse(path)?;
     let buffers = gltf::import_buffers(&g.document, path.parent(), g.blob.clone())
         .map_err(|e| parse_error(path, format!("its buffers cannot be read: {e}")))?;
     Ok((g.document, buffers))
@@ -209,7 +215,9 @@ pub fn read_image(path: &Path, index: usize) -> Result<(u32, u32, Vec<[u8; 4]>)>
 
 /// A glTF scene as caustica TOML, with what could not be carried over.
 pub fn convert(path: &Path) -> Result<super::mitsuba::Converted> {
-    let (doc, _buffers) = open(path)?;
+    // The structure only: each primitive's data is read by the loader
+    // (read_primitive), which reports missing or short buffers.
+    let doc = parse(path)?.document;
     let mut warnings = Vec::new();
     let file = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
     let scene = doc

@@ -376,10 +376,9 @@ impl<'a> Converter<'a> {
             "texture" => match node.attribute("type") {
                 Some("bitmap") => {
                     let mut p = self.params(node);
-                    let (file, at) = self
+                    let (file, _) = self
                         .string(&mut p, "filename")
                         .ok_or_else(|| self.error(node, "a bitmap needs a filename"))?;
-                    let _ = at;
                     let path = self.folder(node).join(file);
                     p.take("filter_type");
                     p.take("raw");
@@ -1044,7 +1043,7 @@ impl<'a> Converter<'a> {
         let mut mesh = Table::new();
         match kind.as_str() {
             "obj" | "ply" => {
-                let (file, at) = self
+                let (file, _) = self
                     .string(&mut p, "filename")
                     .ok_or_else(|| self.error(node, format!("a {kind} shape needs a filename")))?;
                 let path = self.folder(node).join(&file);
@@ -1052,7 +1051,6 @@ impl<'a> Converter<'a> {
                 // Mitsuba interpolates the file's normals unless told not
                 // to; a file without normals is flat there.
                 let smooth = !face_normals && file_has_normals(&path);
-                let _ = at;
                 mesh.insert("file".into(), Value::String(absolute(&path)));
                 mesh.insert("smooth".into(), Value::Boolean(smooth));
             }
