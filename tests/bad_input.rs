@@ -505,6 +505,11 @@ fn bad_material_keys() {
             "type = \"plastic\"\nalbedo = \"nowhere.png\"",
             &["nowhere.png"][..],
         ),
+        (
+            "albedo-scale-without-texture",
+            "type = \"diffuse\"\nalbedo_scale = [0.5, 0.5, 0.5]",
+            &["material[0].albedo_scale", "texture"][..],
+        ),
     ];
     for (name, material, needles) in cases {
         expect_error(name, Some(&with(material)), &[], needles);

@@ -199,7 +199,7 @@ fn bad_gltf_files_are_clear_errors() {
 
 /// A base-colour texture embedded in the file's buffer (a PNG in a buffer
 /// view, as in a .glb) becomes the material's albedo texture, its texels
-/// as the PNG's.
+/// as the PNG's, scaled by the base-colour factor.
 #[test]
 fn embedded_base_colour_textures_load() {
     let d = Dir::new("gltf-texture");
@@ -218,7 +218,7 @@ fn embedded_base_colour_textures_load() {
   "asset": {{"version": "2.0"}},
   "scenes": [{{"nodes": [0]}}],
   "nodes": [{{"mesh": 0}}],
-  "materials": [{{"pbrMetallicRoughness": {{"baseColorTexture": {{"index": 0}}, "metallicFactor": 0}}}}],
+  "materials": [{{"pbrMetallicRoughness": {{"baseColorTexture": {{"index": 0}}, "baseColorFactor": [0.5, 1, 0.25, 1], "metallicFactor": 0}}}}],
   "textures": [{{"source": 0}}],
   "images": [{{"bufferView": 4, "mimeType": "image/png"}}],
   "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "TEXCOORD_0": 1}}, "indices": 2, "material": 0}}]}}],
@@ -246,4 +246,97 @@ fn embedded_base_colour_textures_load() {
     assert_eq!(tex.texels[0].to_le_bytes(), [200, 40, 30, 255]);
     assert_eq!(tex.texels[1].to_le_bytes(), [20, 60, 220, 255]);
     assert!(!s.meshes[0].uvs.is_empty(), "a textured mesh keeps its uvs");
+    // The base-colour factor multiplies the texels (tests/materials.rs
+    // renders such a scale).
+    assert_eq!(s.materials[0].albedo, Vec3::new(0.5, 1.0, 0.25));
+}
+
+fn khronos(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes/gltf/khronos")
+        .join(name)
+}
+
+/// Khronos' Simple Meshes sample as published (scenes/gltf/khronos, CC0):
+/// one mesh placed by two nodes, interleaved positions and normals, no
+/// material and no camera.
+#[test]
+fn khronos_simple_meshes_loads_as_published() {
+    let s = caustica::scene::load(&khronos("SimpleMeshes.gltf")).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.meshes.len(), 2);
+    assert!(s.meshes.iter().all(|m| m.triangles.len() == 1));
+    // Node 0 as the buffer has it, node 1 moved by +1 in x.
+    for (m, dx) in [(0, 0.0), (1, 1.0)] {
+        let want = [DVec3::ZERO, DVec3::X, DVec3::Y].map(|c| c + DVec3::X * dx);
+        let got = first_triangle(&s, m);
+        for (g, w) in got.iter().zip(want) {
+            assert!((*g - w).length() < 1e-6, "mesh {m}: {got:?} vs {want:?}");
+        }
+        // Its normals (every vertex +z) read through the 12-byte stride.
+        assert!(s.meshes[m].normals.iter().all(|n| n.abs_diff_eq(Vec3::Z, 1e-6)));
+    }
+    // glTF's default material: white, metallic 1, roughness 1.
+    let m = &s.materials[s.meshes[0].materials[0] as usize];
+    assert_eq!(m.name, "gltf-default");
+    assert_eq!(m.albedo, Vec3::ONE);
+    assert!(
+        matches!(m.kind, MaterialKind::Conductor { index: None, alpha, .. } if alpha == 1.0),
+        "{:?}",
+        m.kind
+    );
+    assert!(s.warnings.iter().any(|w| w.contains("no camera")), "{:?}", s.warnings);
+    assert!(s.lights.is_empty());
+}
+
+/// Khronos' Cameras sample as published: a quad turned -45° about x, a
+/// perspective camera at (0.5, 0.5, 3) (yfov 0.7 rad, 1:1) taken, the
+/// orthographic one beside it warned about.
+#[test]
+fn khronos_cameras_loads_as_published() {
+    let s = caustica::scene::load(&khronos("Cameras.gltf")).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.meshes.len(), 1);
+    assert_eq!(s.meshes[0].triangles.len(), 2);
+    assert!((s.origin - DVec3::new(0.5, 0.5, 3.0)).length() < 1e-9);
+    assert!((f64::from(s.camera.vfov) - 0.7f64.to_degrees()).abs() < 1e-4);
+    assert_eq!((s.film.width, s.film.height), (512, 512));
+    assert!(
+        s.warnings.iter().any(|w| w.contains("orthographic")),
+        "{:?}",
+        s.warnings
+    );
+    // The corner (0, 1, 0) turned -45° about x: (0, cos 45°, -sin 45°);
+    // the file's quaternion has 3-4 digits, so 1e-3.
+    let mesh = &s.meshes[0];
+    let corners: Vec<DVec3> = mesh.positions.iter().map(|p| p.as_dvec3() + s.origin).collect();
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    for want in [DVec3::ZERO, DVec3::X, DVec3::new(0.0, h, -h), DVec3::new(1.0, h, -h)] {
+        assert!(
+            corners.iter().any(|c| (*c - want).length() < 1e-3),
+            "{want} not among {corners:?}"
+        );
+    }
+}
+
+/// scenes/gltf/khronos-lit.toml: the Simple Meshes triangles under a point
+/// light render orange in front of the grey wall (where no triangle is,
+/// the wall's grey; the triangles' pixels redder than green by their
+/// albedo's 0.8 : 0.45).
+#[test]
+fn khronos_simple_meshes_render_lit() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/gltf/khronos-lit.toml");
+    let mut s = caustica::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let Some((device, queue)) = common::gpu() else { return };
+    (s.film.width, s.film.height, s.render.spp) = (64, 48, 16);
+    let img = common::render(&device, &queue, &s).image();
+    // The camera looks at (1, 0.5, 0): the image centre lies on the seam
+    // x = 1 of the two triangles; pixel (24, 30) sees the plane z = 0 at
+    // (0.66, 0.20), inside the first triangle (x + y < 1); pixel (56, 4)
+    // sees the wall at (2.23, 1.48), above both and out of their shadow.
+    let tri = img.get(24, 30);
+    let wall = img.get(56, 4);
+    assert!(tri[0] > 1.5 * tri[1] && tri[1] > 1.5 * tri[2], "triangle {tri:?}");
+    assert!(
+        (wall[0] - wall[1]).abs() <= 0.1 * wall[0] && wall[0] > 0.0,
+        "wall {wall:?}"
+    );
 }

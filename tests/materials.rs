@@ -545,7 +545,8 @@ fn rough_bsdfs_are_reciprocal() {
 }
 
 /// A mesh given a textured `material` (not an MTL one) keeps its file's
-/// uvs: a quad's two halves show the two texels, ρ·1 under a white sky.
+/// uvs: a quad's two halves show the two texels, ρ·1 under a white sky;
+/// with `albedo_scale` (glTF's base-colour factor) each texel times it.
 #[test]
 fn albedo_textures_map_onto_meshes_by_their_uvs() {
     let Some((device, queue)) = common::gpu() else { return };
@@ -560,27 +561,32 @@ fn albedo_textures_map_onto_meshes_by_their_uvs() {
         "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n",
     );
     let white = write_map(&dir, "white.exr", 4, 2, |_, _| [1.0; 3]);
-    // Four pixels one unit wide at the quad: centres at x = -1.5 .. 1.5.
-    let s = common::scene(&format!(
-        "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\nvfov = 11.4212\n\
-         [film]\nwidth = 4\nheight = 1\n[render]\nspp = 64\nfilter = \"point\"\n\
-         [environment]\nfile = \"{white}\"\n\
-         [[material]]\nname = \"t\"\ntype = \"diffuse\"\nalbedo = \"{}\"\n\
-         [[mesh]]\nfile = \"{}\"\nmaterial = \"t\"\n",
-        texture.display(),
-        quad.display()
-    ));
-    assert!(!s.meshes[0].uvs.is_empty());
-    let image = common::render(&device, &queue, &s).image();
-    for (x, texel) in [(1u32, [200u8, 40, 30]), (2, [20, 60, 220])] {
-        let got = image.get(x, 0);
-        let want = texel.map(common::srgb_to_linear);
-        for c in 0..3 {
-            // As for the sphere: under 1% noise at 64 samples.
-            assert!(
-                (got[c] - want[c]).abs() <= 0.03 * want[c],
-                "pixel {x}: {got:?} vs {want:?}"
-            );
+    for scale in [None, Some([0.5f32, 1.0, 0.25])] {
+        // Four pixels one unit wide at the quad: centres at x = -1.5 .. 1.5.
+        let s = common::scene(&format!(
+            "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\nvfov = 11.4212\n\
+             [film]\nwidth = 4\nheight = 1\n[render]\nspp = 64\nfilter = \"point\"\n\
+             [environment]\nfile = \"{white}\"\n\
+             [[material]]\nname = \"t\"\ntype = \"diffuse\"\nalbedo = \"{}\"\n{}\
+             [[mesh]]\nfile = \"{}\"\nmaterial = \"t\"\n",
+            texture.display(),
+            scale.map_or(String::new(), |k| format!("albedo_scale = {k:?}\n")),
+            quad.display()
+        ));
+        assert!(!s.meshes[0].uvs.is_empty());
+        let image = common::render(&device, &queue, &s).image();
+        let k = scale.unwrap_or([1.0; 3]);
+        for (x, texel) in [(1u32, [200u8, 40, 30]), (2, [20, 60, 220])] {
+            let got = image.get(x, 0);
+            let want = texel.map(common::srgb_to_linear);
+            for c in 0..3 {
+                let want = want[c] * k[c];
+                // As for the sphere: under 1% noise at 64 samples.
+                assert!(
+                    (got[c] - want).abs() <= 0.03 * want,
+                    "pixel {x}, scale {scale:?}: {got:?} vs {want}"
+                );
+            }
         }
     }
 }

@@ -95,7 +95,7 @@ fn bsdf_at(m: Material, uv: vec2<f32>) -> Bsdf {
     var albedo = m.albedo;
 #ifdef TEXTURES
     if m.texture != NONE {
-        albedo = texture_sample(m.texture, uv);
+        albedo *= texture_sample(m.texture, uv);
     }
 #endif
     return Bsdf(albedo, m.kind, m.ior, m.fresnel, m.alpha, m.flags, m.eta, m.k, m.table, m.specular_weight, m.diffuse_scale);

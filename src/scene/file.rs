@@ -184,6 +184,7 @@ struct MaterialDef {
     #[serde(rename = "type")]
     kind: MaterialName,
     albedo: Option<AlbedoDef>,
+    albedo_scale: Option<[f32; 3]>,
     ior: Option<f32>,
     exterior_ior: Option<f32>,
     fresnel: Option<FresnelName>,
@@ -291,6 +292,9 @@ struct MeshFiles {
     keys: Vec<PathBuf>,
     raws: Vec<std::rc::Rc<mesh::RawMesh>>,
     slots: Vec<Option<Vec<Option<u32>>>>,
+    /// The glTF file last read from (canonical path, parsed with its
+    /// buffers), so a file's many primitives are one reading, not one each.
+    gltf: Option<(PathBuf, super::gltf::Opened)>,
 }
 
 impl MeshFiles {
@@ -309,7 +313,13 @@ impl MeshFiles {
         }
         let raw = match (shape, gltf) {
             (Some(shape), _) => shape.mesh(),
-            (None, Some([m, p])) => super::gltf::read_primitive(path, m, p)?,
+            (None, Some([m, p])) => {
+                let file = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
+                if self.gltf.as_ref().is_none_or(|(f, _)| *f != file) {
+                    self.gltf = Some((file, super::gltf::Opened::open(path)?));
+                }
+                self.gltf.as_ref().expect("just opened").1.primitive(m, p)?
+            }
             (None, None) => mesh::read(path)?,
         };
         self.paths.push(path.to_owned());
@@ -678,15 +688,28 @@ impl Validator<'_> {
             MaterialName::Plastic => [0.5; 3],
             _ => [1.0; 3],
         };
-        let (albedo, texture) = match &d.albedo {
-            Some(AlbedoDef::Texture(file)) => (Vec3::ONE, Some(texture_index(textures, &self.base.join(file))?)),
-            Some(AlbedoDef::Colour(c)) => (self.non_negative3(m, &key("albedo"), *c)?, None),
-            None => (self.non_negative3(m, &key("albedo"), default_albedo)?, None),
+        // A texture's texels are multiplied by `albedo_scale` (glTF's
+        // base-colour factor), 1 by default.
+        let (albedo, texture, albedo_key) = match (&d.albedo, d.albedo_scale) {
+            (Some(AlbedoDef::Texture(file)), scale) => (
+                self.non_negative3(m, &key("albedo_scale"), scale.unwrap_or([1.0; 3]))?,
+                Some(texture_index(textures, &self.base.join(file))?),
+                "albedo_scale",
+            ),
+            (_, Some(_)) => {
+                return Err(self.err(
+                    m,
+                    key("albedo_scale"),
+                    "scales an albedo texture: give albedo = \"file.png\" too".into(),
+                ))
+            }
+            (Some(AlbedoDef::Colour(c)), None) => (self.non_negative3(m, &key("albedo"), *c)?, None, "albedo"),
+            (None, None) => (self.non_negative3(m, &key("albedo"), default_albedo)?, None, "albedo"),
         };
         if albedo.max_element() > 1.0 {
             return Err(self.err(
                 m,
-                key("albedo"),
+                key(albedo_key),
                 format!(
                     "components must be in [0, 1] (energy conservation), got {:?}",
                     albedo.to_array()
@@ -1094,14 +1117,17 @@ impl Validator<'_> {
                     ),
                 });
             }
+            // map_Kd replaces Kd (as Blender and tobj's users read it; the
+            // texels are multiplied by the albedo, so it is 1 here).
+            let albedo = if texture.is_some() {
+                Vec3::ONE
+            } else {
+                mtl.diffuse.min(Vec3::ONE)
+            };
             materials.push(Material {
                 texture,
                 emission,
-                ..Material::new(
-                    format!("{file_name}/{}", mtl.name),
-                    MaterialKind::Diffuse,
-                    mtl.diffuse.min(Vec3::ONE),
-                )
+                ..Material::new(format!("{file_name}/{}", mtl.name), MaterialKind::Diffuse, albedo)
             });
             slot_material[slot] = Some((materials.len() - 1) as u32);
         }
@@ -1285,7 +1311,7 @@ mod tests {
     fn every_shipped_scene_parses() {
         let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes"));
         let mut n = 0;
-        let files = ["", "mitsuba", "gltf"]
+        let files = ["", "mitsuba", "gltf", "gltf/khronos"]
             .iter()
             .flat_map(|sub| std::fs::read_dir(dir.join(sub)).unwrap().map(|e| e.unwrap().path()));
         for path in files {

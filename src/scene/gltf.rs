@@ -112,11 +112,39 @@ fn checked_bounds(path: &Path, at: &str, p: &gltf::Primitive) -> Result<([f32; 3
     Ok((min, max))
 }
 
-/// One triangle primitive of a glTF file, in the mesh's own space: its
-/// positions, normals, texture coordinates (v flipped: glTF counts v from
-/// the top) and triangles.
-pub fn read_primitive(path: &Path, mesh: u32, primitive: u32) -> Result<RawMesh> {
-    let (doc, buffers) = open(path)?;
+/// A glTF file parsed, with its buffers read: its primitives can be read
+/// one by one without reading the file again.
+pub struct Opened {
+    path: std::path::PathBuf,
+    doc: gltf::Document,
+    buffers: Vec<gltf::buffer::Data>,
+}
+
+impl Opened {
+    pub fn open(path: &Path) -> Result<Opened> {
+        let (doc, buffers) = open(path)?;
+        Ok(Opened {
+            path: path.to_owned(),
+            doc,
+            buffers,
+        })
+    }
+
+    /// One triangle primitive, in the mesh's own space: its positions,
+    /// normals, texture coordinates (v flipped: glTF counts v from the
+    /// top) and triangles.
+    pub fn primitive(&self, mesh: u32, primitive: u32) -> Result<RawMesh> {
+        read_primitive(&self.path, &self.doc, &self.buffers, mesh, primitive)
+    }
+}
+
+fn read_primitive(
+    path: &Path,
+    doc: &gltf::Document,
+    buffers: &[gltf::buffer::Data],
+    mesh: u32,
+    primitive: u32,
+) -> Result<RawMesh> {
     let m = doc
         .meshes()
         .nth(mesh as usize)
@@ -245,8 +273,10 @@ pub fn convert(path: &Path) -> Result<super::mitsuba::Converted> {
         materials.push(material(path, &m, &name, &mut warnings));
         material_names.push(name);
     }
+    // glTF's default material (metallic and roughness 1, white), for
+    // primitives that name none.
     let default_material = "gltf-default".to_string();
-    let mut uses_default = false;
+    let mut uses_default = None;
     let mut meshes = Vec::new();
     let mut lights = Vec::new();
     let mut camera = None;
@@ -278,7 +308,8 @@ pub fn convert(path: &Path) -> Result<super::mitsuba::Converted> {
                 let material = match p.material().index() {
                     Some(i) => material_names[i].clone(),
                     None => {
-                        uses_default = true;
+                        uses_default
+                            .get_or_insert_with(|| material(path, &p.material(), &default_material, &mut warnings));
                         default_material.clone()
                     }
                 };
@@ -344,8 +375,14 @@ pub fn convert(path: &Path) -> Result<super::mitsuba::Converted> {
                 )),
             }
         }
-        if let (Some(cam), None) = (node.camera(), &camera) {
+        if let Some(cam) = node.camera() {
             match cam.projection() {
+                gltf::camera::Projection::Perspective(_) if camera.is_some() => warnings.push(format!(
+                    "{}: camera {} (node {}): not used, the first perspective camera met is",
+                    path.display(),
+                    cam.index(),
+                    node.index()
+                )),
                 gltf::camera::Projection::Perspective(p) => {
                     let origin = world.transform_point3(DVec3::ZERO);
                     let dir = world.transform_vector3(DVec3::NEG_Z).normalize();
@@ -393,15 +430,7 @@ pub fn convert(path: &Path) -> Result<super::mitsuba::Converted> {
         film.insert("height".into(), Value::Integer(height));
         doc_out.insert("film".into(), Value::Table(film));
     }
-    if uses_default {
-        let mut t = Table::new();
-        t.insert("name".into(), Value::String(default_material));
-        t.insert("type".into(), "plastic".into());
-        t.insert("albedo".into(), vec3([1.0; 3]));
-        t.insert("ior".into(), Value::Float(1.5));
-        t.insert("alpha".into(), Value::Float(1.0));
-        materials.push(t);
-    }
+    materials.extend(uses_default);
     doc_out.insert(
         "material".into(),
         Value::Array(materials.into_iter().map(Value::Table).collect()),
@@ -443,8 +472,8 @@ fn material(path: &Path, m: &gltf::Material, name: &str, warnings: &mut Vec<Stri
     }
     t.insert("alpha".into(), Value::Float(alpha));
     if let Some(info) = pbr.base_color_texture() {
-        // The file's image `#imageN` (read by read_image); it replaces the
-        // colour factor (caustica does not multiply them).
+        // The file's image `#imageN` (read by read_image), scaled by the
+        // colour factor as glTF multiplies them.
         let file = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
         let image = info.texture().source().index();
         t.insert(
@@ -459,10 +488,7 @@ fn material(path: &Path, m: &gltf::Material, name: &str, warnings: &mut Vec<Stri
             ));
         }
         if [r, g, b] != [1.0; 3] {
-            warnings.push(format!(
-                "{}: material {name}: the base-colour factor is not multiplied into its texture",
-                path.display()
-            ));
+            t.insert("albedo_scale".into(), vec3([r, g, b]));
         }
     }
     let strength = f64::from(m.emissive_strength().unwrap_or(1.0));

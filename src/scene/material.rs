@@ -11,7 +11,9 @@ pub struct Material {
     /// Diffuse reflectance, or the tint of a mirror's reflection and of
     /// glass' reflection and transmission (1 = clear). Each channel in [0, 1].
     pub albedo: Vec3,
-    /// A diffuse texture (index into `Scene::textures`) replacing `albedo`.
+    /// An albedo texture (index into `Scene::textures`); its texels are
+    /// multiplied by `albedo` (1 unless scaled, as by glTF's base-colour
+    /// factor).
     pub texture: Option<u32>,
     /// Emitted radiance (W·sr⁻¹·m⁻², per channel, >= 0): a surface with a
     /// non-zero emission is an area light, sampled by next-event
