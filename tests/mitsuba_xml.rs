@@ -9,7 +9,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use caustica::scene::{Filter, MaterialKind};
+use caustica::scene::{ConductorIndex, Filter, MaterialKind};
 use common::Dir;
 
 fn load(dir: &Dir, name: &str, xml: &str) -> caustica::Result<caustica::Scene> {
@@ -169,9 +169,26 @@ fn every_supported_plugin_is_read_with_mitsubas_conventions() {
         material("metal").kind,
         MaterialKind::Conductor { index: Some(_), .. }
     ));
-    assert!(
-        matches!(material("rough-gold").kind, MaterialKind::Conductor { index: Some(_), alpha, .. } if alpha == 0.2)
-    );
+    // Gold by name: the index Mitsuba's RGB variants give `Au`
+    // (benches/mitsuba/conductors.py).
+    match material("rough-gold").kind {
+        MaterialKind::Conductor {
+            index: Some(ConductorIndex { eta, k }),
+            alpha,
+            ..
+        } => {
+            assert_eq!(alpha, 0.2);
+            assert!(
+                (eta - glam::Vec3::new(0.143036, 0.375307, 1.44205)).abs().max_element() < 1e-5,
+                "{eta}"
+            );
+            assert!(
+                (k - glam::Vec3::new(3.983, 2.38556, 1.60336)).abs().max_element() < 1e-5,
+                "{k}"
+            );
+        }
+        ref k => panic!("{k:?}"),
+    }
     match material("shiny").kind {
         MaterialKind::Plastic { ior, alpha, .. } => assert_eq!((ior, alpha), (1.49, 0.0)),
         ref k => panic!("{k:?}"),
@@ -191,14 +208,9 @@ fn every_supported_plugin_is_read_with_mitsubas_conventions() {
     // The envmap: scale and rotation.
     let env = s.environment.as_ref().expect("envmap");
     assert_eq!(env.scale, 0.5);
-    // A distribution other than GGX would be a warning; these are all GGX,
-    // and the one default Beckmann (none here) too: no warnings but the
-    // conductor's approximate RGB.
-    assert!(
-        s.warnings.iter().any(|w| w.contains("approximate RGB")),
-        "{:?}",
-        s.warnings
-    );
+    // Every distribution here is GGX (another would be a warning) and the
+    // named gold is Mitsuba's own RGB index: no warnings.
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
 }
 
 /// Mitsuba's `mi.cornell_box()` as XML (scenes/mitsuba/cornell-box.xml)
