@@ -14,15 +14,15 @@ use crate::accel::bvh::{self, Aabb, Bvh};
 use crate::gpu::bindings::{self, Binding};
 use crate::gpu::constants::{
     CONDUCTOR_COMPENSATED, CONDUCTOR_PERFECT, EMIT_TWO_SIDED, FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK,
-    MATERIAL_CONDUCTOR, MATERIAL_DIFFUSE, MATERIAL_GLASS, MATERIAL_MIRROR, MATERIAL_PLASTIC, NONE, PRIM_SPHERE,
-    PRIM_TRIANGLE, SCATTER_ONE_SIDED, SHADING_SMOOTH, SHADING_UV,
+    MATERIAL_CONDUCTOR, MATERIAL_DIFFUSE, MATERIAL_GLASS, MATERIAL_MIRROR, MATERIAL_PLASTIC, MICROFACET_BECKMANN, NONE,
+    PRIM_SPHERE, PRIM_TRIANGLE, SCATTER_ONE_SIDED, SHADING_SMOOTH, SHADING_UV,
 };
 use crate::gpu::{
     GpuBvhNode, GpuEmitter, GpuEnvCell, GpuEnvironment, GpuFrame, GpuInstance, GpuMaterial, GpuPointLight, GpuSphere,
     GpuTexture, GpuTriangle, GpuTriangleShading,
 };
 use crate::microfacet;
-use crate::scene::{CameraBasis, Environment, Fresnel, Material, MaterialKind, Mesh, Scene};
+use crate::scene::{CameraBasis, Distribution, Environment, Fresnel, Material, MaterialKind, Mesh, Scene};
 use glam::{BVec3, Mat4, Vec3};
 
 /// Up to this many spheres form a single leaf: a sphere test is cheap next to
@@ -135,6 +135,10 @@ fn flatten_material(m: &Material, tables: &mut Vec<f32>) -> GpuMaterial {
         table: NONE,
         ..Default::default()
     };
+    let beckmann = m.distribution == Distribution::Beckmann && m.kind.alpha() > 0.0;
+    if beckmann {
+        g.flags |= MICROFACET_BECKMANN;
+    }
     match m.kind {
         MaterialKind::Diffuse => g.kind = MATERIAL_DIFFUSE,
         MaterialKind::Mirror => g.kind = MATERIAL_MIRROR,
@@ -172,7 +176,7 @@ fn flatten_material(m: &Material, tables: &mut Vec<f32>) -> GpuMaterial {
             let internal = if alpha == 0.0 {
                 microfacet::fresnel_diffuse_reflectance(1.0 / eta)
             } else {
-                let (table, internal) = microfacet::rough_plastic_tables(f64::from(alpha), eta);
+                let (table, internal) = microfacet::rough_plastic_tables(m.distribution, f64::from(alpha), eta);
                 g.table = shared_table(tables, &table);
                 internal
             };

@@ -1,5 +1,5 @@
-//! The host twin of shaders/lib/microfacet.wgsl and fresnel.wgsl: GGX,
-//! Smith masking, visible-normal sampling and dielectric Fresnel in f64,
+//! The host twin of shaders/lib/microfacet.wgsl and fresnel.wgsl: GGX and
+//! Beckmann, Smith masking, their sampling and dielectric Fresnel in f64,
 //! for what the shader reads from tables (a rough plastic's coat
 //! transmittance and internal reflectance, as Mitsuba 3's `roughplastic`
 //! precomputes them) and for the tests' closed forms (the single-scattering
@@ -10,6 +10,7 @@ use std::f64::consts::PI;
 use glam::DVec3;
 
 use crate::gpu::constants::PLASTIC_TABLE_SIZE;
+use crate::scene::Distribution;
 
 /// GGX D(m) in the local frame (+z the macro normal).
 pub fn ggx_d(alpha: f64, m: DVec3) -> f64 {
@@ -118,24 +119,114 @@ pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
     (nodes, weights)
 }
 
+/// Beckmann's D(m) (Walter et al., "Microfacet Models for Refraction
+/// through Rough Surfaces", EGSR 2007, eq. 25).
+pub fn beckmann_d(alpha: f64, m: DVec3) -> f64 {
+    if m.z <= 0.0 {
+        return 0.0;
+    }
+    let a2 = alpha * alpha;
+    let c2 = m.z * m.z;
+    (-(1.0 - c2) / (c2 * a2)).exp() / (PI * a2 * c2 * c2)
+}
+
+/// Smith's G1 for Beckmann normals: Walter et al.'s rational fit (eq. 27),
+/// as Mitsuba 3 evaluates it (1 at normal incidence, 0 on the back).
+pub fn beckmann_g1(alpha: f64, v: DVec3, m: DVec3) -> f64 {
+    if v.dot(m) * v.z <= 0.0 {
+        return 0.0;
+    }
+    let xy = alpha * alpha * (1.0 - v.z * v.z).max(0.0);
+    if xy == 0.0 {
+        return 1.0;
+    }
+    let a = (v.z * v.z / xy).sqrt();
+    if a >= 1.6 {
+        return 1.0;
+    }
+    (3.535 * a + 2.181 * a * a) / (1.0 + 2.276 * a + 2.577 * a * a)
+}
+
+/// A Beckmann normal drawn by its projected density D(m)·cos θ_m (Walter et
+/// al. eqs. 28-29: tan² θ = −α² ln(1 − u₀), φ = 2π u₁), the same mapping
+/// as the shader's `beckmann_sample`.
+pub fn beckmann_sample(alpha: f64, u: [f64; 2]) -> DVec3 {
+    let tan2 = -alpha * alpha * (1.0 - u[0]).max(1e-300).ln();
+    let cos = 1.0 / (1.0 + tan2).sqrt();
+    let sin = (1.0 - cos * cos).max(0.0).sqrt();
+    let phi = 2.0 * PI * u[1];
+    DVec3::new(sin * phi.cos(), sin * phi.sin(), cos)
+}
+
+impl Distribution {
+    pub fn d(self, alpha: f64, m: DVec3) -> f64 {
+        match self {
+            Distribution::Ggx => ggx_d(alpha, m),
+            Distribution::Beckmann => beckmann_d(alpha, m),
+        }
+    }
+
+    pub fn g1(self, alpha: f64, v: DVec3, m: DVec3) -> f64 {
+        match self {
+            Distribution::Ggx => ggx_g1(alpha, v, m),
+            Distribution::Beckmann => beckmann_g1(alpha, v, m),
+        }
+    }
+
+    /// A microfacet normal as the shader draws it for `wi` (wi.z > 0):
+    /// GGX's visible normals, Beckmann's by D(m)·cos θ_m.
+    pub fn sample(self, alpha: f64, wi: DVec3, u: [f64; 2]) -> DVec3 {
+        match self {
+            Distribution::Ggx => ggx_sample_visible(alpha, wi, u),
+            Distribution::Beckmann => beckmann_sample(alpha, u),
+        }
+    }
+
+    /// The density of `sample`'s normals, per solid angle of m.
+    pub fn pdf(self, alpha: f64, wi: DVec3, m: DVec3) -> f64 {
+        match self {
+            Distribution::Ggx => ggx_pdf_visible(alpha, wi, m),
+            Distribution::Beckmann => beckmann_d(alpha, m) * m.z.max(0.0),
+        }
+    }
+
+    /// D·G1(wi)·G1(wo)·|wi·m| / (|wi.z|·pdf(m)): a sampled normal's weight
+    /// in f·cos/pdf, Fresnel and radiance scaling aside (Walter et al. eq.
+    /// 41); for GGX's visible normals it reduces to G1(wo, m).
+    pub fn weight(self, alpha: f64, wi: DVec3, wo: DVec3, m: DVec3) -> f64 {
+        match self {
+            Distribution::Ggx => ggx_g1(alpha, wo, m),
+            Distribution::Beckmann => {
+                if m.z <= 0.0 || wi.z == 0.0 {
+                    return 0.0;
+                }
+                beckmann_g1(alpha, wi, m) * beckmann_g1(alpha, wo, m) * wi.dot(m).abs() / (wi.z.abs() * m.z)
+            }
+        }
+    }
+}
+
 /// The directional integrals of a rough dielectric interface seen from
 /// cos θ = mu on the side where it has relative index `eta`: (reflected,
 /// transmitted) energy of the single-scattering microfacet lobes, from a
-/// Gauss-Legendre product rule over the visible-normal sampling square
-/// (each sample weighs F·G1(wo) or (1 − F)·G1(wo)).
-pub fn rough_dielectric_albedo(alpha: f64, eta: f64, mu: f64, n: usize) -> (f64, f64) {
+/// Gauss-Legendre product rule over the normal-sampling square (each
+/// sample weighs F or 1 − F times its `Distribution::weight`).
+pub fn rough_dielectric_albedo(dist: Distribution, alpha: f64, eta: f64, mu: f64, n: usize) -> (f64, f64) {
     let (mut r, mut t) = (0.0, 0.0);
-    visible_normal_quadrature(alpha, mu, n, |wi, m, w| {
+    normal_quadrature(dist, alpha, mu, n, |wi, m, w| {
         let c = wi.dot(m);
+        if c <= 0.0 {
+            return;
+        }
         let (f, cos_t) = fresnel_dielectric(c, eta);
         let wr = 2.0 * c * m - wi;
         if wr.z > 0.0 {
-            r += w * f * ggx_g1(alpha, wr, m);
+            r += w * f * dist.weight(alpha, wi, wr, m);
         }
         if f < 1.0 {
             let wt = m * (c / eta - cos_t) - wi / eta;
             if wt.z < 0.0 {
-                t += w * (1.0 - f) * ggx_g1(alpha, wt, m);
+                t += w * (1.0 - f) * dist.weight(alpha, wi, wt, m);
             }
         }
     });
@@ -143,16 +234,16 @@ pub fn rough_dielectric_albedo(alpha: f64, eta: f64, mu: f64, n: usize) -> (f64,
 }
 
 /// Calls `f(wi, m, weight)` for the nodes of an n×n Gauss-Legendre product
-/// rule over the unit square mapped to visible normals m seen from wi at
-/// cos θ = mu (clamped to [1e-6, 1]): the weights sum to 1, so Σ weight·g(m)
-/// is the mean of g over the visible normals.
-fn visible_normal_quadrature(alpha: f64, mu: f64, n: usize, mut f: impl FnMut(DVec3, DVec3, f64)) {
+/// rule over the unit square mapped to normals m as `dist` samples them for
+/// wi at cos θ = mu (clamped to [1e-6, 1]): the weights sum to 1, so
+/// Σ weight·g(m) is the mean of g over the sampled normals.
+fn normal_quadrature(dist: Distribution, alpha: f64, mu: f64, n: usize, mut f: impl FnMut(DVec3, DVec3, f64)) {
     let mu = mu.clamp(1e-6, 1.0);
     let wi = DVec3::new((1.0 - mu * mu).sqrt(), 0.0, mu);
     let (nodes, weights) = gauss_legendre(n);
     for (x, wx) in nodes.iter().zip(&weights) {
         for (y, wy) in nodes.iter().zip(&weights) {
-            let m = ggx_sample_visible(alpha, wi, [0.5 * x + 0.5, 0.5 * y + 0.5]);
+            let m = dist.sample(alpha, wi, [0.5 * x + 0.5, 0.5 * y + 0.5]);
             f(wi, m, wx * wy * 0.25);
         }
     }
@@ -164,16 +255,19 @@ fn visible_normal_quadrature(alpha: f64, mu: f64, n: usize, mut f: impl FnMut(DV
 /// (`m_internal_reflectance`: twice the mean of μ·R(μ) over the same
 /// cosines, seen from inside, η inverted), computed as Mitsuba 3 does so
 /// both weigh the base alike.
-pub fn rough_plastic_tables(alpha: f64, eta: f64) -> (Vec<f32>, f64) {
+pub fn rough_plastic_tables(dist: Distribution, alpha: f64, eta: f64) -> (Vec<f32>, f64) {
     let count = PLASTIC_TABLE_SIZE as usize;
     let mus = (0..count).map(|i| (i as f64 / (count - 1) as f64).max(1e-6));
+    // Beckmann's normals, drawn by D·cos rather than as seen from wi, make
+    // a rougher integrand: twice the nodes.
+    let scale = if dist == Distribution::Beckmann { 2 } else { 1 };
     let transmittance = mus
         .clone()
-        .map(|mu| rough_dielectric_albedo(alpha, eta, mu, 32).1 as f32)
+        .map(|mu| rough_dielectric_albedo(dist, alpha, eta, mu, 32 * scale).1 as f32)
         .collect();
-    let inside = if 1.0 / eta > 1.0 { 32 } else { 128 };
+    let inside = scale * if 1.0 / eta > 1.0 { 32 } else { 128 };
     let internal = mus
-        .map(|mu| mu * rough_dielectric_albedo(alpha, 1.0 / eta, mu, inside).0)
+        .map(|mu| mu * rough_dielectric_albedo(dist, alpha, 1.0 / eta, mu, inside).0)
         .sum::<f64>()
         / count as f64
         * 2.0;
@@ -206,7 +300,7 @@ pub fn fresnel_conductor(cos_i: f64, eta: f64, k: f64) -> f64 {
 pub fn conductor_tables(alpha: f64, index: Option<([f64; 3], [f64; 3])>) -> Vec<f32> {
     let n = crate::gpu::constants::CONDUCTOR_TABLE_SIZE as usize;
     let table: Vec<f64> = (0..n)
-        .map(|i| conductor_albedo(alpha, (i as f64 / (n - 1) as f64).max(1e-4), 32))
+        .map(|i| conductor_albedo(Distribution::Ggx, alpha, (i as f64 / (n - 1) as f64).max(1e-4), 32))
         .collect();
     let steps = 20_000;
     let integral = |f: &dyn Fn(f64) -> f64| {
@@ -235,15 +329,15 @@ pub fn conductor_tables(alpha: f64, index: Option<([f64; 3], [f64; 3])>) -> Vec<
     out
 }
 
-/// The single-scattering albedo of a GGX reflector with F = 1 seen from
-/// cos θ = mu: E(μ) = ∫ D·G/(4μ) dω = E_m~VNDF[G1(wo, m)], what a white
-/// furnace of a rough perfect conductor must show.
-pub fn conductor_albedo(alpha: f64, mu: f64, n: usize) -> f64 {
+/// The single-scattering albedo of a microfacet reflector with F = 1 seen
+/// from cos θ = mu: E(μ) = ∫ D·G/(4μ) dω (for GGX E_m~VNDF[G1(wo, m)]),
+/// what a white furnace of a rough perfect conductor must show.
+pub fn conductor_albedo(dist: Distribution, alpha: f64, mu: f64, n: usize) -> f64 {
     let mut e = 0.0;
-    visible_normal_quadrature(alpha, mu, n, |wi, m, w| {
+    normal_quadrature(dist, alpha, mu, n, |wi, m, w| {
         let wo = 2.0 * wi.dot(m) * m - wi;
-        if wo.z > 0.0 {
-            e += w * ggx_g1(alpha, wo, m);
+        if wo.z > 0.0 && wi.dot(m) > 0.0 {
+            e += w * dist.weight(alpha, wi, wo, m);
         }
     });
     e
@@ -263,17 +357,94 @@ mod tests {
     }
 
     #[test]
-    fn ggx_normals_project_to_one() {
+    fn normals_project_to_one() {
         // ∫ D(m) cos θm dm = 1, by midpoint rule in (cos θ, φ).
-        for alpha in [0.1, 0.3, 1.0] {
-            let n = 100_000;
-            let s: f64 = (0..n)
-                .map(|i| {
-                    let c = (i as f64 + 0.5) / n as f64;
-                    ggx_d(alpha, DVec3::new((1.0 - c * c).sqrt(), 0.0, c)) * c * 2.0 * PI / n as f64
-                })
-                .sum();
-            assert!((s - 1.0).abs() < 2e-3, "alpha {alpha}: {s}");
+        for dist in [Distribution::Ggx, Distribution::Beckmann] {
+            for alpha in [0.1, 0.3, 1.0] {
+                let n = 100_000;
+                let s: f64 = (0..n)
+                    .map(|i| {
+                        let c = (i as f64 + 0.5) / n as f64;
+                        dist.d(alpha, DVec3::new((1.0 - c * c).sqrt(), 0.0, c)) * c * 2.0 * PI / n as f64
+                    })
+                    .sum();
+                assert!((s - 1.0).abs() < 2e-3, "{dist:?} alpha {alpha}: {s}");
+            }
+        }
+    }
+
+    /// Beckmann's D, G1 and a perfect rough conductor's f·cos as Mitsuba
+    /// 3.9.1 (scalar_rgb) evaluates them at three (alpha, wi, wo): its
+    /// MicrofacetDistribution(Beckmann).eval and smith_g1, and roughconductor
+    /// (material none) eval. Both are f32 there: 1e-5 relative.
+    #[test]
+    fn beckmann_matches_mitsuba() {
+        let cases = [
+            (
+                0.1,
+                [0.3, 0.1, 0.9],
+                [-0.2, 0.05, 0.95],
+                [12.152506828308105, 1.0, 1.0, 3.220209836959839],
+            ),
+            (
+                0.4,
+                [0.6, 0.0, 0.5],
+                [-0.5, 0.3, 0.6],
+                [1.373244285583496, 1.0, 1.0, 0.5362690091133118],
+            ),
+            (
+                0.8,
+                [0.9, 0.2, 0.15],
+                [0.1, -0.7, 0.4],
+                [
+                    0.03191225230693817,
+                    0.515545129776001,
+                    0.9210460782051086,
+                    0.023590464144945145,
+                ],
+            ),
+        ];
+        for (alpha, wi, wo, want) in cases {
+            let (wi, wo) = (DVec3::from(wi).normalize(), DVec3::from(wo).normalize());
+            let m = (wi + wo).normalize();
+            let d = beckmann_d(alpha, m);
+            let (gi, go) = (beckmann_g1(alpha, wi, m), beckmann_g1(alpha, wo, m));
+            let got = [d, gi, go, d * gi * go / (4.0 * wi.z)];
+            for (g, w) in got.iter().zip(want) {
+                assert!((g - w).abs() <= 1e-5 * w, "alpha {alpha}: {got:?} vs {want:?}");
+            }
+        }
+    }
+
+    /// The sampled-normal quadrature (each distribution's own sampling and
+    /// weight) against a direct midpoint rule over the outgoing hemisphere
+    /// of ∫ D·G1·G1/(4μ) dω: both compute a perfect conductor's albedo, so
+    /// they agree to the quadratures' error (5e-3).
+    #[test]
+    fn conductor_albedo_matches_a_direct_integral() {
+        for dist in [Distribution::Ggx, Distribution::Beckmann] {
+            for (alpha, mu) in [(0.2, 0.9), (0.5, 0.5), (1.0, 0.3)] {
+                let wi = DVec3::new((1.0f64 - mu * mu).sqrt(), 0.0, mu);
+                let (nc, nphi) = (800, 800);
+                let mut direct = 0.0;
+                for i in 0..nc {
+                    let c = (i as f64 + 0.5) / nc as f64;
+                    let s = (1.0 - c * c).sqrt();
+                    for j in 0..nphi {
+                        let phi = (j as f64 + 0.5) / nphi as f64 * 2.0 * PI;
+                        let wo = DVec3::new(s * phi.cos(), s * phi.sin(), c);
+                        let m = (wi + wo).normalize();
+                        // f·cos = D·G/(4 μ cos θo)·cos θo.
+                        let f = dist.d(alpha, m) * dist.g1(alpha, wi, m) * dist.g1(alpha, wo, m) / (4.0 * mu);
+                        direct += f * (2.0 * PI / nphi as f64) / nc as f64;
+                    }
+                }
+                let e = conductor_albedo(dist, alpha, mu, 64);
+                assert!(
+                    (e - direct).abs() < 5e-3,
+                    "{dist:?} alpha {alpha} mu {mu}: {e} vs {direct}"
+                );
+            }
         }
     }
 
@@ -281,14 +452,19 @@ mod tests {
     fn smooth_limits_and_energy() {
         // A nearly smooth interface reflects the Fresnel reflectance and
         // transmits the rest; a rough one loses energy only to masking.
-        let (r, t) = rough_dielectric_albedo(1e-3, 1.5, 0.8, 32);
-        let (f, _) = fresnel_dielectric(0.8, 1.5);
-        assert!((r - f).abs() < 1e-3 && (t - (1.0 - f)).abs() < 1e-3, "{r} {t} vs {f}");
-        let e = conductor_albedo(1e-3, 0.5, 32);
-        assert!((e - 1.0).abs() < 1e-3, "{e}");
-        let rough = conductor_albedo(1.0, 0.5, 32);
-        // Single scattering alone at alpha 1 keeps well under 1.
-        assert!(rough < 0.9 && rough > 0.3, "{rough}");
+        for dist in [Distribution::Ggx, Distribution::Beckmann] {
+            let (r, t) = rough_dielectric_albedo(dist, 1e-3, 1.5, 0.8, 32);
+            let (f, _) = fresnel_dielectric(0.8, 1.5);
+            assert!(
+                (r - f).abs() < 1e-3 && (t - (1.0 - f)).abs() < 1e-3,
+                "{dist:?}: {r} {t} vs {f}"
+            );
+            let e = conductor_albedo(dist, 1e-3, 0.5, 32);
+            assert!((e - 1.0).abs() < 1e-3, "{dist:?}: {e}");
+            let rough = conductor_albedo(dist, 1.0, 0.5, 32);
+            // Single scattering alone at alpha 1 keeps well under 1.
+            assert!(rough < 0.9 && rough > 0.3, "{dist:?}: {rough}");
+        }
     }
 
     #[test]

@@ -13,7 +13,7 @@ use crate::gpu::constants::{
     self, FILTER_BOX, FILTER_GAUSSIAN, FILTER_POINT, LIGHT_SAMPLING_BSDF, LIGHT_SAMPLING_MIS, LIGHT_SAMPLING_NEE,
     SAMPLER_INDEPENDENT, SAMPLER_SOBOL,
 };
-use crate::scene::{Filter, LightSampling, MaterialKind, SamplerKind, Scene};
+use crate::scene::{Distribution, Filter, LightSampling, MaterialKind, SamplerKind, Scene};
 
 /// The shader sources, embedded so the binary runs from any directory.
 /// Two more modules are generated: `constants` (src/gpu/constants.rs) and
@@ -84,6 +84,9 @@ pub struct Features {
     /// Some material in use is rough (alpha > 0): GGX, the rough glass
     /// branch, the tables binding.
     pub microfacet: bool,
+    /// Some rough material's microfacets are Beckmann's (its D, G1 and
+    /// sampling beside GGX's).
+    pub beckmann: bool,
     /// An environment map lights the scene (its bindings, its light
     /// sampling).
     pub environment: bool,
@@ -135,6 +138,10 @@ impl Features {
             conductor: used(|k| matches!(k, MaterialKind::Conductor { .. })),
             plastic: used(|k| matches!(k, MaterialKind::Plastic { .. })),
             microfacet: used(|k| k.alpha() > 0.0 && !k.index_matched()),
+            beckmann: used_materials.iter().any(|&m| {
+                let m = &scene.materials[m as usize];
+                m.distribution == Distribution::Beckmann && m.kind.alpha() > 0.0 && !m.kind.index_matched()
+            }),
             environment: scene.environment.is_some(),
             instances: !scene.instanced.is_empty(),
             windows: [1; 3],
@@ -158,6 +165,7 @@ impl Features {
             conductor: true,
             plastic: true,
             microfacet: true,
+            beckmann: true,
             environment: true,
             instances: true,
             windows: [4; 3],
@@ -167,9 +175,9 @@ impl Features {
     /// Consistent combinations for validating every variant in tests
     /// (shading needs triangles, textures and emitters some geometry, rough
     /// materials a material that can be rough): every combination of the
-    /// first eleven features, each with the last five set from a mix of its
+    /// first eleven features, each with the last six set from a mix of its
     /// bits (so each of those is on in about half of them, beside any
-    /// other), plus all 32 of the last five over no and every other
+    /// other), plus all 64 of the last six over no and every other
     /// feature.
     pub fn every_combination() -> impl Iterator<Item = Features> {
         let make = |bits: u32, late: u32| Features {
@@ -189,6 +197,7 @@ impl Features {
             microfacet: late & 4 != 0,
             environment: late & 8 != 0,
             instances: late & 16 != 0,
+            beckmann: late & 32 != 0,
             // Windowed arrays in one of four variants.
             windows: match bits % 7 {
                 0 => [2, 1, 1],
@@ -197,14 +206,15 @@ impl Features {
                 _ => [1; 3],
             },
         };
-        let mixed = (0u32..2048).map(move |bits| make(bits, (bits.wrapping_mul(0x9e37_79b9) >> 27) & 31));
-        let late = (0u32..32).flat_map(move |late| [make(0, late), make(2047, late)]);
+        let mixed = (0u32..2048).map(move |bits| make(bits, (bits.wrapping_mul(0x9e37_79b9) >> 26) & 63));
+        let late = (0u32..64).flat_map(move |late| [make(0, late), make(2047, late)]);
         mixed.chain(late).filter(|f| {
             (f.triangles || !f.shading)
                 && (f.spheres || f.triangles || !f.textures)
                 && (f.glass || !f.index_matched)
                 && (f.spheres || f.triangles || !f.emitters)
                 && (f.glass || f.conductor || f.plastic || !f.microfacet)
+                && (f.microfacet || !f.beckmann)
                 && (f.triangles || !f.instances)
         })
     }
@@ -235,6 +245,7 @@ impl Features {
             "CONDUCTOR" => self.conductor,
             "PLASTIC" => self.plastic,
             "MICROFACET" => self.microfacet,
+            "BECKMANN" => self.beckmann,
             "ENVIRONMENT" => self.environment,
             "INSTANCES" => self.instances,
             _ => return self.window_feature(name),

@@ -506,6 +506,21 @@ fn bad_material_keys() {
             &["nowhere.png"][..],
         ),
         (
+            "distribution-on-diffuse",
+            "type = \"diffuse\"\ndistribution = \"beckmann\"",
+            &["material[0].distribution", "only applies"][..],
+        ),
+        (
+            "unknown-distribution",
+            "type = \"conductor\"\nalpha = 0.2\ndistribution = \"phong\"",
+            &["distribution", "phong"][..],
+        ),
+        (
+            "beckmann-compensated",
+            "type = \"conductor\"\nalpha = 0.2\ndistribution = \"beckmann\"\nenergy_compensation = true",
+            &["material[0].energy_compensation", "ggx"][..],
+        ),
+        (
             "albedo-scale-without-texture",
             "type = \"diffuse\"\nalbedo_scale = [0.5, 0.5, 0.5]",
             &["material[0].albedo_scale", "texture"][..],

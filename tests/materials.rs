@@ -15,6 +15,7 @@ use glam::{DVec3, Vec3};
 use caustica::gpu::constants::{SAMPLE_BSDF, SAMPLE_ENVIRONMENT, SAMPLE_RECIPROCITY};
 use caustica::microfacet;
 use caustica::sample_test::{draw, GpuSampleQuery};
+use caustica::scene::Distribution;
 
 /// Samples per draw.
 const N: u32 = 1 << 17;
@@ -49,11 +50,14 @@ const MATERIALS: &str = "\
 [[material]]\nname = \"frosted\"\ntype = \"glass\"\nior = 1.5\nalpha = 0.3\n\
 [[material]]\nname = \"plastic\"\ntype = \"plastic\"\nalbedo = [0.2, 0.4, 0.8]\n\
 [[material]]\nname = \"roughplastic\"\ntype = \"plastic\"\nalbedo = [0.2, 0.4, 0.8]\nalpha = 0.2\n\
-[[material]]\nname = \"compensated\"\ntype = \"conductor\"\neta = [0.143, 0.374, 1.442]\nk = [3.983, 2.385, 1.603]\nalpha = 0.6\nenergy_compensation = true\n";
+[[material]]\nname = \"compensated\"\ntype = \"conductor\"\neta = [0.143, 0.374, 1.442]\nk = [3.983, 2.385, 1.603]\nalpha = 0.6\nenergy_compensation = true\n\
+[[material]]\nname = \"bgold\"\ntype = \"conductor\"\neta = [0.143, 0.374, 1.442]\nk = [3.983, 2.385, 1.603]\nalpha = 0.3\ndistribution = \"beckmann\"\n\
+[[material]]\nname = \"bfrosted\"\ntype = \"glass\"\nior = 1.5\nalpha = 0.3\ndistribution = \"beckmann\"\n\
+[[material]]\nname = \"broughplastic\"\ntype = \"plastic\"\nalbedo = [0.2, 0.4, 0.8]\nalpha = 0.2\ndistribution = \"beckmann\"\n";
 
 /// Each of MATERIALS seen from `outside` (a unit direction on the normal's
 /// side), the rough glass from inside too: (name, material index, wo).
-fn cases(outside: Vec3) -> [(&'static str, u32, Vec3); 6] {
+fn cases(outside: Vec3) -> [(&'static str, u32, Vec3); 10] {
     [
         ("rough conductor", 0, outside),
         ("rough glass, outside", 1, outside),
@@ -61,6 +65,10 @@ fn cases(outside: Vec3) -> [(&'static str, u32, Vec3); 6] {
         ("smooth plastic", 2, outside),
         ("rough plastic", 3, outside),
         ("compensated conductor", 4, outside),
+        ("Beckmann conductor", 5, outside),
+        ("Beckmann glass, outside", 6, outside),
+        ("Beckmann glass, inside", 6, -outside),
+        ("Beckmann plastic", 7, outside),
     ]
 }
 
@@ -79,7 +87,7 @@ fn bsdf_query(material: u32, n: Vec3, wo: Vec3) -> GpuSampleQuery {
 }
 
 /// Every non-delta sample of a rough conductor, rough glass (from outside
-/// and inside), smooth and rough plastic: bsdf_pdf at the sampled direction
+/// and inside), smooth and rough plastic, GGX and Beckmann: bsdf_pdf at the sampled direction
 /// is the sampled pdf, and bsdf_eval / pdf is the sample's weight (to f32
 /// rounding of two routes to the same half vector: 2e-3 relative).
 #[test]
@@ -135,7 +143,9 @@ fn rough_interfaces_keep_the_single_scattering_energy() {
         let materials = format!(
             "[[material]]\nname = \"c\"\ntype = \"conductor\"\nalpha = {alpha}\n\
              [[material]]\nname = \"g\"\ntype = \"glass\"\nior = 1.5\nalpha = {alpha}\n\
-             [[material]]\nname = \"e\"\ntype = \"conductor\"\nalpha = {alpha}\nenergy_compensation = true\n"
+             [[material]]\nname = \"e\"\ntype = \"conductor\"\nalpha = {alpha}\nenergy_compensation = true\n\
+             [[material]]\nname = \"bc\"\ntype = \"conductor\"\nalpha = {alpha}\ndistribution = \"beckmann\"\n\
+             [[material]]\nname = \"bg\"\ntype = \"glass\"\nior = 1.5\nalpha = {alpha}\ndistribution = \"beckmann\"\n"
         );
         let s = scene(&materials, "");
         for mu in [0.95f64, 0.5, 0.2] {
@@ -148,7 +158,7 @@ fn rough_interfaces_keep_the_single_scattering_energy() {
                 (m, (var / w.len() as f64).sqrt())
             };
             let a = f64::from(alpha);
-            let e = microfacet::conductor_albedo(a, mu, 64);
+            let e = microfacet::conductor_albedo(Distribution::Ggx, a, mu, 64);
             let (got, se) = mean_weight(0, wo);
             eprintln!(
                 "conductor alpha {alpha} mu {mu}: albedo {got:.4} vs {e:.4} (energy lost {:.4})",
@@ -169,35 +179,65 @@ fn rough_interfaces_keep_the_single_scattering_energy() {
                 (got - 1.0).abs() < 4.0 * se + 2e-3,
                 "compensated alpha {alpha} mu {mu}: {got}"
             );
-            let (r, t) = microfacet::rough_dielectric_albedo(a, 1.5, mu, 64);
-            let expected = r + t / 2.25;
-            let (got, se) = mean_weight(1, wo);
-            eprintln!("glass outside alpha {alpha} mu {mu}: {got:.4} vs {expected:.4} (R {r:.4}, T {t:.4})");
-            assert!(
-                (got - expected).abs() < 4.0 * se + 1e-3,
-                "glass outside alpha {alpha} mu {mu}: {got} vs {expected}"
-            );
-            let (r, t) = microfacet::rough_dielectric_albedo(a, 1.0 / 1.5, mu, 128);
-            let expected = r + t * 2.25;
-            let (got, se) = mean_weight(1, -wo);
-            eprintln!("glass inside alpha {alpha} mu {mu}: {got:.4} vs {expected:.4} (R {r:.4}, T {t:.4})");
-            assert!(
-                (got - expected).abs() < 4.0 * se + 1e-3,
-                "glass inside alpha {alpha} mu {mu}: {got} vs {expected}"
-            );
+            // Beckmann's quadrature draws normals by D·cos (a rougher
+            // integrand than GGX's visible normals): more nodes, 2e-3.
+            for (dist, conductor, glass, nodes, quad) in [
+                (Distribution::Ggx, None, 1, 64, 1e-3),
+                (Distribution::Beckmann, Some(3), 4, 128, 2e-3),
+            ] {
+                if let Some(c) = conductor {
+                    let e = microfacet::conductor_albedo(dist, a, mu, nodes);
+                    let (got, se) = mean_weight(c, wo);
+                    eprintln!("{dist:?} conductor alpha {alpha} mu {mu}: albedo {got:.4} vs {e:.4}");
+                    assert!(
+                        (got - e).abs() < 4.0 * se + quad,
+                        "{dist:?} conductor alpha {alpha} mu {mu}: {got} vs {e}"
+                    );
+                }
+                let (r, t) = microfacet::rough_dielectric_albedo(dist, a, 1.5, mu, nodes);
+                let expected = r + t / 2.25;
+                let (got, se) = mean_weight(glass, wo);
+                eprintln!(
+                    "{dist:?} glass outside alpha {alpha} mu {mu}: {got:.4} vs {expected:.4} (R {r:.4}, T {t:.4})"
+                );
+                assert!(
+                    (got - expected).abs() < 4.0 * se + quad,
+                    "{dist:?} glass outside alpha {alpha} mu {mu}: {got} vs {expected}"
+                );
+                let (r, t) = microfacet::rough_dielectric_albedo(dist, a, 1.0 / 1.5, mu, 2 * nodes);
+                let expected = r + t * 2.25;
+                let (got, se) = mean_weight(glass, -wo);
+                eprintln!(
+                    "{dist:?} glass inside alpha {alpha} mu {mu}: {got:.4} vs {expected:.4} (R {r:.4}, T {t:.4})"
+                );
+                assert!(
+                    (got - expected).abs() < 4.0 * se + quad,
+                    "{dist:?} glass inside alpha {alpha} mu {mu}: {got} vs {expected}"
+                );
+            }
         }
     }
 }
 
-/// The visible-normal sampler: a rough conductor's directions binned in
-/// (cos θ, φ) about the normal against the host's pdf D_wi(m)/(4 wo·m)
-/// integrated over each bin.
+/// The microfacet samplers (GGX's visible normals, Beckmann's by D·cos): a
+/// rough conductor's directions binned in (cos θ, φ) about the normal
+/// against the host's pdf pdf_m(m)/(4 wo·m) integrated over each bin.
 #[test]
 fn visible_normal_sampling_follows_its_pdf() {
     let Some((device, queue)) = common::gpu() else { return };
-    for (alpha, mu) in [(0.5f64, 0.6f64), (0.15, 0.9), (1.0, 0.3)] {
+    let cases = [(0.5f64, 0.6f64), (0.15, 0.9), (1.0, 0.3)];
+    for (dist, (alpha, mu)) in cases
+        .map(|c| (Distribution::Ggx, c))
+        .into_iter()
+        .chain(cases.map(|c| (Distribution::Beckmann, c)))
+    {
+        let name = if dist == Distribution::Beckmann {
+            "beckmann"
+        } else {
+            "ggx"
+        };
         let s = scene(
-            &format!("[[material]]\nname = \"c\"\ntype = \"conductor\"\nalpha = {alpha}\n"),
+            &format!("[[material]]\nname = \"c\"\ntype = \"conductor\"\nalpha = {alpha}\ndistribution = \"{name}\"\n"),
             "",
         );
         let n = DVec3::Y;
@@ -225,7 +265,10 @@ fn visible_normal_sampling_follows_its_pdf() {
         let pdf = |wo: DVec3| {
             let (li, lo) = (local(wi), local(wo));
             let m = (li + lo).normalize();
-            microfacet::ggx_pdf_visible(alpha, li, m) / (4.0 * lo.dot(m))
+            if li.dot(m) <= 0.0 {
+                return 0.0;
+            }
+            dist.pdf(alpha, li, m) / (4.0 * lo.dot(m))
         };
         let sub = 16;
         let mut expected = vec![0.0; nc * nphi];
@@ -244,11 +287,7 @@ fn visible_normal_sampling_follows_its_pdf() {
             // dω = dcos θ dφ over the bin.
             *e = total * sum / (sub * sub) as f64 / nc as f64 * (2.0 * PI / nphi as f64);
         }
-        common::chi2(
-            &format!("GGX visible normals alpha {alpha} mu {mu}"),
-            &observed,
-            &expected,
-        );
+        common::chi2(&format!("{dist:?} normals alpha {alpha} mu {mu}"), &observed, &expected);
     }
 }
 

@@ -9,7 +9,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use caustica::scene::{ConductorIndex, Filter, MaterialKind};
+use caustica::scene::{ConductorIndex, Distribution, Filter, MaterialKind};
 use common::Dir;
 
 fn load(dir: &Dir, name: &str, xml: &str) -> caustica::Result<caustica::Scene> {
@@ -82,7 +82,7 @@ fn every_supported_plugin_is_read_with_mitsubas_conventions() {
     <bsdf type="roughdielectric" id="frosted"><float name="alpha" value="0.3"/><string name="distribution" value="ggx"/></bsdf>
     <bsdf type="conductor" id="metal"><rgb name="eta" value="0.2, 0.9, 1.1"/><rgb name="k" value="3.9, 2.4, 2.1"/></bsdf>
     <bsdf type="plastic" id="shiny"><rgb name="diffuse_reflectance" value="0.1, 0.2, 0.3"/></bsdf>
-    <bsdf type="roughplastic" id="matte"><float name="alpha" value="0.25"/><string name="distribution" value="ggx"/></bsdf>
+    <bsdf type="roughplastic" id="matte"><float name="alpha" value="0.25"/></bsdf>
     <shape type="obj">
         <string name="filename" value="{bunny}"/>
         <ref id="white"/>
@@ -195,6 +195,10 @@ fn every_supported_plugin_is_read_with_mitsubas_conventions() {
     }
     assert_eq!(material("shiny").albedo, glam::Vec3::new(0.1, 0.2, 0.3));
     assert_eq!(material("matte").kind.alpha(), 0.25);
+    // No distribution given: Mitsuba's default, Beckmann; GGX where named.
+    assert_eq!(material("matte").distribution, Distribution::Beckmann);
+    assert_eq!(material("frosted").distribution, Distribution::Ggx);
+    assert_eq!(material("rough-gold").distribution, Distribution::Ggx);
     // Meshes: two bunnies (one smooth: Mitsuba interpolates the file's
     // normals; bunny.obj has none, so both are flat), the PLY, the
     // rectangle, the cube, the disk, the group's cube twice.
@@ -208,8 +212,8 @@ fn every_supported_plugin_is_read_with_mitsubas_conventions() {
     // The envmap: scale and rotation.
     let env = s.environment.as_ref().expect("envmap");
     assert_eq!(env.scale, 0.5);
-    // Every distribution here is GGX (another would be a warning) and the
-    // named gold is Mitsuba's own RGB index: no warnings.
+    // Both distributions are Mitsuba's own and the named gold is Mitsuba's
+    // own RGB index: no warnings.
     assert!(s.warnings.is_empty(), "{:?}", s.warnings);
 }
 
@@ -299,6 +303,11 @@ fn bad_xml_is_a_clear_error() {
             "thin",
             format!("<scene version=\"3.0.0\">{sensor}\n<shape type=\"cube\"><bsdf type=\"thindielectric\"/></shape></scene>"),
             &["line 2", "thindielectric"],
+        ),
+        (
+            "distribution",
+            format!("<scene version=\"3.0.0\">{sensor}\n<shape type=\"cube\"><bsdf type=\"roughconductor\">\n<string name=\"distribution\" value=\"phong\"/></bsdf></shape></scene>"),
+            &["line 3", "distribution `phong`"],
         ),
         (
             "missing-mesh",

@@ -109,7 +109,7 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             if isinstance(albedo, str)
             else {"type": "rgb", "value": albedo}
         )
-        rough = {"distribution": "ggx", "alpha": alpha, "sample_visible": True} if alpha > 0 else {}
+        rough = {"distribution": m.get("distribution", "ggx"), "alpha": alpha, "sample_visible": True} if alpha > 0 else {}
         if m["type"] == "diffuse":
             bsdfs[m["name"]] = {"type": "diffuse", "reflectance": colour}
         elif m["type"] == "mirror":

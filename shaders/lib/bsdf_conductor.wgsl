@@ -69,8 +69,8 @@ fn conductor_sample(b: Bsdf, f: BsdfFrame, u: vec2<f32>, u_lobe: f32) -> BsdfSam
         if u_lobe < 1.0 - conductor_albedo(b, wi.z) {
             wo = sample_cosine_hemisphere(vec3<f32>(0.0, 0.0, 1.0), u.x, u.y);
         } else {
-            let m = ggx_sample_visible(b.alpha, wi, u);
-            wo = 2.0 * dot(wi, m) * m - wi;
+            let m = mf_sample(b.alpha, b.flags, wi, u);
+            wo = select(-wi, 2.0 * dot(wi, m) * m - wi, dot(wi, m) > 0.0);
         }
         let dir = to_world * wo;
         let e = conductor_eval_pdf(b, f, dir);
@@ -80,15 +80,15 @@ fn conductor_sample(b: Bsdf, f: BsdfFrame, u: vec2<f32>, u_lobe: f32) -> BsdfSam
         return BsdfSample(dir, e.fcos / e.pdf, e.pdf, false, f.n, 1.0);
     }
 #endif
-    let m = ggx_sample_visible(b.alpha, wi, u);
+    let m = mf_sample(b.alpha, b.flags, wi, u);
     let wo = 2.0 * dot(wi, m) * m - wi;
-    if wo.z <= 0.0 {
+    if wo.z <= 0.0 || dot(wi, m) <= 0.0 {
         return none;
     }
-    // f·cos/pdf with pdf = D_wi(m)/(4 wo·m): F·G1(wo, m) (the visible-normal
-    // density cancels all but the outgoing masking).
-    let weight = conductor_f(b, dot(wi, m)) * ggx_g1(b.alpha, wo, m);
-    let pdf = ggx_pdf_visible(b.alpha, wi, m) / (4.0 * dot(wo, m));
+    // f·cos/pdf with pdf = pdf_m(m)/(4 wo·m): F·mf_weight (for GGX's
+    // visible normals the density cancels all but the outgoing masking).
+    let weight = conductor_f(b, dot(wi, m)) * mf_weight(b.alpha, b.flags, wi, wo, m);
+    let pdf = mf_pdf(b.alpha, b.flags, wi, m) / (4.0 * dot(wo, m));
     return BsdfSample(to_world * wo, weight, pdf, false, f.n, 1.0);
 }
 
@@ -101,10 +101,10 @@ fn conductor_eval_pdf(b: Bsdf, f: BsdfFrame, dir: vec3<f32>) -> BsdfEval {
         return BsdfEval(vec3<f32>(0.0), 0.0);
     }
     let m = normalize(wi + wo);
-    let d = ggx_d(b.alpha, m);
-    let g = ggx_g1(b.alpha, wi, m) * ggx_g1(b.alpha, wo, m);
+    let d = mf_d(b.alpha, b.flags, m);
+    let g = mf_g1(b.alpha, b.flags, wi, m) * mf_g1(b.alpha, b.flags, wo, m);
     var fcos = conductor_f(b, dot(wi, m)) * (d * g / (4.0 * wi.z));
-    var pdf = ggx_pdf_visible(b.alpha, wi, m) / (4.0 * dot(wo, m));
+    var pdf = mf_pdf(b.alpha, b.flags, wi, m) / (4.0 * dot(wo, m));
 #ifdef MICROFACET
     if conductor_compensated(b) {
         let p_ms = 1.0 - conductor_albedo(b, wi.z);

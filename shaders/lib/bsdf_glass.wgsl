@@ -62,9 +62,9 @@ fn glass_sample(b: Bsdf, f: BsdfFrame, uv: vec2<f32>, u_lobe: f32) -> BsdfSample
 // A rough interface in the frame of the outward shading normal: wi (towards
 // the viewer) may be inside (wi.z < 0); the visible normals are drawn for
 // wi flipped to the outside, and each one's Fresnel term picks reflection
-// or refraction. The weight is G1(wo, m) (·1/η² across, radiance
-// compression as for smooth glass); the pdf D_wi(m) times the Jacobian of
-// the half-vector map (Walter et al. eqs. 14 and 17).
+// or refraction. The weight is mf_weight (GGX: G1(wo, m); ·1/η² across,
+// radiance compression as for smooth glass); the pdf the normal's density
+// times the Jacobian of the half-vector map (Walter et al. eqs. 14 and 17).
 fn rough_glass_sample(b: Bsdf, f: BsdfFrame, u: vec2<f32>, u_lobe: f32) -> BsdfSample {
     let none = BsdfSample(f.n, vec3<f32>(0.0), 0.0, false, f.n, 1.0);
     let to_world = basis_tangent(f.ns_out);
@@ -74,12 +74,15 @@ fn rough_glass_sample(b: Bsdf, f: BsdfFrame, u: vec2<f32>, u_lobe: f32) -> BsdfS
     }
     let sgn = select(-1.0, 1.0, wi.z > 0.0);
     let wi_up = wi * sgn;
-    let m = ggx_sample_visible(b.alpha, wi_up, u);
+    let m = mf_sample(b.alpha, b.flags, wi_up, u);
     let cos_im = dot(wi_up, m);
+    if cos_im <= 0.0 {
+        return none;
+    }
     // η_t/η_i for light arriving from wi's side.
     let eta = select(1.0 / b.ior, b.ior, wi.z > 0.0);
     let fr = fresnel_dielectric(cos_im, eta);
-    let d_vis = ggx_pdf_visible(b.alpha, wi_up, m);
+    let d_vis = mf_pdf(b.alpha, b.flags, wi_up, m);
     // The side of the geometric surface wo is on: reflection stays there.
     let side = select(-f.ng_out, f.ng_out, dot(f.wo, f.ng_out) > 0.0);
     if u_lobe < fr {
@@ -88,7 +91,7 @@ fn rough_glass_sample(b: Bsdf, f: BsdfFrame, u: vec2<f32>, u_lobe: f32) -> BsdfS
             return none;
         }
         let pdf = fr * d_vis / (4.0 * abs(dot(wo, m)));
-        return BsdfSample(to_world * wo, b.albedo * ggx_g1(b.alpha, wo, m), pdf, false, side, 1.0);
+        return BsdfSample(to_world * wo, b.albedo * mf_weight(b.alpha, b.flags, wi, wo, m), pdf, false, side, 1.0);
     }
     let cos_t = sqrt(max(0.0, 1.0 - (1.0 - cos_im * cos_im) / (eta * eta)));
     // Refracted about m (on wi_up's side), then flipped back with wi.
@@ -99,7 +102,7 @@ fn rough_glass_sample(b: Bsdf, f: BsdfFrame, u: vec2<f32>, u_lobe: f32) -> BsdfS
     }
     let denom = dot(wi, m) + eta * dot(wo, m);
     let pdf = (1.0 - fr) * d_vis * eta * eta * abs(dot(wo, m)) / (denom * denom);
-    let weight = b.albedo * (ggx_g1(b.alpha, wo, m) / (eta * eta));
+    let weight = b.albedo * (mf_weight(b.alpha, b.flags, wi, wo, m) / (eta * eta));
     return BsdfSample(to_world * wo, weight, pdf, false, -side, eta * eta);
 }
 
@@ -130,10 +133,10 @@ fn glass_eval_pdf(b: Bsdf, f: BsdfFrame, dir: vec3<f32>) -> BsdfEval {
         return zero;
     }
     let sgn = select(-1.0, 1.0, wi.z > 0.0);
-    let d = ggx_d(b.alpha, m);
-    let g = ggx_g1(b.alpha, wi, m) * ggx_g1(b.alpha, wo, m);
+    let d = mf_d(b.alpha, b.flags, m);
+    let g = mf_g1(b.alpha, b.flags, wi, m) * mf_g1(b.alpha, b.flags, wo, m);
     let fr = fresnel_dielectric(abs(dot(wi, m)), eta);
-    let d_vis = ggx_pdf_visible(b.alpha, wi * sgn, m);
+    let d_vis = mf_pdf(b.alpha, b.flags, wi * sgn, m);
     if reflect {
         let fcos = b.albedo * (fr * d * g / (4.0 * abs(wi.z)));
         return BsdfEval(fcos, fr * d_vis / (4.0 * abs(dot(wo, m))));

@@ -55,8 +55,9 @@ fn plastic_sample(b: Bsdf, f: BsdfFrame, u: vec2<f32>, u_lobe: f32) -> BsdfSampl
     var wo: vec3<f32>;
 #ifdef MICROFACET
     if b.alpha > 0.0 && u_lobe < p_coat {
-        let m = ggx_sample_visible(b.alpha, wi, u);
-        wo = 2.0 * dot(wi, m) * m - wi;
+        let m = mf_sample(b.alpha, b.flags, wi, u);
+        // A normal facing away from wi (Beckmann's) gives no sample.
+        wo = select(-wi, 2.0 * dot(wi, m) * m - wi, dot(wi, m) > 0.0);
     } else {
         wo = sample_cosine_hemisphere(vec3<f32>(0.0, 0.0, 1.0), u.x, u.y);
     }
@@ -86,11 +87,11 @@ fn plastic_eval_local(b: Bsdf, wi: vec3<f32>, wo: vec3<f32>, t_i: f32, p_coat: f
     }
 #ifdef MICROFACET
     let m = normalize(wi + wo);
-    let d = ggx_d(b.alpha, m);
-    let g = ggx_g1(b.alpha, wi, m) * ggx_g1(b.alpha, wo, m);
+    let d = mf_d(b.alpha, b.flags, m);
+    let g = mf_g1(b.alpha, b.flags, wi, m) * mf_g1(b.alpha, b.flags, wo, m);
     let fr = fresnel_dielectric(dot(wi, m), b.ior);
     fcos += vec3<f32>(fr * d * g / (4.0 * wi.z));
-    pdf += p_coat * ggx_pdf_visible(b.alpha, wi, m) / (4.0 * dot(wo, m));
+    pdf += p_coat * mf_pdf(b.alpha, b.flags, wi, m) / (4.0 * dot(wo, m));
 #endif
     return BsdfEval(fcos, pdf);
 }

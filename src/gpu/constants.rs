@@ -46,6 +46,9 @@ pub const CONDUCTOR_COMPENSATED: u32 = 4;
 /// `Material.flags` bit: the surface scatters from its front only, black
 /// and opaque from behind (Mitsuba's diffuse, conductors and plastic).
 pub const SCATTER_ONE_SIDED: u32 = 8;
+/// `Material.flags` bit: the rough lobe's microfacets are Beckmann's, not
+/// GGX's (Mitsuba's default distribution).
+pub const MICROFACET_BECKMANN: u32 = 16;
 
 /// Entries of a compensated conductor's E(μ) table (over cos θ in [0, 1];
 /// then E_avg and F_ms per channel).
@@ -111,6 +114,7 @@ const SHARED: &[(&str, u32)] = &[
     ("CONDUCTOR_PERFECT", CONDUCTOR_PERFECT),
     ("CONDUCTOR_COMPENSATED", CONDUCTOR_COMPENSATED),
     ("SCATTER_ONE_SIDED", SCATTER_ONE_SIDED),
+    ("MICROFACET_BECKMANN", MICROFACET_BECKMANN),
     ("CONDUCTOR_TABLE_SIZE", CONDUCTOR_TABLE_SIZE),
     ("PLASTIC_TABLE_SIZE", PLASTIC_TABLE_SIZE),
     ("LIGHT_SAMPLING_MIS", LIGHT_SAMPLING_MIS),

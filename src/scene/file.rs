@@ -14,8 +14,8 @@ use toml::Spanned;
 
 use super::mesh::{self, Placement};
 use super::{
-    Camera, ConductorIndex, Environment, Film, Filter, Fresnel, LightSampling, Material, MaterialKind, PointLight,
-    RenderSettings, SamplerKind, Scene, Sphere, Texture,
+    Camera, ConductorIndex, Distribution, Environment, Film, Filter, Fresnel, LightSampling, Material, MaterialKind,
+    PointLight, RenderSettings, SamplerKind, Scene, Sphere, Texture,
 };
 use crate::error::{Error, Result};
 use crate::gpu::GpuTriangle;
@@ -192,6 +192,7 @@ struct MaterialDef {
     two_sided: Option<bool>,
     one_sided: Option<bool>,
     alpha: Option<f32>,
+    distribution: Option<DistributionName>,
     eta: Option<[f32; 3]>,
     k: Option<[f32; 3]>,
     energy_compensation: Option<bool>,
@@ -239,11 +240,18 @@ impl MaterialName {
     fn keys(self) -> &'static [&'static str] {
         match self {
             MaterialName::Diffuse | MaterialName::Mirror => &["one_sided"],
-            MaterialName::Glass => &["ior", "exterior_ior", "fresnel", "alpha"],
-            MaterialName::Conductor => &["eta", "k", "alpha", "energy_compensation", "one_sided"],
-            MaterialName::Plastic => &["ior", "exterior_ior", "alpha", "one_sided"],
+            MaterialName::Glass => &["ior", "exterior_ior", "fresnel", "alpha", "distribution"],
+            MaterialName::Conductor => &["eta", "k", "alpha", "distribution", "energy_compensation", "one_sided"],
+            MaterialName::Plastic => &["ior", "exterior_ior", "alpha", "distribution", "one_sided"],
         }
     }
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "lowercase")]
+enum DistributionName {
+    Ggx,
+    Beckmann,
 }
 
 #[derive(Deserialize, Clone, Copy)]
@@ -722,6 +730,7 @@ impl Validator<'_> {
             ("exterior_ior", d.exterior_ior.is_some()),
             ("fresnel", d.fresnel.is_some()),
             ("alpha", d.alpha.is_some()),
+            ("distribution", d.distribution.is_some()),
             ("eta", d.eta.is_some()),
             ("k", d.k.is_some()),
             ("energy_compensation", d.energy_compensation.is_some()),
@@ -802,6 +811,13 @@ impl Validator<'_> {
                         "only applies to a rough conductor (alpha > 0): a smooth one loses no energy".into(),
                     ));
                 }
+                if compensated && d.distribution == Some(DistributionName::Beckmann) {
+                    return Err(self.err(
+                        m,
+                        key("energy_compensation"),
+                        "is tabulated for distribution = \"ggx\" only".into(),
+                    ));
+                }
                 MaterialKind::Conductor {
                     index,
                     alpha,
@@ -827,6 +843,10 @@ impl Validator<'_> {
             two_sided: d.two_sided.unwrap_or(false),
             one_sided: d.one_sided.unwrap_or(false),
             texture,
+            distribution: match d.distribution {
+                Some(DistributionName::Beckmann) => Distribution::Beckmann,
+                Some(DistributionName::Ggx) | None => Distribution::Ggx,
+            },
             ..Material::new(d.name.clone(), kind, albedo)
         })
     }

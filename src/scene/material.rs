@@ -26,6 +26,19 @@ pub struct Material {
     /// Whether it scatters from the front only (black and opaque from
     /// behind, as Mitsuba's one-sided BSDFs); by default both sides alike.
     pub one_sided: bool,
+    /// The microfacet distribution of a rough (alpha > 0) conductor, glass
+    /// or plastic.
+    pub distribution: Distribution,
+}
+
+/// A microfacet distribution (src/microfacet.rs, shaders/lib/microfacet.wgsl).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Distribution {
+    /// Trowbridge-Reitz (Walter et al. 2007's GGX), caustica's default.
+    #[default]
+    Ggx,
+    /// Beckmann-Spizzichino, Mitsuba 3's default.
+    Beckmann,
 }
 
 impl Material {
@@ -39,6 +52,7 @@ impl Material {
             emission: Vec3::ZERO,
             two_sided: false,
             one_sided: false,
+            distribution: Distribution::Ggx,
         }
     }
 

@@ -938,8 +938,7 @@ impl<'a> Converter<'a> {
                     t.insert("albedo".into(), c.value());
                 }
                 if kind == "roughdielectric" {
-                    let alpha = self.alpha(node, &mut p, 0.1)?;
-                    t.insert("alpha".into(), Value::Float(alpha));
+                    self.roughness(node, &mut p, &mut t)?;
                 }
             }
             "conductor" | "roughconductor" => {
@@ -975,8 +974,7 @@ impl<'a> Converter<'a> {
                     t.insert("albedo".into(), c.value());
                 }
                 if kind == "roughconductor" {
-                    let alpha = self.alpha(node, &mut p, 0.1)?;
-                    t.insert("alpha".into(), Value::Float(alpha));
+                    self.roughness(node, &mut p, &mut t)?;
                 }
             }
             "plastic" | "roughplastic" => {
@@ -1000,8 +998,7 @@ impl<'a> Converter<'a> {
                     }
                 }
                 if kind == "roughplastic" {
-                    let alpha = self.alpha(node, &mut p, 0.1)?;
-                    t.insert("alpha".into(), Value::Float(alpha));
+                    self.roughness(node, &mut p, &mut t)?;
                 }
             }
             other => {
@@ -1047,30 +1044,36 @@ impl<'a> Converter<'a> {
         }
     }
 
-    /// GGX roughness: `alpha` (or the mean of `alpha_u`/`alpha_v`, with a
-    /// warning), and a warning for another `distribution`.
-    fn alpha(&mut self, node: Node<'a>, p: &mut Params<'a>, default: f64) -> Result<f64> {
-        let distribution = self.string(p, "distribution").map(|(d, _)| d);
-        if distribution.as_deref() != Some("ggx") {
-            self.warn(
-                node,
-                format!(
-                    "microfacet distribution `{}` is rendered as GGX (caustica's only one)",
-                    distribution.as_deref().unwrap_or("beckmann")
-                ),
-            );
-        }
-        p.take("sample_visible");
-        if let Some(a) = p.take("alpha") {
-            return self.number(a);
-        }
-        match (p.take("alpha_u"), p.take("alpha_v")) {
-            (Some(u), Some(v)) => {
-                self.warn(node, "anisotropic roughness is read as the mean of alpha_u and alpha_v");
-                Ok(0.5 * (self.number(u)? + self.number(v)?))
+    /// A rough BSDF's `alpha` (default 0.1; or the mean of `alpha_u` and
+    /// `alpha_v`, with a warning) and `distribution` (Mitsuba's default
+    /// Beckmann, or GGX) into `t`. `sample_visible` changes only how the
+    /// lobe is sampled, not the image: it is read and dropped.
+    fn roughness(&mut self, node: Node<'a>, p: &mut Params<'a>, t: &mut Table) -> Result<()> {
+        let distribution = match self.string(p, "distribution") {
+            None => "beckmann".to_string(),
+            Some((d, _)) if d == "beckmann" || d == "ggx" => d,
+            Some((d, at)) => {
+                return Err(self.error(
+                    at,
+                    format!("microfacet distribution `{d}`: Mitsuba's are beckmann and ggx"),
+                ))
             }
-            _ => Ok(default),
-        }
+        };
+        t.insert("distribution".into(), Value::String(distribution));
+        p.take("sample_visible");
+        let alpha = if let Some(a) = p.take("alpha") {
+            self.number(a)?
+        } else {
+            match (p.take("alpha_u"), p.take("alpha_v")) {
+                (Some(u), Some(v)) => {
+                    self.warn(node, "anisotropic roughness is read as the mean of alpha_u and alpha_v");
+                    0.5 * (self.number(u)? + self.number(v)?)
+                }
+                _ => 0.1,
+            }
+        };
+        t.insert("alpha".into(), Value::Float(alpha));
+        Ok(())
     }
 
     /// A shape, placed by `parent` (an instance's transform) after its own.

@@ -21,7 +21,7 @@ use glam::{DVec3, Vec3};
 pub use camera::{Camera, CameraBasis};
 pub use environment::Environment;
 pub use file::{load, parse, parse_in, DEFAULT_SCENE};
-pub use material::{ConductorIndex, Fresnel, Material, MaterialKind};
+pub use material::{ConductorIndex, Distribution, Fresnel, Material, MaterialKind};
 pub use mesh::{Instance, InstancedMesh, Mesh};
 pub use texture::Texture;
 
