@@ -15,14 +15,14 @@ use crate::gpu::bindings::{self, Binding};
 use crate::gpu::constants::{
     CONDUCTOR_COMPENSATED, CONDUCTOR_PERFECT, EMIT_TWO_SIDED, FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK,
     MATERIAL_CONDUCTOR, MATERIAL_DIFFUSE, MATERIAL_GLASS, MATERIAL_MIRROR, MATERIAL_PLASTIC, MICROFACET_BECKMANN, NONE,
-    PRIM_SPHERE, PRIM_TRIANGLE, SCATTER_ONE_SIDED, SHADING_SMOOTH, SHADING_UV,
+    PRIM_SPHERE, PRIM_TRIANGLE, SCATTER_ONE_SIDED, SHADING_SMOOTH, SHADING_UV, SPOT_FALLOFF_ANGLE, SPOT_FALLOFF_COSINE,
 };
 use crate::gpu::{
     GpuBvhNode, GpuEmitter, GpuEnvCell, GpuEnvironment, GpuFrame, GpuInstance, GpuMaterial, GpuPointLight, GpuSphere,
     GpuTexture, GpuTriangle, GpuTriangleShading,
 };
 use crate::microfacet;
-use crate::scene::{CameraBasis, Distribution, Environment, Fresnel, Material, MaterialKind, Mesh, Scene};
+use crate::scene::{CameraBasis, Distribution, Environment, Fresnel, Material, MaterialKind, Mesh, Scene, SpotFalloff};
 use glam::{BVec3, Mat4, Vec3};
 
 /// Up to this many spheres form a single leaf: a sphere test is cheap next to
@@ -223,12 +223,17 @@ pub fn flatten(scene: &Scene) -> Flattened {
                 cos_cutoff: s.cutoff.cos(),
                 cutoff: s.cutoff,
                 direction: s.direction.to_array(),
-                inv_transition: if s.cutoff > s.beam_width {
-                    1.0 / (s.cutoff - s.beam_width)
-                } else {
-                    0.0
+                inv_transition: match s.falloff {
+                    SpotFalloff::Angle if s.cutoff > s.beam_width => 1.0 / (s.cutoff - s.beam_width),
+                    SpotFalloff::Angle => 0.0,
+                    // glTF's max(0.001, ·) keeps coincident cones finite.
+                    SpotFalloff::Cosine => 1.0 / (s.beam_width.cos() - s.cutoff.cos()).max(0.001),
                 },
                 cos_beam: s.beam_width.cos(),
+                falloff: match s.falloff {
+                    SpotFalloff::Angle => SPOT_FALLOFF_ANGLE,
+                    SpotFalloff::Cosine => SPOT_FALLOFF_COSINE,
+                },
                 ..Default::default()
             },
         })

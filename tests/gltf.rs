@@ -340,3 +340,30 @@ fn khronos_simple_meshes_render_lit() {
         "wall {wall:?}"
     );
 }
+
+/// A KHR_lights_punctual spot: its cones (radians) as beam width and
+/// cutoff, glTF's falloff (the square of a ramp in cos θ), its axis the
+/// node's −z turned by the node (here 90° about x: −z becomes +y).
+#[test]
+fn gltf_spot_lights_keep_their_cones_and_falloff() {
+    let d = Dir::new("gltf-spot");
+    d.write("scene.bin", buffer());
+    let json = gltf_json("scene.bin", "")
+        .replace(
+            r#"{"type": "point", "intensity": 5, "color": [1, 0.5, 0.5]}"#,
+            r#"{"type": "spot", "intensity": 5, "spot": {"innerConeAngle": 0.2, "outerConeAngle": 0.5}}"#,
+        )
+        .replace(
+            r#""translation": [0, 5, 0]}"#,
+            r#""translation": [0, 5, 0], "rotation": [0.7071068, 0, 0, 0.7071068]}"#,
+        );
+    let s = caustica::scene::load(&d.write("scene.gltf", json)).unwrap_or_else(|e| panic!("{e}"));
+    let spot = s.lights[0].spot.expect("a spot light");
+    assert!(
+        (spot.beam_width - 0.2).abs() < 1e-5 && (spot.cutoff - 0.5).abs() < 1e-5,
+        "{spot:?}"
+    );
+    assert_eq!(spot.falloff, caustica::scene::SpotFalloff::Cosine);
+    assert!(spot.direction.abs_diff_eq(Vec3::Y, 1e-5), "{}", spot.direction);
+    assert!(!s.warnings.iter().any(|w| w.contains("falloff")), "{:?}", s.warnings);
+}

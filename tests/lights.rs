@@ -308,7 +308,8 @@ fn a_floor_inside_an_emitting_sphere_reads_albedo_times_radiance() {
 /// ramp, where the direction's rounding (lavapipe's inverseSqrt is good to
 /// ~1e-4) moves the angle and the falloff by 1/(sin θ · transition) times
 /// as much. A falloff of another shape (glTF's, smooth in cos θ) reads 0.33
-/// there, not 0.5.
+/// there, not 0.5; with falloff = "cosine" it must: glTF
+/// KHR_lights_punctual's ((cos θ − cos cutoff)/(cos beam − cos cutoff))².
 #[test]
 fn spot_lights_fall_off_as_mitsubas() {
     let Some((device, queue)) = common::gpu() else { return };
@@ -318,7 +319,16 @@ fn spot_lights_fall_off_as_mitsubas() {
         "v -10 -10 0\nv 10 -10 0\nv 10 10 0\nv -10 10 0\nf 1 2 3\nf 1 3 4\n",
     );
     let (rho, intensity) = (0.5f64, 10.0f64);
-    for (theta, falloff) in [(0.0f64, 1.0f64), (30.0, 0.5), (50.0, 0.0)] {
+    let cos = |deg: f64| deg.to_radians().cos();
+    let gltf_30 = ((cos(30.0) - cos(40.0)) / (cos(20.0) - cos(40.0))).powi(2);
+    for (mode, theta, falloff) in [
+        ("angle", 0.0f64, 1.0f64),
+        ("angle", 30.0, 0.5),
+        ("angle", 50.0, 0.0),
+        ("cosine", 0.0, 1.0),
+        ("cosine", 30.0, gltf_30),
+        ("cosine", 50.0, 0.0),
+    ] {
         let x = theta.to_radians().tan();
         let s = common::scene(&format!(
             "[camera]\nposition = [{x}, 0, 5]\nlook_at = [{x}, 0, 0]\nvfov = 0.001\n[film]\nwidth = 1\nheight = 1\n\
@@ -326,16 +336,16 @@ fn spot_lights_fall_off_as_mitsubas() {
              [[material]]\nname = \"d\"\ntype = \"diffuse\"\nalbedo = [{rho}, {rho}, {rho}]\n\
              [[mesh]]\nfile = \"{}\"\nmaterial = \"d\"\n\
              [[light]]\ntype = \"spot\"\nposition = [0, 0, 1]\nlook_at = [0, 0, 0]\nintensity = {intensity}\n\
-             cutoff = 40\nbeam_width = 20\n",
+             cutoff = 40\nbeam_width = 20\nfalloff = \"{mode}\"\n",
             quad.display()
         ));
         let got = f64::from(common::render(&device, &queue, &s).image().get(0, 0)[0]);
         let r2 = 1.0 + x * x;
         let want = rho / std::f64::consts::PI * intensity * falloff * (1.0 / r2.sqrt()) / r2;
-        let tolerance = if falloff == 0.5 { 2e-3 } else { 1e-4 };
+        let tolerance = if theta == 30.0 { 2e-3 } else { 1e-4 };
         assert!(
             (got - want).abs() <= tolerance * want.max(1e-3),
-            "θ = {theta}°: {got} vs {want}"
+            "{mode} θ = {theta}°: {got} vs {want}"
         );
     }
     // Misuse: a spot without an aim, a beam wider than the cutoff, cone
@@ -347,6 +357,7 @@ fn spot_lights_fall_off_as_mitsubas() {
             "beam_width",
         ),
         ("type = \"point\"\nintensity = 1\ncutoff = 10", "type"),
+        ("type = \"point\"\nintensity = 1\nfalloff = \"cosine\"", "type"),
         ("type = \"point\"\nintensity = 1\npower = 1", "power"),
     ] {
         let text =

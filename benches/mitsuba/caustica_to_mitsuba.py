@@ -214,6 +214,8 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             "intensity": {"type": "rgb", "value": intensity},
         }
         if l.get("type") == "spot":
+            if l.get("falloff", "angle") != "angle":
+                raise SystemExit(f"{path}: light {i}: Mitsuba's spot falls off linearly in angle only")
             cutoff = l.get("cutoff", 20.0)
             scene[f"light{i}"] = {
                 "type": "spot",

@@ -156,8 +156,9 @@ struct Texture {
 }
 
 // A point light, or a spot light: a point light within a cone about
-// `direction`, at full intensity out to the beam width and falling off
-// linearly in angle to zero at the cutoff (Mitsuba's `spot`).
+// `direction`, at full intensity out to the beam width and falling off to
+// zero at the cutoff, linearly in angle (Mitsuba's `spot`) or as the square
+// of a ramp linear in cos θ (glTF's KHR_lights_punctual).
 struct PointLight {
     position: vec3<f32>,
     // cos of the cutoff angle; -2 for a point light (every direction lit).
@@ -171,7 +172,9 @@ struct PointLight {
     inv_transition: f32,
     // cos of the beam width; -2 for a point light.
     cos_beam: f32,
-    _pad0: f32,
+    // SPOT_FALLOFF_ANGLE or SPOT_FALLOFF_COSINE (inv_transition is then
+    // 1 / (cos beam − cos cutoff)).
+    falloff: u32,
     _pad1: f32,
     _pad2: f32,
 }
@@ -185,6 +188,10 @@ fn spot_falloff(light: PointLight, d: vec3<f32>) -> f32 {
     }
     if c <= light.cos_cutoff {
         return 0.0;
+    }
+    if light.falloff == SPOT_FALLOFF_COSINE {
+        let ramp = (c - light.cos_cutoff) * light.inv_transition;
+        return ramp * ramp;
     }
     return (light.cutoff - acos(clamp(c, -1.0, 1.0))) * light.inv_transition;
 }

@@ -50,6 +50,13 @@ pub const SCATTER_ONE_SIDED: u32 = 8;
 /// GGX's (Mitsuba's default distribution).
 pub const MICROFACET_BECKMANN: u32 = 16;
 
+/// `PointLight.falloff`: a spot light's intensity between its beam width
+/// and cutoff falls linearly in angle (Mitsuba's `spot`), or as the square
+/// of a ramp linear in cos θ (glTF KHR_lights_punctual's recommended
+/// attenuation).
+pub const SPOT_FALLOFF_ANGLE: u32 = 0;
+pub const SPOT_FALLOFF_COSINE: u32 = 1;
+
 /// Entries of a compensated conductor's E(μ) table (over cos θ in [0, 1];
 /// then E_avg and F_ms per channel).
 pub const CONDUCTOR_TABLE_SIZE: u32 = 32;
@@ -115,6 +122,8 @@ const SHARED: &[(&str, u32)] = &[
     ("CONDUCTOR_COMPENSATED", CONDUCTOR_COMPENSATED),
     ("SCATTER_ONE_SIDED", SCATTER_ONE_SIDED),
     ("MICROFACET_BECKMANN", MICROFACET_BECKMANN),
+    ("SPOT_FALLOFF_ANGLE", SPOT_FALLOFF_ANGLE),
+    ("SPOT_FALLOFF_COSINE", SPOT_FALLOFF_COSINE),
     ("CONDUCTOR_TABLE_SIZE", CONDUCTOR_TABLE_SIZE),
     ("PLASTIC_TABLE_SIZE", PLASTIC_TABLE_SIZE),
     ("LIGHT_SAMPLING_MIS", LIGHT_SAMPLING_MIS),

@@ -134,7 +134,11 @@ pub struct GpuPointLight {
     /// Spot lights: cos of the beam width (full intensity within); -2 for
     /// a point light.
     pub cos_beam: f32,
-    pub _pad0: f32,
+    /// Spot lights: how the intensity falls between beam width and cutoff,
+    /// [`SPOT_FALLOFF_ANGLE`](super::constants::SPOT_FALLOFF_ANGLE) or
+    /// [`SPOT_FALLOFF_COSINE`](super::constants::SPOT_FALLOFF_COSINE) (then
+    /// `inv_transition` is 1 / (cos beam − cos cutoff)).
+    pub falloff: u32,
     pub _pad1: f32,
     pub _pad2: f32,
 }
@@ -412,7 +416,7 @@ pub fn host_layouts() -> Vec<HostLayout> {
                 direction,
                 inv_transition,
                 cos_beam,
-                _pad0,
+                falloff,
                 _pad1,
                 _pad2
             ]

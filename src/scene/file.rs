@@ -375,6 +375,15 @@ struct LightDef {
     look_at: Option<[f64; 3]>,
     cutoff: Option<f32>,
     beam_width: Option<f32>,
+    /// Spot lights: "angle" (Mitsuba's) or "cosine" (glTF's).
+    falloff: Option<FalloffName>,
+}
+
+#[derive(Deserialize, PartialEq, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum FalloffName {
+    Angle,
+    Cosine,
 }
 
 #[derive(Deserialize, PartialEq)]
@@ -1193,11 +1202,11 @@ impl Validator<'_> {
         };
         let spot = match d.kind {
             LightName::Point => {
-                if d.look_at.is_some() || d.cutoff.is_some() || d.beam_width.is_some() {
+                if d.look_at.is_some() || d.cutoff.is_some() || d.beam_width.is_some() || d.falloff.is_some() {
                     return Err(self.err(
                         l,
                         key("type"),
-                        "look_at, cutoff and beam_width apply to type = \"spot\"".into(),
+                        "look_at, cutoff, beam_width and falloff apply to type = \"spot\"".into(),
                     ));
                 }
                 None
@@ -1227,6 +1236,10 @@ impl Validator<'_> {
                     direction,
                     cutoff: cutoff.to_radians(),
                     beam_width: beam.to_radians(),
+                    falloff: match d.falloff {
+                        Some(FalloffName::Cosine) => super::SpotFalloff::Cosine,
+                        Some(FalloffName::Angle) | None => super::SpotFalloff::Angle,
+                    },
                 })
             }
         };

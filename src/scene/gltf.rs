@@ -352,8 +352,7 @@ pub fn convert(path: &Path) -> Result<super::mitsuba::Converted> {
                     inner_cone_angle,
                     outer_cone_angle,
                 } => {
-                    // Along the node's -z; glTF's smooth falloff in cos θ
-                    // between the cones becomes caustica's linear one in θ.
+                    // Along the node's -z, glTF's falloff between the cones.
                     let axis = world.transform_vector3(DVec3::NEG_Z).normalize();
                     let outer = f64::from(outer_cone_angle).to_degrees().clamp(1e-3, 90.0);
                     let inner = f64::from(inner_cone_angle).to_degrees().clamp(1e-3, outer);
@@ -361,11 +360,7 @@ pub fn convert(path: &Path) -> Result<super::mitsuba::Converted> {
                     l.insert("look_at".into(), vec3((at + axis).to_array()));
                     l.insert("cutoff".into(), Value::Float(outer));
                     l.insert("beam_width".into(), Value::Float(inner));
-                    warnings.push(format!(
-                        "{}: light {}: the spot light's falloff between its cones is linear in angle here, glTF's is smooth in cos",
-                        path.display(),
-                        light.index()
-                    ));
+                    l.insert("falloff".into(), "cosine".into());
                     lights.push(Value::Table(l));
                 }
                 Kind::Directional => warnings.push(format!(

@@ -151,14 +151,26 @@ pub struct PointLight {
 }
 
 /// A spot light's cone (Mitsuba's `spot`): full intensity within
-/// `beam_width` of the axis, falling linearly in angle to zero at `cutoff`
-/// (radians, 0 < beam_width <= cutoff <= π).
+/// `beam_width` of the axis, falling to zero at `cutoff` (radians,
+/// 0 < beam_width <= cutoff <= π) as `falloff` says.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Spot {
     /// Unit axis, from the light.
     pub direction: Vec3,
     pub cutoff: f32,
     pub beam_width: f32,
+    pub falloff: SpotFalloff,
+}
+
+/// How a spot light's intensity falls between its beam width and cutoff.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SpotFalloff {
+    /// Linearly in the angle from the axis (Mitsuba's `spot`).
+    #[default]
+    Angle,
+    /// As the square of a ramp linear in cos θ, 1 at the beam width and 0
+    /// at the cutoff (glTF KHR_lights_punctual's recommended attenuation).
+    Cosine,
 }
 
 impl PointLight {
