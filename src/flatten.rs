@@ -329,6 +329,34 @@ fn flatten_triangles(scene: &Scene, out: &mut Flattened) {
     }
 }
 
+/// Appends a BVH like `append_nodes`, every node but the root with its box
+/// quantised to 16 bits per coordinate relative to the root's box (rounded
+/// outward by one more step, so the dequantised box contains the exact
+/// one), packed into its `min` fields (three words: min x|y, min z|max x,
+/// max y|max z, low half first): a child's box test reads three words.
+fn append_quantised(nodes: &[GpuBvhNode], out: &mut Flattened, first: u32) -> u32 {
+    let base = append_nodes(nodes, out, first) as usize;
+    let root = out.nodes[base];
+    let lo = Vec3::from(root.min);
+    let extent = Vec3::from(root.max) - lo;
+    let q = |v: f32, axis: usize, up: bool| -> u32 {
+        if extent[axis] <= 0.0 {
+            return 0;
+        }
+        let x = f64::from(v - lo[axis]) / f64::from(extent[axis]) * 65535.0;
+        let k = if up { x.ceil() + 1.0 } else { x.floor() - 1.0 };
+        k.clamp(0.0, 65535.0) as u32
+    };
+    for n in &mut out.nodes[base + 1..] {
+        let (mn, mx) = (n.min, n.max);
+        let w0 = q(mn[0], 0, false) | q(mn[1], 1, false) << 16;
+        let w1 = q(mn[2], 2, false) | q(mx[0], 0, true) << 16;
+        let w2 = q(mx[1], 1, true) | q(mx[2], 2, true) << 16;
+        n.min = [f32::from_bits(w0), f32::from_bits(w1), f32::from_bits(w2)];
+    }
+    base as u32
+}
+
 /// Appends `nodes` (a BVH whose root is its node 0) to `out.nodes`, interior
 /// nodes' right children shifted past the nodes already there and leaves'
 /// first primitives by `first`; returns the root's index.
@@ -426,7 +454,7 @@ fn append_bvh(meshes: &[&Mesh], out: &mut Flattened) -> (u32, Aabb) {
         max: Vec3::from(root.max),
     };
     out.triangle_order.extend_from_slice(&bvh.order);
-    (append_nodes(&bvh.nodes, out, first), bounds)
+    (append_quantised(&bvh.nodes, out, first), bounds)
 }
 
 fn flatten_spheres(scene: &Scene, out: &mut Flattened) {
@@ -449,7 +477,7 @@ fn flatten_spheres(scene: &Scene, out: &mut Flattened) {
         Bvh::build(&bounds, bvh::MAX_LEAF)
     };
     // Leaves point into the sphere array: unshifted.
-    out.sphere_root = append_nodes(&bvh.nodes, out, 0);
+    out.sphere_root = append_quantised(&bvh.nodes, out, 0);
     out.spheres = bvh
         .order
         .iter()
@@ -619,6 +647,58 @@ pub fn frame(scene: &Scene, basis: &CameraBasis, sample_offset: u32, samples_per
 #[cfg(test)]
 mod tests {
     use super::alias_table;
+    use super::{append_quantised, Aabb, Bvh, Flattened};
+    use glam::Vec3;
+
+    /// Every quantised box (16-bit fractions of the root's, as the shader
+    /// unpacks them) contains its node's exact box, by at least one
+    /// quantum on every side where the root has extent; the root itself
+    /// and every node's links stay as built.
+    #[test]
+    fn quantised_boxes_contain_the_exact_ones() {
+        let mut seed = 7u64;
+        let mut rand = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 40) as f32 / (1u64 << 24) as f32
+        };
+        // Tiny boxes in a big scene, far from the origin, one flat axis.
+        let boxes: Vec<Aabb> = (0..5000)
+            .map(|_| {
+                let c = Vec3::new(1000.0 + 50.0 * rand(), -20.0 + 3.0 * rand(), 7.0);
+                let h = Vec3::new(0.01 * rand(), 0.01 * rand(), 0.0);
+                Aabb { min: c - h, max: c + h }
+            })
+            .collect();
+        let bvh = Bvh::build(&boxes, 4);
+        let mut out = Flattened::default();
+        let root = append_quantised(&bvh.nodes, &mut out, 0) as usize;
+        assert_eq!(out.nodes[root], bvh.nodes[0]);
+        let lo = Vec3::from(bvh.nodes[0].min).as_dvec3();
+        let extent = (Vec3::from(bvh.nodes[0].max) - Vec3::from(bvh.nodes[0].min)).as_dvec3();
+        let quantum = extent / 65535.0;
+        for (q, exact) in out.nodes[root + 1..].iter().zip(&bvh.nodes[1..]) {
+            assert_eq!((q.left_or_first, q.count), (exact.left_or_first, exact.count));
+            let w = q.min.map(f32::to_bits);
+            let unorm = |x: u32| f64::from(x & 0xffff) / 65535.0;
+            let qmin = [unorm(w[0]), unorm(w[0] >> 16), unorm(w[1])];
+            let qmax = [unorm(w[1] >> 16), unorm(w[2]), unorm(w[2] >> 16)];
+            for axis in 0..3 {
+                if extent[axis] == 0.0 {
+                    continue;
+                }
+                let (a, b) = (
+                    lo[axis] + qmin[axis] * extent[axis],
+                    lo[axis] + qmax[axis] * extent[axis],
+                );
+                let (ea, eb) = (f64::from(exact.min[axis]), f64::from(exact.max[axis]));
+                let margin = 0.999 * quantum[axis];
+                let root_min = lo[axis];
+                let root_max = lo[axis] + extent[axis];
+                assert!(a <= ea - margin || a <= root_min, "axis {axis}: {a} vs {ea}");
+                assert!(b >= eb + margin || b >= root_max, "axis {axis}: {b} vs {eb}");
+            }
+        }
+    }
 
     /// The alias table reproduces its weights exactly: the probability of
     /// each entry, summed over the n columns (kept with its threshold, or

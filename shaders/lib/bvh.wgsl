@@ -22,6 +22,9 @@ const BVH_STACK: u32 = 64u;
 // t_far padding 1 + 2γ₃ (Ize, "Robust BVH Ray Traversal", JCGT 2(2), 2013):
 // rounding in the slab test never culls a box the triangle test would hit.
 const BOX_PAD: f32 = 1.0000004;
+// The same for a quantised box, whose distances a + q·b take up to seven
+// roundings (a, b, q, the product and the sum): 1 + 2γ₇.
+const QBOX_PAD: f32 = 1.000001;
 
 // The traversal stack, per invocation. A private-space variable is
 // zero-filled once per invocation; a function-local array would be
@@ -45,6 +48,28 @@ fn slab(node: BvhNode, origin: vec3<f32>, inv_dir: vec3<f32>, t_max: f32) -> f32
     let hi = max(t0, t1);
     let near = max(max(lo.x, max(lo.y, lo.z)), 0.0);
     let far = min(hi.x, min(hi.y, hi.z)) * BOX_PAD;
+    return select(T_INFINITY, near, near <= far && near < t_max);
+}
+
+// Entry distance into a node's quantised box (append_quantised in
+// src/flatten.rs: 16-bit fractions of the root's box, packed in its `min`
+// fields) within [0, t_max), or T_INFINITY. `a` and `b` are the root box's
+// corner and extent in ray distances ((min − o)/d and (max − min)/d), so a
+// coordinate q of the box is at t = a + q·b: three words and six
+// multiply-adds instead of six words and six multiplies. On lavapipe the
+// words are what cost: every component loaded inside a loop is a per-lane
+// scalar loop (BENCHMARKS.md, issue 9).
+fn qslab(packed: vec3<f32>, a: vec3<f32>, b: vec3<f32>, t_max: f32) -> f32 {
+    let w = bitcast<vec3<u32>>(packed);
+    let xy = unpack2x16unorm(w.x);
+    let zx = unpack2x16unorm(w.y);
+    let yz = unpack2x16unorm(w.z);
+    let t0 = a + vec3<f32>(xy.x, xy.y, zx.x) * b;
+    let t1 = a + vec3<f32>(zx.y, yz.x, yz.y) * b;
+    let lo = min(t0, t1);
+    let hi = max(t0, t1);
+    let near = max(max(lo.x, max(lo.y, lo.z)), 0.0);
+    let far = min(hi.x, min(hi.y, hi.z)) * QBOX_PAD;
     return select(T_INFINITY, near, near <= far && near < t_max);
 }
 
@@ -131,7 +156,11 @@ fn traverse(ray: Ray, root: u32, kind: u32, hit: ptr<function, Hit>, any_hit: bo
     if slab(root_node, ray.origin, inv_dir, (*hit).t) == T_INFINITY {
         return false;
     }
-    return traverse_tree(ray, inv_dir, frame, root, kind, hit, any_hit);
+    // The other nodes' boxes are 16-bit fractions of the root's: in ray
+    // distances, t = a + q·b per axis.
+    let a = (root_node.min - ray.origin) * inv_dir;
+    let b = (root_node.max - root_node.min) * inv_dir;
+    return traverse_tree(ray, a, b, frame, root, kind, hit, any_hit);
 }
 
 // While-while traversal (Aila & Laine, "Understanding the Efficiency of Ray
@@ -142,7 +171,8 @@ fn traverse(ray: Ray, root: u32, kind: u32, hit: ptr<function, Hit>, any_hit: bo
 // for both the box tests and the triangle tests.
 fn traverse_tree(
     ray: Ray,
-    inv_dir: vec3<f32>,
+    a: vec3<f32>,
+    b: vec3<f32>,
     frame: RayFrame,
     root: u32,
     kind: u32,
@@ -161,8 +191,8 @@ fn traverse_tree(
             }
             let left = index + 1u;
             let right = node.left_or_first;
-            let t_left = slab(node_at(left), ray.origin, inv_dir, (*hit).t);
-            let t_right = slab(node_at(right), ray.origin, inv_dir, (*hit).t);
+            let t_left = qslab(node_at(left).min, a, b, (*hit).t);
+            let t_right = qslab(node_at(right).min, a, b, (*hit).t);
             if t_left != T_INFINITY && t_right != T_INFINITY {
                 // Both: visit the nearer first, defer the other.
                 index = select(right, left, t_left <= t_right);
