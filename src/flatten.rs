@@ -29,10 +29,14 @@ use glam::{BVec3, Mat4, Vec3};
 /// a traversal step, so a root box test and a plain loop beat a tree.
 pub const SPHERE_MAX_LEAF: usize = 16;
 
-/// Up to this many triangles form a single leaf too: the Cornell box's 30
-/// triangles render 17% faster on lavapipe as one list than as a 13-node SAH
-/// tree (measured: 0.68 vs 0.58 Msamples/s at 256x256).
-pub const TRIANGLE_LIST_MAX: usize = 32;
+/// Up to this many triangles (one leaf's worth) form a single leaf too. With
+/// exact 24-byte boxes the Cornell box's 30 triangles rendered 17% faster
+/// on lavapipe as one list than as a 13-node SAH tree; with quantised boxes
+/// (3 words a child test) the tree is 56% faster (0.133 vs 0.085
+/// Msamples/s at 256x256, session 8), so only what a leaf holds anyway
+/// stays a list. (Spheres still win as a list: fig7's 9 as a tree of
+/// 4-sphere leaves renders 0.70x as fast.)
+pub const TRIANGLE_LIST_MAX: usize = bvh::MAX_LEAF;
 
 /// The scene's storage buffers' contents. Empty vectors mean the scene does
 /// not use that kind of object: the shader is specialised without it and the
