@@ -313,7 +313,7 @@ fn flatten_triangles(scene: &Scene, out: &mut Flattened) {
     } else {
         Bvh::build(&world_bounds, 1)
     };
-    out.instance_root = append_nodes(&top.nodes, out, 0);
+    out.instance_root = append_quantised(&top.nodes, out, 0);
     for &k in &top.order {
         let (root, _, to_world, material, number) = blas[k as usize];
         let to_object = to_world.inverse();

@@ -278,6 +278,9 @@ fn traverse_instances(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool 
     if slab(root_node, ray.origin, inv_dir, (*hit).t) == T_INFINITY {
         return false;
     }
+    // Quantised boxes below the root, as in traverse.
+    let a = (root_node.min - ray.origin) * inv_dir;
+    let b = (root_node.max - root_node.min) * inv_dir;
     var sp = 0u;
     var index = INSTANCE_ROOT;
     var found = false;
@@ -293,8 +296,8 @@ fn traverse_instances(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool 
         } else {
             let left = index + 1u;
             let right = node.left_or_first;
-            let t_left = slab(node_at(left), ray.origin, inv_dir, (*hit).t);
-            let t_right = slab(node_at(right), ray.origin, inv_dir, (*hit).t);
+            let t_left = qslab(node_at(left).min, a, b, (*hit).t);
+            let t_right = qslab(node_at(right).min, a, b, (*hit).t);
             if t_left != T_INFINITY && t_right != T_INFINITY {
                 index = select(right, left, t_left <= t_right);
                 instance_stack[sp] = select(left, right, t_left <= t_right);

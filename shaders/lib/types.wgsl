@@ -122,8 +122,8 @@ struct TriangleShading {
 
 // Interior (count == 0): left child is the next node, right child at
 // left_or_first. Leaf: primitives left_or_first .. left_or_first + count.
-// Below a sphere or triangle BVH's root, `min` holds the box quantised
-// against the root's (bvh.wgsl's qslab) and `max` is unused.
+// Below each BVH's root, `min` holds the box quantised against the root's
+// (bvh.wgsl's qslab) and `max` is unused.
 struct BvhNode {
     min: vec3<f32>,
     left_or_first: u32,

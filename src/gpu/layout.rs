@@ -179,9 +179,9 @@ pub struct GpuTriangleShading {
 /// Mirror of WGSL `BvhNode`: an interior node (`count == 0`) has its left
 /// child next in the array and its right child at `left_or_first`; a leaf
 /// holds primitives `left_or_first .. left_or_first + count`. Below the
-/// root of a sphere or triangle BVH, `min` holds the node's box quantised
-/// against the root's (flatten's `append_quantised`) and `max` is unused;
-/// the top-level BVH over instances keeps exact boxes.
+/// root of each BVH (spheres, triangles, the top level over instances),
+/// `min` holds the node's box quantised against the root's (flatten's
+/// `append_quantised`) and `max` is unused.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuBvhNode {
