@@ -102,6 +102,8 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
                 raise SystemExit(f"{path}: two-sided emitters have no Mitsuba equivalent")
             emitters[m["name"]] = {"type": "area", "radiance": {"type": "rgb", "value": m["emission"]}}
         albedo = m.get("albedo", {"diffuse": [0.8] * 3, "plastic": [0.5] * 3}.get(m["type"], [1.0] * 3))
+        if any(c != 1 for c in m.get("albedo_scale", [1, 1, 1])):
+            raise SystemExit(f"{path}: material {m['name']}: a scaled texture (albedo_scale) has no Mitsuba bitmap equivalent")
         alpha = float(m.get("alpha", 0.0))
         # An albedo texture: Mitsuba's bitmap (sRGB, bilinear, repeat), as ours.
         colour = (
