@@ -401,16 +401,34 @@ enum Power {
     Rgb([f32; 3]),
 }
 
-/// The index of the texture loaded from `path`, loading it once.
-fn texture_index(textures: &mut Vec<Texture>, path: &Path) -> Result<u32> {
-    let index = match textures.iter().position(|t| t.source == path) {
-        Some(i) => i,
-        None => {
-            textures.push(Texture::load(path)?);
-            textures.len() - 1
+/// The textures a scene loads, each once, and the glTF file last read for
+/// one of its images (so a file's images are one reading of it).
+#[derive(Default)]
+struct Textures {
+    list: Vec<Texture>,
+    gltf: Option<(PathBuf, super::gltf::Opened)>,
+}
+
+impl Textures {
+    /// The index of the texture loaded from `path`, loading it once.
+    fn index(&mut self, path: &Path) -> Result<u32> {
+        if let Some(i) = self.list.iter().position(|t| t.source == path) {
+            return Ok(i as u32);
         }
-    };
-    Ok(index as u32)
+        let texture = match Texture::gltf_image(path) {
+            Some((file, image)) => {
+                let key = std::fs::canonicalize(&file).unwrap_or_else(|_| file.clone());
+                if self.gltf.as_ref().is_none_or(|(f, _)| *f != key) {
+                    self.gltf = Some((key, super::gltf::Opened::open(&file)?));
+                }
+                let opened = &self.gltf.as_ref().expect("just opened").1;
+                Texture::from_gltf(path, opened.image(image)?)
+            }
+            None => Texture::load(path)?,
+        };
+        self.list.push(texture);
+        Ok((self.list.len() - 1) as u32)
+    }
 }
 
 fn default_up() -> [f32; 3] {
@@ -456,7 +474,7 @@ impl Validator<'_> {
         };
 
         let mut materials = Vec::with_capacity(def.material.len());
-        let mut textures = Vec::new();
+        let mut textures = Textures::default();
         for (i, m) in def.material.iter().enumerate() {
             let material = self.material(i, m, &mut textures)?;
             if materials.iter().any(|other: &Material| other.name == material.name) {
@@ -498,7 +516,7 @@ impl Validator<'_> {
             spheres,
             meshes,
             instanced,
-            textures,
+            textures: textures.list,
             lights,
             environment,
             warnings,
@@ -693,7 +711,7 @@ impl Validator<'_> {
         })
     }
 
-    fn material(&self, i: usize, m: &Spanned<MaterialDef>, textures: &mut Vec<Texture>) -> Result<Material> {
+    fn material(&self, i: usize, m: &Spanned<MaterialDef>, textures: &mut Textures) -> Result<Material> {
         let d = m.get_ref();
         let key = |k: &str| format!("material[{i}].{k}");
         if d.name.is_empty() {
@@ -710,7 +728,7 @@ impl Validator<'_> {
         let (albedo, texture, albedo_key) = match (&d.albedo, d.albedo_scale) {
             (Some(AlbedoDef::Texture(file)), scale) => (
                 self.non_negative3(m, &key("albedo_scale"), scale.unwrap_or([1.0; 3]))?,
-                Some(texture_index(textures, &self.base.join(file))?),
+                Some(textures.index(&self.base.join(file))?),
                 "albedo_scale",
             ),
             (_, Some(_)) => {
@@ -872,7 +890,7 @@ impl Validator<'_> {
         &self,
         defs: &[Spanned<MeshDef>],
         materials: &mut Vec<Material>,
-        textures: &mut Vec<Texture>,
+        textures: &mut Textures,
         warnings: &mut Vec<String>,
     ) -> Result<(Vec<super::Mesh>, Vec<super::InstancedMesh>)> {
         let mut files = MeshFiles::default();
@@ -978,7 +996,7 @@ impl Validator<'_> {
         i: usize,
         m: &Spanned<MeshDef>,
         materials: &mut Vec<Material>,
-        textures: &mut Vec<Texture>,
+        textures: &mut Textures,
         warnings: &mut Vec<String>,
         files: &mut MeshFiles,
     ) -> Result<MeshEntry> {
@@ -1102,7 +1120,7 @@ impl Validator<'_> {
         path: &Path,
         raw: &mesh::RawMesh,
         materials: &mut Vec<Material>,
-        textures: &mut Vec<Texture>,
+        textures: &mut Textures,
         warnings: &mut Vec<String>,
     ) -> Result<Vec<Option<u32>>> {
         let file_name = path
@@ -1132,7 +1150,7 @@ impl Validator<'_> {
                 ));
             }
             let texture = match &mtl.texture {
-                Some(t) => Some(texture_index(textures, t)?),
+                Some(t) => Some(textures.index(t)?),
                 None => None,
             };
             let emission = mtl.emission.unwrap_or(Vec3::ZERO);

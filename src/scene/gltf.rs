@@ -205,12 +205,27 @@ fn read_primitive(
 /// Image `index` of a glTF file (embedded in a buffer, a data URI or a
 /// file beside it), decoded: width, height and RGBA8 texels.
 pub fn read_image(path: &Path, index: usize) -> Result<(u32, u32, Vec<[u8; 4]>)> {
-    let (doc, buffers) = open(path)?;
+    Opened::open(path)?.image(index)
+}
+
+impl Opened {
+    /// Image `index`, as [`read_image`] reads it.
+    pub fn image(&self, index: usize) -> Result<(u32, u32, Vec<[u8; 4]>)> {
+        decode_image(&self.path, &self.doc, &self.buffers, index)
+    }
+}
+
+fn decode_image(
+    path: &Path,
+    doc: &gltf::Document,
+    buffers: &[gltf::buffer::Data],
+    index: usize,
+) -> Result<(u32, u32, Vec<[u8; 4]>)> {
     let image = doc
         .images()
         .nth(index)
         .ok_or_else(|| parse_error(path, format!("no image {index}")))?;
-    let data = gltf::image::Data::from_source(image.source(), path.parent(), &buffers)
+    let data = gltf::image::Data::from_source(image.source(), path.parent(), buffers)
         .map_err(|e| parse_error(path, format!("image {index} cannot be read: {e}")))?;
     use gltf::image::Format;
     let n = (data.width as usize) * (data.height as usize);

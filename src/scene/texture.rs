@@ -15,24 +15,34 @@ pub struct Texture {
 }
 
 impl Texture {
+    /// For a name `file.glb#imageN` (or `.gltf`): the file and N.
+    pub fn gltf_image(path: &Path) -> Option<(PathBuf, usize)> {
+        let name = path.to_string_lossy();
+        let (file, image) = name.rsplit_once("#image")?;
+        let file = Path::new(file);
+        let is_gltf = file
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
+        let index = image.parse::<usize>().ok().filter(|_| is_gltf)?;
+        Some((file.to_owned(), index))
+    }
+
+    /// A glTF image as read by `gltf::read_image` / `Opened::image`, named
+    /// `source`.
+    pub fn from_gltf(source: &Path, (width, height, texels): (u32, u32, Vec<[u8; 4]>)) -> Texture {
+        Texture {
+            source: source.to_owned(),
+            width,
+            height,
+            texels: texels.into_iter().map(u32::from_le_bytes).collect(),
+        }
+    }
+
     /// Loads any image the image crate reads (PNG, JPEG), or, named
     /// `file.glb#imageN` (or `.gltf`), image N of a glTF file.
     pub fn load(path: &Path) -> Result<Texture> {
-        let name = path.to_string_lossy();
-        if let Some((file, image)) = name.rsplit_once("#image") {
-            let file = Path::new(file);
-            let is_gltf = file
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
-            if let (true, Ok(index)) = (is_gltf, image.parse::<usize>()) {
-                let (width, height, texels) = super::gltf::read_image(file, index)?;
-                return Ok(Texture {
-                    source: path.to_owned(),
-                    width,
-                    height,
-                    texels: texels.into_iter().map(u32::from_le_bytes).collect(),
-                });
-            }
+        if let Some((file, index)) = Texture::gltf_image(path) {
+            return Ok(Texture::from_gltf(path, super::gltf::read_image(&file, index)?));
         }
         let img = image::open(path).map_err(|e| match e {
             image::ImageError::IoError(source) => Error::Read {
