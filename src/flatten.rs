@@ -213,33 +213,30 @@ pub fn flatten(scene: &Scene) -> Flattened {
     let lights = scene
         .lights
         .iter()
-        .map(|l| match l.spot {
-            None => GpuPointLight {
+        .map(|l| {
+            // A point light: every direction inside the cone and the beam.
+            let mut g = GpuPointLight {
                 position: l.position.to_array(),
                 intensity: l.intensity().to_array(),
                 cos_cutoff: -2.0,
                 cos_beam: -2.0,
                 ..Default::default()
-            },
-            Some(s) => GpuPointLight {
-                position: l.position.to_array(),
-                intensity: l.intensity().to_array(),
-                cos_cutoff: s.cutoff.cos(),
-                cutoff: s.cutoff,
-                direction: s.direction.to_array(),
-                inv_transition: match s.falloff {
-                    SpotFalloff::Angle if s.cutoff > s.beam_width => 1.0 / (s.cutoff - s.beam_width),
-                    SpotFalloff::Angle => 0.0,
+            };
+            if let Some(s) = l.spot {
+                g.cos_cutoff = s.cutoff.cos();
+                g.cutoff = s.cutoff;
+                g.direction = s.direction.to_array();
+                g.cos_beam = s.beam_width.cos();
+                (g.inv_transition, g.falloff) = match s.falloff {
+                    SpotFalloff::Angle if s.cutoff > s.beam_width => {
+                        (1.0 / (s.cutoff - s.beam_width), SPOT_FALLOFF_ANGLE)
+                    }
+                    SpotFalloff::Angle => (0.0, SPOT_FALLOFF_ANGLE),
                     // glTF's max(0.001, ·) keeps coincident cones finite.
-                    SpotFalloff::Cosine => 1.0 / (s.beam_width.cos() - s.cutoff.cos()).max(0.001),
-                },
-                cos_beam: s.beam_width.cos(),
-                falloff: match s.falloff {
-                    SpotFalloff::Angle => SPOT_FALLOFF_ANGLE,
-                    SpotFalloff::Cosine => SPOT_FALLOFF_COSINE,
-                },
-                ..Default::default()
-            },
+                    SpotFalloff::Cosine => (1.0 / (g.cos_beam - g.cos_cutoff).max(0.001), SPOT_FALLOFF_COSINE),
+                };
+            }
+            g
         })
         .collect();
 

@@ -42,12 +42,17 @@ fn safe_inverse(d: vec3<f32>) -> vec3<f32> {
 // Entry distance of the ray into the node's box within [0, t_max), or
 // T_INFINITY when it misses.
 fn slab(node: BvhNode, origin: vec3<f32>, inv_dir: vec3<f32>, t_max: f32) -> f32 {
-    let t0 = (node.min - origin) * inv_dir;
-    let t1 = (node.max - origin) * inv_dir;
+    return slab_entry((node.min - origin) * inv_dir, (node.max - origin) * inv_dir, BOX_PAD, t_max);
+}
+
+// The slab test's end: a box's per-axis distances t0, t1 to its two planes
+// give the entry distance within [0, t_max), or T_INFINITY; `pad` widens
+// the far end for the rounding that made them.
+fn slab_entry(t0: vec3<f32>, t1: vec3<f32>, pad: f32, t_max: f32) -> f32 {
     let lo = min(t0, t1);
     let hi = max(t0, t1);
     let near = max(max(lo.x, max(lo.y, lo.z)), 0.0);
-    let far = min(hi.x, min(hi.y, hi.z)) * BOX_PAD;
+    let far = min(hi.x, min(hi.y, hi.z)) * pad;
     return select(T_INFINITY, near, near <= far && near < t_max);
 }
 
@@ -64,13 +69,7 @@ fn qslab(packed: vec3<f32>, a: vec3<f32>, b: vec3<f32>, t_max: f32) -> f32 {
     let xy = unpack2x16unorm(w.x);
     let zx = unpack2x16unorm(w.y);
     let yz = unpack2x16unorm(w.z);
-    let t0 = a + vec3<f32>(xy.x, xy.y, zx.x) * b;
-    let t1 = a + vec3<f32>(zx.y, yz.x, yz.y) * b;
-    let lo = min(t0, t1);
-    let hi = max(t0, t1);
-    let near = max(max(lo.x, max(lo.y, lo.z)), 0.0);
-    let far = min(hi.x, min(hi.y, hi.z)) * QBOX_PAD;
-    return select(T_INFINITY, near, near <= far && near < t_max);
+    return slab_entry(a + vec3<f32>(xy.x, xy.y, zx.x) * b, a + vec3<f32>(zx.y, yz.x, yz.y) * b, QBOX_PAD, t_max);
 }
 
 // Tests primitives first .. first + count of `kind` against the ray,

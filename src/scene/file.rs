@@ -300,9 +300,8 @@ struct MeshFiles {
     keys: Vec<PathBuf>,
     raws: Vec<std::rc::Rc<mesh::RawMesh>>,
     slots: Vec<Option<Vec<Option<u32>>>>,
-    /// The glTF file last read from (canonical path, parsed with its
-    /// buffers), so a file's many primitives are one reading, not one each.
-    gltf: Option<(PathBuf, super::gltf::Opened)>,
+    /// The glTF file last read from, for its primitives.
+    gltf: super::gltf::LastOpened,
 }
 
 impl MeshFiles {
@@ -321,13 +320,7 @@ impl MeshFiles {
         }
         let raw = match (shape, gltf) {
             (Some(shape), _) => shape.mesh(),
-            (None, Some([m, p])) => {
-                let file = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
-                if self.gltf.as_ref().is_none_or(|(f, _)| *f != file) {
-                    self.gltf = Some((file, super::gltf::Opened::open(path)?));
-                }
-                self.gltf.as_ref().expect("just opened").1.primitive(m, p)?
-            }
+            (None, Some([m, p])) => self.gltf.get(path)?.primitive(m, p)?,
             (None, None) => mesh::read(path)?,
         };
         self.paths.push(path.to_owned());
@@ -406,7 +399,7 @@ enum Power {
 #[derive(Default)]
 struct Textures {
     list: Vec<Texture>,
-    gltf: Option<(PathBuf, super::gltf::Opened)>,
+    gltf: super::gltf::LastOpened,
 }
 
 impl Textures {
@@ -416,14 +409,7 @@ impl Textures {
             return Ok(i as u32);
         }
         let texture = match Texture::gltf_image(path) {
-            Some((file, image)) => {
-                let key = std::fs::canonicalize(&file).unwrap_or_else(|_| file.clone());
-                if self.gltf.as_ref().is_none_or(|(f, _)| *f != key) {
-                    self.gltf = Some((key, super::gltf::Opened::open(&file)?));
-                }
-                let opened = &self.gltf.as_ref().expect("just opened").1;
-                Texture::from_gltf(path, opened.image(image)?)
-            }
+            Some((file, image)) => Texture::from_gltf(path, self.gltf.get(&file)?.image(image)?),
             None => Texture::load(path)?,
         };
         self.list.push(texture);

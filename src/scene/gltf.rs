@@ -2,7 +2,7 @@
 //! model.glb` and `caustica convert`. As with Mitsuba XML, the file is
 //! translated into caustica's TOML: each triangle primitive placed by its
 //! node becomes a `[[mesh]]` naming the file and the primitive
-//! (`gltf_primitive = [mesh, primitive]`, read by [`read_primitive`]) with
+//! (`gltf_primitive = [mesh, primitive]`, read by [`Opened::primitive`]) with
 //! the node's world matrix, so nodes sharing a mesh share its file reading
 //! and, when large enough, its storage (instancing).
 //!
@@ -112,8 +112,8 @@ fn checked_bounds(path: &Path, at: &str, p: &gltf::Primitive) -> Result<([f32; 3
     Ok((min, max))
 }
 
-/// A glTF file parsed, with its buffers read: its primitives can be read
-/// one by one without reading the file again.
+/// A glTF file parsed, with its buffers read: its primitives and images can
+/// be read one by one without reading the file again.
 pub struct Opened {
     path: std::path::PathBuf,
     doc: gltf::Document,
@@ -134,132 +134,129 @@ impl Opened {
     /// normals, texture coordinates (v flipped: glTF counts v from the
     /// top) and triangles.
     pub fn primitive(&self, mesh: u32, primitive: u32) -> Result<RawMesh> {
-        read_primitive(&self.path, &self.doc, &self.buffers, mesh, primitive)
+        let (path, doc, buffers) = (&self.path, &self.doc, &self.buffers);
+        let m = doc
+            .meshes()
+            .nth(mesh as usize)
+            .ok_or_else(|| parse_error(path, format!("no mesh {mesh}")))?;
+        let p = m
+            .primitives()
+            .nth(primitive as usize)
+            .ok_or_else(|| parse_error(path, format!("mesh {mesh} has no primitive {primitive}")))?;
+        let at = format!("mesh {mesh} primitive {primitive}");
+        if p.mode() != gltf::mesh::Mode::Triangles {
+            return Err(parse_error(
+                path,
+                format!("{at}: mode {:?}: only triangles are read", p.mode()),
+            ));
+        }
+        checked_bounds(path, &at, &p)?;
+        let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+        let positions: Vec<Vec3> = reader
+            .read_positions()
+            .ok_or_else(|| parse_error(path, format!("{at} has no positions")))?
+            .map(Vec3::from)
+            .collect();
+        let normals: Vec<Vec3> = reader
+            .read_normals()
+            .map(|n| n.map(Vec3::from).collect())
+            .unwrap_or_default();
+        let uvs: Vec<Vec2> = reader
+            .read_tex_coords(0)
+            .map(|t| t.into_f32().map(|[u, v]| Vec2::new(u, 1.0 - v)).collect())
+            .unwrap_or_default();
+        let indices: Vec<u32> = match reader.read_indices() {
+            Some(i) => i.into_u32().collect(),
+            None => (0..positions.len() as u32).collect(),
+        };
+        if !indices.len().is_multiple_of(3) {
+            return Err(parse_error(
+                path,
+                format!("{at}: {} indices, not whole triangles", indices.len()),
+            ));
+        }
+        let triangles: Vec<[u32; 3]> = indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        let raw = RawMesh {
+            slots: vec![None; triangles.len()],
+            normals: if normals.len() == positions.len() {
+                normals
+            } else {
+                Vec::new()
+            },
+            uvs: if uvs.len() == positions.len() { uvs } else { Vec::new() },
+            positions,
+            triangles,
+            ..Default::default()
+        };
+        super::mesh::check_raw(path, &raw)?;
+        Ok(raw)
+    }
+
+    /// Image `index` (embedded in a buffer, a data URI or a file beside
+    /// the glTF), decoded: width, height and RGBA8 texels.
+    pub fn image(&self, index: usize) -> Result<(u32, u32, Vec<[u8; 4]>)> {
+        let (path, doc, buffers) = (&self.path, &self.doc, &self.buffers);
+        let image = doc
+            .images()
+            .nth(index)
+            .ok_or_else(|| parse_error(path, format!("no image {index}")))?;
+        let data = gltf::image::Data::from_source(image.source(), path.parent(), buffers)
+            .map_err(|e| parse_error(path, format!("image {index} cannot be read: {e}")))?;
+        use gltf::image::Format;
+        let n = (data.width as usize) * (data.height as usize);
+        let px = &data.pixels;
+        let texels: Vec<[u8; 4]> = match data.format {
+            Format::R8G8B8A8 => px.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect(),
+            Format::R8G8B8 => px.chunks_exact(3).map(|c| [c[0], c[1], c[2], 255]).collect(),
+            Format::R8G8 => px.chunks_exact(2).map(|c| [c[0], c[0], c[0], c[1]]).collect(),
+            Format::R8 => px.iter().map(|&c| [c, c, c, 255]).collect(),
+            other => {
+                return Err(parse_error(
+                    path,
+                    format!("image {index}: {other:?} texels are not read (8-bit images are)"),
+                ))
+            }
+        };
+        if texels.len() != n {
+            return Err(parse_error(
+                path,
+                format!(
+                    "image {index}: {} texels for {}x{}",
+                    texels.len(),
+                    data.width,
+                    data.height
+                ),
+            ));
+        }
+        Ok((data.width, data.height, texels))
     }
 }
 
-fn read_primitive(
-    path: &Path,
-    doc: &gltf::Document,
-    buffers: &[gltf::buffer::Data],
-    mesh: u32,
-    primitive: u32,
-) -> Result<RawMesh> {
-    let m = doc
-        .meshes()
-        .nth(mesh as usize)
-        .ok_or_else(|| parse_error(path, format!("no mesh {mesh}")))?;
-    let p = m
-        .primitives()
-        .nth(primitive as usize)
-        .ok_or_else(|| parse_error(path, format!("mesh {mesh} has no primitive {primitive}")))?;
-    let at = format!("mesh {mesh} primitive {primitive}");
-    if p.mode() != gltf::mesh::Mode::Triangles {
-        return Err(parse_error(
-            path,
-            format!("{at}: mode {:?}: only triangles are read", p.mode()),
-        ));
-    }
-    checked_bounds(path, &at, &p)?;
-    let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-    let positions: Vec<Vec3> = reader
-        .read_positions()
-        .ok_or_else(|| parse_error(path, format!("{at} has no positions")))?
-        .map(Vec3::from)
-        .collect();
-    let normals: Vec<Vec3> = reader
-        .read_normals()
-        .map(|n| n.map(Vec3::from).collect())
-        .unwrap_or_default();
-    let uvs: Vec<Vec2> = reader
-        .read_tex_coords(0)
-        .map(|t| t.into_f32().map(|[u, v]| Vec2::new(u, 1.0 - v)).collect())
-        .unwrap_or_default();
-    let indices: Vec<u32> = match reader.read_indices() {
-        Some(i) => i.into_u32().collect(),
-        None => (0..positions.len() as u32).collect(),
-    };
-    if !indices.len().is_multiple_of(3) {
-        return Err(parse_error(
-            path,
-            format!("{at}: {} indices, not whole triangles", indices.len()),
-        ));
-    }
-    let triangles: Vec<[u32; 3]> = indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-    let raw = RawMesh {
-        slots: vec![None; triangles.len()],
-        normals: if normals.len() == positions.len() {
-            normals
-        } else {
-            Vec::new()
-        },
-        uvs: if uvs.len() == positions.len() { uvs } else { Vec::new() },
-        positions,
-        triangles,
-        ..Default::default()
-    };
-    super::mesh::check_raw(path, &raw)?;
-    Ok(raw)
-}
-
-/// Image `index` of a glTF file (embedded in a buffer, a data URI or a
-/// file beside it), decoded: width, height and RGBA8 texels.
+/// Image `index` of a glTF file, opened for it alone ([`Opened::image`]).
 pub fn read_image(path: &Path, index: usize) -> Result<(u32, u32, Vec<[u8; 4]>)> {
     Opened::open(path)?.image(index)
 }
 
-impl Opened {
-    /// Image `index`, as [`read_image`] reads it.
-    pub fn image(&self, index: usize) -> Result<(u32, u32, Vec<[u8; 4]>)> {
-        decode_image(&self.path, &self.doc, &self.buffers, index)
-    }
-}
+/// The glTF file last opened (by its canonical path), kept so that a file's
+/// many primitives or images are one reading of it, not one each.
+#[derive(Default)]
+pub struct LastOpened(Option<(std::path::PathBuf, Opened)>);
 
-fn decode_image(
-    path: &Path,
-    doc: &gltf::Document,
-    buffers: &[gltf::buffer::Data],
-    index: usize,
-) -> Result<(u32, u32, Vec<[u8; 4]>)> {
-    let image = doc
-        .images()
-        .nth(index)
-        .ok_or_else(|| parse_error(path, format!("no image {index}")))?;
-    let data = gltf::image::Data::from_source(image.source(), path.parent(), buffers)
-        .map_err(|e| parse_error(path, format!("image {index} cannot be read: {e}")))?;
-    use gltf::image::Format;
-    let n = (data.width as usize) * (data.height as usize);
-    let px = &data.pixels;
-    let texels: Vec<[u8; 4]> = match data.format {
-        Format::R8G8B8A8 => px.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect(),
-        Format::R8G8B8 => px.chunks_exact(3).map(|c| [c[0], c[1], c[2], 255]).collect(),
-        Format::R8G8 => px.chunks_exact(2).map(|c| [c[0], c[0], c[0], c[1]]).collect(),
-        Format::R8 => px.iter().map(|&c| [c, c, c, 255]).collect(),
-        other => {
-            return Err(parse_error(
-                path,
-                format!("image {index}: {other:?} texels are not read (8-bit images are)"),
-            ))
+impl LastOpened {
+    /// `path` opened, or the one already open if it is the same file.
+    pub fn get(&mut self, path: &Path) -> Result<&Opened> {
+        let key = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
+        if self.0.as_ref().is_none_or(|(k, _)| *k != key) {
+            self.0 = Some((key, Opened::open(path)?));
         }
-    };
-    if texels.len() != n {
-        return Err(parse_error(
-            path,
-            format!(
-                "image {index}: {} texels for {}x{}",
-                texels.len(),
-                data.width,
-                data.height
-            ),
-        ));
+        Ok(&self.0.as_ref().expect("just opened").1)
     }
-    Ok((data.width, data.height, texels))
 }
 
 /// A glTF scene as caustica TOML, with what could not be carried over.
 pub fn convert(path: &Path) -> Result<super::mitsuba::Converted> {
     // The structure only: each primitive's data is read by the loader
-    // (read_primitive), which reports missing or short buffers.
+    // (Opened::primitive), which reports missing or short buffers.
     let doc = parse(path)?.document;
     let mut warnings = Vec::new();
     let file = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
@@ -482,7 +479,7 @@ fn material(path: &Path, m: &gltf::Material, name: &str, warnings: &mut Vec<Stri
     }
     t.insert("alpha".into(), Value::Float(alpha));
     if let Some(info) = pbr.base_color_texture() {
-        // The file's image `#imageN` (read by read_image), scaled by the
+        // The file's image `#imageN` (read by Opened::image), scaled by the
         // colour factor as glTF multiplies them.
         let file = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
         let image = info.texture().source().index();
