@@ -332,6 +332,11 @@ fn khronos_simple_meshes_render_lit() {
     // x = 1 of the two triangles; pixel (24, 30) sees the plane z = 0 at
     // (0.66, 0.20), inside the first triangle (x + y < 1); pixel (56, 4)
     // sees the wall at (2.23, 1.48), above both and out of their shadow.
+    // Direct light alone gives the triangle r/g = 0.8/0.45 = 1.78 and
+    // g/b = 4.5; the wall's grey bounce adds some of every channel, so 1.5
+    // each. The grey wall under white light has r = g in expectation
+    // (orange bleeding from the triangles and 16-spp noise stay within
+    // 10%).
     let tri = img.get(24, 30);
     let wall = img.get(56, 4);
     assert!(tri[0] > 1.5 * tri[1] && tri[1] > 1.5 * tri[2], "triangle {tri:?}");
