@@ -17,7 +17,7 @@ use crate::gpu::constants::{WORKGROUP_X, WORKGROUP_Y};
 use crate::gpu::split::{self, Windows};
 use crate::gpu::{GpuAccumRecord, GpuFrame, GpuMaterial, GpuStats};
 use crate::scene::{CameraBasis, Scene};
-use crate::specialise::{self, Features};
+use crate::specialise::{self, Features, SceneCode};
 use crate::state::{SampleRange, State};
 
 /// Bytes per pixel of the accumulation buffer: two `AccumRecord`s (even-
@@ -63,12 +63,16 @@ pub struct Renderer {
 /// and one binding each), in buffers of at most `part_bytes` holding whole
 /// bands; the scene's triangles, nodes and shading records in windows of at
 /// most `scene_binding_bytes` ([`crate::gpu::split`]). Each figure is capped
-/// at the device's limit.
+/// at the device's limit. With `scene_code` off, a small scene's
+/// primitives are read from their buffers (a BVH or a list) instead of
+/// compiled into the shader (src/specialise/scene_code.rs): the same hits,
+/// so tests compare the two.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Split {
     pub band_bytes: u64,
     pub part_bytes: u64,
     pub scene_binding_bytes: u64,
+    pub scene_code: bool,
 }
 
 impl Split {
@@ -78,6 +82,7 @@ impl Split {
             band_bytes: limits.max_storage_buffer_binding_size,
             part_bytes: limits.max_buffer_size,
             scene_binding_bytes: limits.max_storage_buffer_binding_size,
+            scene_code: true,
         }
     }
 }
@@ -193,11 +198,15 @@ impl Renderer {
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let buffers = SceneBuffers::new(device, flat, split.scene_binding_bytes)?;
-        let features = buffers.features(Features::of(scene));
+        let mut features = buffers.features(Features::of(scene));
+        if !split.scene_code {
+            features = features.without_scene_code();
+        }
+        let code = SceneCode::of(&features, flat);
         let mut constants = specialise::overrides(scene, flat);
         constants.extend(buffers.overrides());
-        let kernel_source = specialise::compose_kernel(Kernel::Trace, &features).map_err(Error::Gpu)?;
-        let kernel = specialised_pipeline(device, Kernel::Trace, &features, &constants)?;
+        let kernel_source = specialise::compose_kernel(Kernel::Trace, &features, &code).map_err(Error::Gpu)?;
+        let kernel = specialised_pipeline(device, Kernel::Trace, &features, &code, &constants)?;
 
         // Buffers: the frame is rewritten before every dispatch.
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -718,9 +727,10 @@ pub(crate) fn specialised_pipeline(
     device: &wgpu::Device,
     kernel: Kernel,
     features: &Features,
+    code: &SceneCode,
     constants: &[(&str, f64)],
 ) -> Result<SpecialisedKernel> {
-    let source = specialise::compose_kernel(kernel, features).map_err(Error::Gpu)?;
+    let source = specialise::compose_kernel(kernel, features, code).map_err(Error::Gpu)?;
     specialise::validate(&source).map_err(Error::Gpu)?;
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(kernel.entry()),

@@ -9,7 +9,7 @@ use crate::accumulate::Renderer;
 use crate::error::{Error, Result};
 use crate::gpu::bindings::{self, Kernel};
 use crate::gpu::GpuView;
-use crate::specialise::{self, Features};
+use crate::specialise::{self, Features, SceneCode};
 
 /// The display pipeline for one renderer's film and one target format.
 pub struct Display {
@@ -39,7 +39,8 @@ impl Display {
             &format!("{w}x{h} pixels; `caustica render --preview` shows the progress of larger films"),
         )?;
         let features = Features::default();
-        let source = specialise::compose_kernel(Kernel::Display, &features).map_err(Error::Gpu)?;
+        let source =
+            specialise::compose_kernel(Kernel::Display, &features, &SceneCode::default()).map_err(Error::Gpu)?;
         specialise::validate(&source).map_err(Error::Gpu)?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("display"),

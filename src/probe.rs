@@ -16,7 +16,7 @@ use crate::gpu::constants::{PROBE_ANY, PROBE_BOTH, PROBE_CLOSEST, PROBE_WORKGROU
 use crate::gpu::GpuFrame;
 pub use crate::gpu::{GpuProbeHit, GpuProbeRay};
 use crate::scene::Scene;
-use crate::specialise::{self, Features};
+use crate::specialise::{self, Features, SceneCode};
 
 /// Which queries the probe kernel answers (its `PROBE_QUERY` override).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -58,7 +58,20 @@ impl Probe {
         flat: &Flattened,
         query: Query,
     ) -> Result<Self> {
-        Self::with_binding_limit(device, queue, scene, flat, query, u64::MAX)
+        Self::with_options(device, queue, scene, flat, query, u64::MAX, true)
+    }
+
+    /// As [`Probe::new`], a small scene's primitives read from their
+    /// buffers, not compiled in (src/specialise/scene_code.rs): tests
+    /// compare the two.
+    pub fn without_scene_code(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        flat: &Flattened,
+        query: Query,
+    ) -> Result<Self> {
+        Self::with_options(device, queue, scene, flat, query, u64::MAX, false)
     }
 
     /// As [`Probe::new`], the triangles, nodes and shading records bound in
@@ -71,13 +84,29 @@ impl Probe {
         query: Query,
         max_binding: u64,
     ) -> Result<Self> {
+        Self::with_options(device, queue, scene, flat, query, max_binding, true)
+    }
+
+    fn with_options(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        flat: &Flattened,
+        query: Query,
+        max_binding: u64,
+        scene_code: bool,
+    ) -> Result<Self> {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let buffers = SceneBuffers::new(device, flat, max_binding)?;
         let mut constants = specialise::geometry_overrides(flat);
         constants.extend(buffers.overrides());
         constants.push(("PROBE_QUERY", f64::from(query as u32)));
-        let features = buffers.features(Features::of(scene));
-        let kernel = specialised_pipeline(device, Kernel::Probe, &features, &constants)?;
+        let mut features = buffers.features(Features::of(scene));
+        if !scene_code {
+            features = features.without_scene_code();
+        }
+        let code = SceneCode::of(&features, flat);
+        let kernel = specialised_pipeline(device, Kernel::Probe, &features, &code, &constants)?;
         // Only `limit_probe` is read.
         let frame = GpuFrame {
             limit_probe: 2,

@@ -13,7 +13,7 @@ use crate::gpu::bindings::{self, Kernel};
 use crate::gpu::constants::PROBE_WORKGROUP;
 pub use crate::gpu::GpuSampleQuery;
 use crate::scene::Scene;
-use crate::specialise::{self, Features};
+use crate::specialise::{self, Features, SceneCode};
 
 /// Draws `query.count` samples from the routine `query.routine` with the
 /// scene's buffers (its emitters, materials) on the device. Scene positions
@@ -30,12 +30,9 @@ pub fn draw(
     let buffers = SceneBuffers::new(device, &flat, u64::MAX)?;
     let mut constants = specialise::geometry_overrides(&flat);
     constants.extend(buffers.overrides());
-    let kernel = specialised_pipeline(
-        device,
-        Kernel::Sampling,
-        &buffers.features(Features::of(scene)),
-        &constants,
-    )?;
+    let features = buffers.features(Features::of(scene));
+    let code = SceneCode::of(&features, &flat);
+    let kernel = specialised_pipeline(device, Kernel::Sampling, &features, &code, &constants)?;
     let query_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some(bindings::SAMPLE_QUERY.name),
         contents: bytemuck::bytes_of(query),

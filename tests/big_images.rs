@@ -33,6 +33,7 @@ fn a_split_film_is_the_same_image() {
         band_bytes: u64::MAX,
         part_bytes: u64::MAX,
         scene_binding_bytes: u64::MAX,
+        scene_code: true,
     };
     let small = Split {
         band_bytes: 48 * 64 * 32,

@@ -249,3 +249,127 @@ fn gpu_hits_match_cpu() {
         "{triangle_hits} triangle hits, {sphere_hits} sphere hits"
     );
 }
+
+/// A small scene's primitives compiled into the shader as literals (scene
+/// code, src/specialise/scene_code.rs) give the same hits as the same
+/// primitives read from their buffers through a BVH and a list: the same
+/// arithmetic on the same values, so the same t to the bit, primitive,
+/// kind and occlusion answer, on camera rays and on random rays from inside
+/// the Cornell box (30 triangles, three spheres, one of them cut by a
+/// wall), the any-hit query at a random t_max.
+#[test]
+fn scene_code_hits_equal_buffer_hits() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let root = env!("CARGO_MANIFEST_DIR");
+    let text = format!(
+        r#"
+        [camera]
+        position = [278, 273, -800]
+        look_at = [278, 273, 0]
+        [[material]]
+        name = "m"
+        type = "diffuse"
+        [[mesh]]
+        file = "{root}/scenes/meshes/cornell-box.obj"
+        material = "m"
+        [[sphere]]
+        center = [150, 100, 300]
+        radius = 80
+        material = "m"
+        [[sphere]]
+        center = [400, 300, 200]
+        radius = 60
+        material = "m"
+        [[sphere]]
+        center = [540, 200, 400]
+        radius = 50
+        material = "m"
+        "#
+    );
+    let scene = common::scene(&text);
+    let features = caustica::specialise::Features::of(&scene);
+    assert!(features.inline_triangles && features.inline_spheres, "{features:?}");
+    let flat = caustica::flatten::flatten(&scene);
+    let origin = scene.origin.as_vec3();
+    let mut rng = Rand(0x9e37_79b9_7f4a_7c15);
+    let mut rays = Vec::new();
+    for y in 0..48 {
+        for x in 0..48 {
+            let from = Vec3::new(278.0, 273.0, -800.0) - origin;
+            let to = Vec3::new(12.0 * x as f32, 12.0 * y as f32, 559.2) - origin;
+            rays.push((from, (to - from).normalize(), 2000.0));
+        }
+    }
+    for _ in 0..4096 {
+        rays.push((rng.v(0.0, 550.0) - origin, rng.dir(), 800.0 * rng.f()));
+    }
+    let rays: Vec<_> = rays
+        .into_iter()
+        .map(|(o, d, t_max)| caustica::probe::GpuProbeRay {
+            origin: o.to_array(),
+            t_max,
+            dir: d.to_array(),
+            _pad0: 0,
+        })
+        .collect();
+    let run = |probe: caustica::probe::Probe| {
+        let batch = probe.upload(&rays).unwrap();
+        probe.run(&batch).unwrap();
+        probe.hits(&batch).unwrap()
+    };
+    use caustica::probe::{Probe, Query};
+    let compiled = run(Probe::new(&device, &queue, &scene, &flat, Query::Both).unwrap());
+    let buffered = run(Probe::without_scene_code(&device, &queue, &scene, &flat, Query::Both).unwrap());
+    let mut kinds = [0usize; 3];
+    let mut occluded = 0;
+    for (k, (a, b)) in compiled.iter().zip(&buffered).enumerate() {
+        assert_eq!(
+            (a.t.to_bits(), a.prim, a.kind, a.occluded),
+            (b.t.to_bits(), b.prim, b.kind, b.occluded),
+            "ray {k}: compiled-in {a:?}, buffered {b:?}"
+        );
+        kinds[a.kind as usize] += 1;
+        occluded += (a.occluded & 1) as usize;
+    }
+    // Both kinds met often, and the any-hit answer both ways.
+    assert!(kinds[1] > 300 && kinds[2] > 3000, "hits by kind {kinds:?}");
+    assert!(occluded > 1000 && occluded < rays.len() - 1000, "{occluded} occluded");
+}
+
+/// Whole renders agree too, secondary and shadow rays (with their
+/// self-exclusion) included: the three spheres of fig7 and the Cornell box
+/// lit by its area light (NEE towards emitting triangles), each with its
+/// primitives compiled in and read from buffers, the same dispatches:
+/// the same paths, so the same image up to the f32 rounding of the running
+/// means (the only arithmetic the compiled-in constants may fold
+/// differently: a few 1e-7 relative, see common::max_relative_difference).
+#[test]
+fn scene_code_renders_equal_buffered_renders() {
+    use caustica::accumulate::{Renderer, Split};
+    let Some((device, queue)) = common::gpu() else { return };
+    for name in ["fig7", "cornell-area"] {
+        let mut scene = common::repo_scene(name);
+        scene.film.width = 40;
+        scene.film.height = 32;
+        let features = caustica::specialise::Features::of(&scene);
+        assert!(
+            features.inline_spheres || features.inline_triangles,
+            "{name}: {features:?}"
+        );
+        let flat = caustica::flatten::flatten(&scene);
+        let render = |scene_code: bool| {
+            let split = Split {
+                scene_code,
+                ..Split::device(&device.limits())
+            };
+            let mut r = Renderer::with_split(&device, &queue, &scene, &flat, split).unwrap();
+            r.accumulate(4).unwrap();
+            r.accumulate(4).unwrap();
+            r.read_back().unwrap().image()
+        };
+        let (a, b) = (render(true), render(false));
+        let worst = common::max_relative_difference(&a, &b);
+        assert!(worst <= 1e-6, "{name}: compiled-in vs buffered: {worst}");
+        assert!(a.pixels.iter().any(|p| p[0] > 0.01), "{name}: a black image");
+    }
+}

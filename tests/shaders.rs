@@ -2,8 +2,33 @@
 //! parses and validates with naga, and every host-shared struct has the same
 //! size and member offsets as its `Gpu*` mirror in src/gpu/layout.rs.
 
+use caustica::flatten::Flattened;
 use caustica::gpu::{display_layouts, host_layouts, probe_layouts, sampling_layouts, Kernel};
-use caustica::specialise::{compose, compose_kernel, validate, Features};
+use caustica::gpu::{GpuSphere, GpuTriangle};
+use caustica::specialise::{compose, compose_kernel, validate, Features, SceneCode};
+
+/// The scene code of `features` for two triangles and two spheres, so the
+/// generated per-primitive tests are validated too.
+fn code(features: &Features) -> SceneCode {
+    let triangle = GpuTriangle {
+        v0: [0.0, 0.0, 1.0],
+        v1: [1.0, -0.0, 1.0],
+        v2: [0.0, 1e-40, 1.5],
+        ..Default::default()
+    };
+    let sphere = GpuSphere {
+        center: [0.0, -1e5, 0.25],
+        radius: 1e5,
+        ..Default::default()
+    };
+    let flat = Flattened {
+        triangles: vec![triangle; 2],
+        world_triangles: 2,
+        spheres: vec![sphere; 2],
+        ..Default::default()
+    };
+    SceneCode::of(features, &flat)
+}
 
 #[test]
 fn every_feature_combination_validates() {
@@ -31,7 +56,7 @@ fn every_specialisation_translates_to_spirv() {
         ],
     ];
     for features in Features::every_combination() {
-        let (module, info) = validate(&compose(&features).unwrap()).unwrap();
+        let (module, info) = validate(&compose(&features, &code(&features)).unwrap()).unwrap();
         for constants in settings {
             let mut map = naga::back::PipelineConstants::default();
             for (k, v) in constants {
@@ -67,8 +92,8 @@ const FEATURE_ONLY: &[&str] = &[
 
 #[test]
 fn unused_features_leave_no_code_or_binding() {
-    let none = compose(&Features::default()).unwrap();
-    let all = compose(&Features::all()).unwrap();
+    let none = compose(&Features::default(), &SceneCode::default()).unwrap();
+    let all = compose(&Features::all(), &SceneCode::default()).unwrap();
     for code in FEATURE_ONLY {
         assert!(!none.contains(code), "`{code}` left in a shader for an empty scene");
         assert!(all.contains(code), "`{code}` missing with every feature on");
@@ -86,7 +111,8 @@ fn gpu_mirrors_match_naga_layouts() {
 /// Every specialisation of `kernel` parses and validates.
 fn every_combination_validates(kernel: Kernel) {
     for features in Features::every_combination() {
-        let source = compose_kernel(kernel, &features).unwrap_or_else(|e| panic!("{kernel:?} {features:?}: {e}"));
+        let source = compose_kernel(kernel, &features, &code(&features))
+            .unwrap_or_else(|e| panic!("{kernel:?} {features:?}: {e}"));
         validate(&source).unwrap_or_else(|e| panic!("{kernel:?} {features:?}:\n{e}"));
     }
 }
@@ -104,7 +130,7 @@ fn every_sampling_kernel_combination_validates() {
 }
 
 fn check_layouts(kernel: Kernel, layouts: Vec<caustica::gpu::HostLayout>) {
-    let (module, _) = validate(&compose_kernel(kernel, &Features::all()).unwrap()).unwrap();
+    let (module, _) = validate(&compose_kernel(kernel, &Features::all(), &SceneCode::default()).unwrap()).unwrap();
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();
     for host in layouts {

@@ -88,14 +88,16 @@ fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: 
             // only its far side. Branch-free: a branch around the test costs
             // more than the test on SIMD hardware (measured on lavapipe).
             let is_self = i == self_index;
-            let r = intersect_sphere(ray, spheres[i], (*hit).t, is_self);
+            let s = spheres[i];
+            let r = intersect_sphere(ray, s.center, s.radius, (*hit).t, is_self);
             t = select(r, T_INFINITY, is_self && (ray.source & 2u) == 0u);
         }
 #endif
 #ifdef TRIANGLES
         if kind == PRIM_TRIANGLE {
             // A ray leaving a triangle's plane never meets it again.
-            let r = intersect_triangle(frame, triangle_at(i), (*hit).t);
+            let tri = triangle_at(i);
+            let r = intersect_triangle(frame, tri.v0, tri.v1, tri.v2, (*hit).t);
             t = select(r.x, T_INFINITY, i == self_index);
             bary = r.yz;
         }
@@ -117,7 +119,8 @@ fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: 
                     // A sphere is crossed twice when its far root, another
                     // than the one found, is in range too.
                     if kind == PRIM_SPHERE {
-                        let far = intersect_sphere(ray, spheres[i], (*hit).t, true);
+                        let s = spheres[i];
+                        let far = intersect_sphere(ray, s.center, s.radius, (*hit).t, true);
                         if far < (*hit).t && far != t {
                             shadow_tint *= m.albedo;
                         }

@@ -6,6 +6,9 @@
 #import types
 #import scene
 #import bvh
+#ifdef INLINE
+#import scene_code
+#endif
 #ifdef INDEX_MATCHED
 #import matched
 #endif
@@ -14,10 +17,15 @@
 // Spheres: a sphere BVH that is one leaf is just the list, so it is walked
 // without reading nodes or a box test (SPHERE_LEAF_COUNT > 0).
 fn sphere_hits(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool {
+#ifdef INLINE_SPHERES
+    // A handful of spheres compiled into the shader (scene_code).
+    return inline_spheres(ray, hit);
+#else
     if SPHERE_LEAF_COUNT > 0u {
         return test_leaf(ray, RayFrame(), 0u, SPHERE_LEAF_COUNT, PRIM_SPHERE, hit, any_hit);
     }
     return traverse(ray, SPHERE_ROOT, PRIM_SPHERE, hit, any_hit);
+#endif
 }
 #endif
 
@@ -28,7 +36,12 @@ fn closest_hit(ray: Ray) -> Hit {
 #ifdef INSTANCES
     traverse_instances(ray, &hit, false);
 #else
+#ifdef INLINE_TRIANGLES
+    // A few triangles compiled into the shader (scene_code).
+    inline_triangles(ray, &hit);
+#else
     traverse(ray, 0u, PRIM_TRIANGLE, &hit, false);
+#endif
 #endif
 #endif
 #ifdef SPHERES
@@ -47,9 +60,15 @@ fn occluded(ray: Ray, t_max: f32) -> bool {
         return true;
     }
 #else
+#ifdef INLINE_TRIANGLES
+    if inline_triangles(ray, &hit) {
+        return true;
+    }
+#else
     if traverse(ray, 0u, PRIM_TRIANGLE, &hit, true) {
         return true;
     }
+#endif
 #endif
 #endif
 #ifdef SPHERES

@@ -3,10 +3,11 @@
 #import types
 
 #ifdef SPHERES
-// Distance to the nearest intersection of `ray` with sphere `s` in
-// (0, t_max), or T_INFINITY. The precision-improved quadratic of Haines et
-// al., "Precision Improvements for Ray/Sphere Intersection", Ray Tracing
-// Gems ch. 7, 2019: the discriminant is r² − |l|², l the closest-approach
+// Distance to the nearest intersection of `ray` with the sphere of `center`
+// and `radius` in (0, t_max), or T_INFINITY (a centre and radius, not a
+// record: the traversal passes loaded ones, scene code literal ones). The
+// precision-improved quadratic of Haines et al., "Precision Improvements
+// for Ray/Sphere Intersection", Ray Tracing Gems ch. 7, 2019: the discriminant is r² − |l|², l the closest-approach
 // vector (no cancellation of b² against c), the constant term is factored
 // as (|f| − r)(|f| + r) for huge radii, and the near root comes from c/q
 // (no cancellation of b against the root). Misses cost no square root and
@@ -14,11 +15,11 @@
 // lavapipe than selecting among both roots). With `far_only` (a ray spawned
 // into this sphere from its surface) the near root, the spawn point itself
 // up to rounding, is skipped.
-fn intersect_sphere(ray: Ray, s: Sphere, t_max: f32, far_only: bool) -> f32 {
-    let f = ray.origin - s.center;
+fn intersect_sphere(ray: Ray, center: vec3<f32>, radius: f32, t_max: f32, far_only: bool) -> f32 {
+    let f = ray.origin - center;
     let b = -dot(f, ray.dir);
     let l = f + b * ray.dir;
-    let disc = s.radius * s.radius - dot(l, l);
+    let disc = radius * radius - dot(l, l);
     if disc < 0.0 {
         return T_INFINITY;
     }
@@ -29,12 +30,12 @@ fn intersect_sphere(ray: Ray, s: Sphere, t_max: f32, far_only: bool) -> f32 {
     // corrected to first order by the rounding error e of o − centre,
     // recovered exactly by Knuth's TwoSum: c += 2 f·e.
     let v = f - ray.origin;
-    let e = (ray.origin - (f - v)) + (-s.center - v);
+    let e = (ray.origin - (f - v)) + (-center - v);
     let af = abs(f);
     let sq = f * f;
     let m = max(af.x, max(af.y, af.z));
     let rest = select(select(sq.x + sq.y, sq.x + sq.z, af.y == m), sq.y + sq.z, af.x == m);
-    let d2 = (m - s.radius) * (m + s.radius);
+    let d2 = (m - radius) * (m + radius);
     let correction = 2.0 * dot(f, e);
     let c = d2 + rest + correction;
     // Origin outside (c > 0) and the sphere behind it (b < 0): no hit ahead.

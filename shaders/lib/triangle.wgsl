@@ -41,11 +41,13 @@ fn ray_frame(ray: Ray) -> RayFrame {
     return RayFrame(ray.origin, kx, ky, kz, vec3<f32>(ray.dir[kx] / dz, ray.dir[ky] / dz, 1.0 / dz));
 }
 
-// (t, b1, b2) of a hit in (0, t_max), or t = T_INFINITY.
-fn intersect_triangle(r: RayFrame, tri: Triangle, t_max: f32) -> vec3<f32> {
-    let a = tri.v0 - r.origin;
-    let b = tri.v1 - r.origin;
-    let c = tri.v2 - r.origin;
+// (t, b1, b2) of a hit on the triangle (v0, v1, v2) in (0, t_max), or
+// t = T_INFINITY. Vertices, not a record: the traversal passes loaded ones,
+// scene code (src/specialise/scene_code.rs) literal ones.
+fn intersect_triangle(r: RayFrame, v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, t_max: f32) -> vec3<f32> {
+    let a = v0 - r.origin;
+    let b = v1 - r.origin;
+    let c = v2 - r.origin;
     let s = r.shear;
     let ax = a[r.kx] - s.x * a[r.kz];
     let ay = a[r.ky] - s.y * a[r.kz];

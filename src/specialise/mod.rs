@@ -5,6 +5,8 @@
 //! constants carry the render settings. naga parses and validates the result
 //! on the host, so a WGSL error is reported without a GPU.
 
+pub mod scene_code;
+
 use std::borrow::Cow;
 
 use crate::flatten::Flattened;
@@ -14,43 +16,45 @@ use crate::gpu::constants::{
     SAMPLER_INDEPENDENT, SAMPLER_SOBOL,
 };
 use crate::scene::{Distribution, Filter, LightSampling, MaterialKind, SamplerKind, Scene};
+pub use scene_code::SceneCode;
+use scene_code::{INLINE_SPHERES_MAX, INLINE_TRIANGLES_MAX};
 
 /// The shader sources, embedded so the binary runs from any directory.
 /// Two more modules are generated: `constants` (src/gpu/constants.rs) and
 /// `bindings`, the kernel's declarations (src/gpu/bindings.rs).
 const MODULES: &[(&str, &str)] = &[
-    ("trace", include_str!("../shaders/trace.wgsl")),
-    ("types", include_str!("../shaders/lib/types.wgsl")),
-    ("scene", include_str!("../shaders/lib/scene.wgsl")),
-    ("triangle", include_str!("../shaders/lib/triangle.wgsl")),
-    ("bvh", include_str!("../shaders/lib/bvh.wgsl")),
-    ("texture", include_str!("../shaders/lib/texture.wgsl")),
-    ("probe", include_str!("../shaders/probe.wgsl")),
-    ("display", include_str!("../shaders/display.wgsl")),
-    ("sampling_kernel", include_str!("../shaders/sampling.wgsl")),
-    ("rng", include_str!("../shaders/lib/rng.wgsl")),
-    ("sampling", include_str!("../shaders/lib/sampling.wgsl")),
-    ("camera", include_str!("../shaders/lib/camera.wgsl")),
-    ("offset", include_str!("../shaders/lib/offset.wgsl")),
-    ("intersect", include_str!("../shaders/lib/intersect.wgsl")),
-    ("sphere", include_str!("../shaders/lib/sphere.wgsl")),
-    ("surface", include_str!("../shaders/lib/surface.wgsl")),
-    ("limit", include_str!("../shaders/lib/limit.wgsl")),
-    ("matched", include_str!("../shaders/lib/matched.wgsl")),
-    ("light", include_str!("../shaders/lib/light.wgsl")),
-    ("bsdf", include_str!("../shaders/lib/bsdf.wgsl")),
-    ("bsdf_diffuse", include_str!("../shaders/lib/bsdf_diffuse.wgsl")),
-    ("bsdf_mirror", include_str!("../shaders/lib/bsdf_mirror.wgsl")),
-    ("bsdf_glass", include_str!("../shaders/lib/bsdf_glass.wgsl")),
-    ("bsdf_conductor", include_str!("../shaders/lib/bsdf_conductor.wgsl")),
-    ("bsdf_plastic", include_str!("../shaders/lib/bsdf_plastic.wgsl")),
-    ("fresnel", include_str!("../shaders/lib/fresnel.wgsl")),
-    ("microfacet", include_str!("../shaders/lib/microfacet.wgsl")),
-    ("environment", include_str!("../shaders/lib/environment.wgsl")),
-    ("emitter", include_str!("../shaders/lib/emitter.wgsl")),
-    ("integrator", include_str!("../shaders/lib/integrator.wgsl")),
-    ("path", include_str!("../shaders/lib/path.wgsl")),
-    ("accum", include_str!("../shaders/lib/accum.wgsl")),
+    ("trace", include_str!("../../shaders/trace.wgsl")),
+    ("types", include_str!("../../shaders/lib/types.wgsl")),
+    ("scene", include_str!("../../shaders/lib/scene.wgsl")),
+    ("triangle", include_str!("../../shaders/lib/triangle.wgsl")),
+    ("bvh", include_str!("../../shaders/lib/bvh.wgsl")),
+    ("texture", include_str!("../../shaders/lib/texture.wgsl")),
+    ("probe", include_str!("../../shaders/probe.wgsl")),
+    ("display", include_str!("../../shaders/display.wgsl")),
+    ("sampling_kernel", include_str!("../../shaders/sampling.wgsl")),
+    ("rng", include_str!("../../shaders/lib/rng.wgsl")),
+    ("sampling", include_str!("../../shaders/lib/sampling.wgsl")),
+    ("camera", include_str!("../../shaders/lib/camera.wgsl")),
+    ("offset", include_str!("../../shaders/lib/offset.wgsl")),
+    ("intersect", include_str!("../../shaders/lib/intersect.wgsl")),
+    ("sphere", include_str!("../../shaders/lib/sphere.wgsl")),
+    ("surface", include_str!("../../shaders/lib/surface.wgsl")),
+    ("limit", include_str!("../../shaders/lib/limit.wgsl")),
+    ("matched", include_str!("../../shaders/lib/matched.wgsl")),
+    ("light", include_str!("../../shaders/lib/light.wgsl")),
+    ("bsdf", include_str!("../../shaders/lib/bsdf.wgsl")),
+    ("bsdf_diffuse", include_str!("../../shaders/lib/bsdf_diffuse.wgsl")),
+    ("bsdf_mirror", include_str!("../../shaders/lib/bsdf_mirror.wgsl")),
+    ("bsdf_glass", include_str!("../../shaders/lib/bsdf_glass.wgsl")),
+    ("bsdf_conductor", include_str!("../../shaders/lib/bsdf_conductor.wgsl")),
+    ("bsdf_plastic", include_str!("../../shaders/lib/bsdf_plastic.wgsl")),
+    ("fresnel", include_str!("../../shaders/lib/fresnel.wgsl")),
+    ("microfacet", include_str!("../../shaders/lib/microfacet.wgsl")),
+    ("environment", include_str!("../../shaders/lib/environment.wgsl")),
+    ("emitter", include_str!("../../shaders/lib/emitter.wgsl")),
+    ("integrator", include_str!("../../shaders/lib/integrator.wgsl")),
+    ("path", include_str!("../../shaders/lib/path.wgsl")),
+    ("accum", include_str!("../../shaders/lib/accum.wgsl")),
 ];
 
 /// The entry point of the trace shader.
@@ -94,6 +98,12 @@ pub struct Features {
     /// over placements (the instances binding), each placement's ray in
     /// its object space.
     pub instances: bool,
+    /// The world-space triangles are few (and neither instanced nor
+    /// index-matched glass): compiled into the shader as literals and
+    /// tested straight through (src/specialise/scene_code.rs), no BVH.
+    pub inline_triangles: bool,
+    /// The same for the spheres.
+    pub inline_spheres: bool,
     /// How many bindings the triangles, the BVH nodes and the shading
     /// records each take (0 or 1: one; see src/gpu/split.rs):
     /// `TRIANGLES_2` .. `TRIANGLES_4` and the like.
@@ -121,6 +131,8 @@ impl Features {
         used_materials.dedup();
         let used =
             |want: fn(&MaterialKind) -> bool| used_materials.iter().any(|&m| want(&scene.materials[m as usize].kind));
+        let index_matched = used(|k| k.index_matched());
+        let world_triangles: usize = scene.meshes.iter().map(|m| m.triangles.len()).sum();
         Features {
             spheres: !scene.spheres.is_empty(),
             triangles: meshes().next().is_some(),
@@ -132,7 +144,7 @@ impl Features {
             diffuse: used(|k| matches!(k, MaterialKind::Diffuse)),
             mirror: used(|k| matches!(k, MaterialKind::Mirror)),
             glass: used(|k| matches!(k, MaterialKind::Glass { .. })),
-            index_matched: used(|k| k.index_matched()),
+            index_matched,
             emitters: used_materials.iter().any(|&m| scene.materials[m as usize].emits()),
             thin_lens: scene.camera.aperture > 0.0,
             conductor: used(|k| matches!(k, MaterialKind::Conductor { .. })),
@@ -144,6 +156,10 @@ impl Features {
             }),
             environment: scene.environment.is_some(),
             instances: !scene.instanced.is_empty(),
+            inline_triangles: scene.instanced.is_empty()
+                && !index_matched
+                && (1..=INLINE_TRIANGLES_MAX).contains(&world_triangles),
+            inline_spheres: !index_matched && (1..=INLINE_SPHERES_MAX).contains(&scene.spheres.len()),
             windows: [1; 3],
         }
     }
@@ -168,6 +184,8 @@ impl Features {
             beckmann: true,
             environment: true,
             instances: true,
+            inline_triangles: false,
+            inline_spheres: false,
             windows: [4; 3],
         }
     }
@@ -198,6 +216,8 @@ impl Features {
             environment: late & 8 != 0,
             instances: late & 16 != 0,
             beckmann: late & 32 != 0,
+            inline_triangles: bits & 2 != 0 && bits % 5 == 1,
+            inline_spheres: bits & 1 != 0 && bits % 3 == 1,
             // Windowed arrays in one of four variants.
             windows: match bits % 7 {
                 0 => [2, 1, 1],
@@ -216,7 +236,19 @@ impl Features {
                 && (f.glass || f.conductor || f.plastic || !f.microfacet)
                 && (f.microfacet || !f.beckmann)
                 && (f.triangles || !f.instances)
+                && !(f.inline_triangles && (f.instances || f.index_matched))
+                && !(f.inline_spheres && f.index_matched)
         })
+    }
+
+    /// These features with every primitive read from its buffer (none
+    /// compiled into the shader).
+    pub fn without_scene_code(self) -> Self {
+        Features {
+            inline_triangles: false,
+            inline_spheres: false,
+            ..self
+        }
     }
 
     /// The bindings `kernel` declares for these features.
@@ -230,7 +262,11 @@ impl Features {
         Some(match name {
             "SPHERES" => self.spheres,
             "TRIANGLES" => self.triangles,
-            "BVH" => self.spheres || self.triangles,
+            // A traversal for what is not compiled in.
+            "BVH" => (self.spheres && !self.inline_spheres) || (self.triangles && !self.inline_triangles),
+            "INLINE" => self.inline_spheres || self.inline_triangles,
+            "INLINE_TRIANGLES" => self.inline_triangles,
+            "INLINE_SPHERES" => self.inline_spheres,
             // A BSDF that picks a lobe with a number of its own.
             "LOBE_CHOICE" => self.microfacet || self.plastic,
             "SHADING" => self.shading,
@@ -270,24 +306,35 @@ impl Features {
 }
 
 /// Joins the modules for `features` into the trace shader's WGSL source.
-pub fn compose(features: &Features) -> Result<String, String> {
-    compose_kernel(Kernel::Trace, features)
+pub fn compose(features: &Features, code: &SceneCode) -> Result<String, String> {
+    compose_kernel(Kernel::Trace, features, code)
 }
 
 /// Joins the modules of `kernel`, starting from its entry module
-/// (`trace`, or `probe`, the geometry queries of src/probe.rs).
-pub fn compose_kernel(kernel: Kernel, features: &Features) -> Result<String, String> {
+/// (`trace`, or `probe`, the geometry queries of src/probe.rs); `code` is
+/// the module `scene_code` (the scene's compiled-in primitives).
+pub fn compose_kernel(kernel: Kernel, features: &Features, code: &SceneCode) -> Result<String, String> {
     let mut out = String::new();
     let entry = kernel.module();
     let mut imported = vec![entry];
-    expand(entry, kernel, features, &mut imported, &mut out)?;
+    let sources = Sources { kernel, features, code };
+    expand(entry, &sources, &mut imported, &mut out)?;
     Ok(out)
 }
 
+/// What a kernel's modules are made from.
+struct Sources<'a> {
+    kernel: Kernel,
+    features: &'a Features,
+    code: &'a SceneCode,
+}
+
 /// The source of module `name`: a file under shaders/, or generated.
-fn module_source(name: &str, kernel: Kernel, features: &Features) -> Option<(&'static str, Cow<'static, str>)> {
+fn module_source(name: &str, sources: &Sources) -> Option<(&'static str, Cow<'static, str>)> {
+    let Sources { kernel, features, code } = *sources;
     match name {
         "constants" => Some(("constants", constants::wgsl().into())),
+        "scene_code" => Some(("scene_code", Cow::Owned(code.source().to_owned()))),
         "bindings" => {
             let declared: Vec<&bindings::Binding> = features.bindings(kernel).collect();
             let mut source = bindings::wgsl(declared.iter().copied());
@@ -301,15 +348,10 @@ fn module_source(name: &str, kernel: Kernel, features: &Features) -> Option<(&'s
     }
 }
 
-fn expand(
-    name: &str,
-    kernel: Kernel,
-    features: &Features,
-    imported: &mut Vec<&'static str>,
-    out: &mut String,
-) -> Result<(), String> {
-    let (_, source) = module_source(name, kernel, features)
-        .ok_or_else(|| format!("#import {name}: no module shaders/lib/{name}.wgsl"))?;
+fn expand(name: &str, sources: &Sources, imported: &mut Vec<&'static str>, out: &mut String) -> Result<(), String> {
+    let features = sources.features;
+    let (_, source) =
+        module_source(name, sources).ok_or_else(|| format!("#import {name}: no module shaders/lib/{name}.wgsl"))?;
     // One entry per open #ifdef: (this branch active, an enclosing one active).
     let mut stack: Vec<(bool, bool)> = Vec::new();
     let active = |stack: &[(bool, bool)]| stack.last().is_none_or(|&(on, outer)| on && outer);
@@ -339,12 +381,12 @@ fn expand(
                 }
                 ("import", Some(module)) => {
                     if active(&stack) {
-                        let (module, _) = module_source(module, kernel, features)
+                        let (module, _) = module_source(module, sources)
                             .ok_or_else(|| format!("{}: no module shaders/lib/{module}.wgsl", at()))?;
                         if !imported.contains(&module) {
                             imported.push(module);
                             out.push_str(&format!("// ---- {module}.wgsl ----\n"));
-                            expand(module, kernel, features, imported, out)?;
+                            expand(module, sources, imported, out)?;
                         }
                     }
                 }
