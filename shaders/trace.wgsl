@@ -1,6 +1,6 @@
 // Entry point: one invocation per pixel adds `frame.samples_per_dispatch`
 // path-traced samples to the pixel's running mean (progressive accumulation).
-// Modules are joined by src/specialise.rs: `#import name` pulls in
+// Modules are joined by src/specialise/mod.rs: `#import name` pulls in
 // shaders/lib/name.wgsl once; `#ifdef FEATURE` blocks are kept only when the
 // scene uses the feature (spheres, lights, each material kind).
 

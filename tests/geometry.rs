@@ -337,9 +337,11 @@ fn scene_code_hits_equal_buffer_hits() {
 }
 
 /// Whole renders agree too, secondary and shadow rays (with their
-/// self-exclusion) included: the three spheres of fig7 and the Cornell box
-/// lit by its area light (NEE towards emitting triangles), each with its
-/// primitives compiled in and read from buffers, the same dispatches:
+/// self-exclusion) included: the three spheres of fig7, the Cornell box
+/// lit by its area light (NEE towards emitting triangles) and the two
+/// material spheres under a sky (every material kind, rough and smooth,
+/// GGX and Beckmann: each record field in use), each with its primitives
+/// and records compiled in and read from buffers, the same dispatches:
 /// the same paths, so the same image up to the f32 rounding of the running
 /// means (the only arithmetic the compiled-in constants may fold
 /// differently: a few 1e-7 relative, see common::max_relative_difference).
@@ -347,7 +349,7 @@ fn scene_code_hits_equal_buffer_hits() {
 fn scene_code_renders_equal_buffered_renders() {
     use caustica::accumulate::{Renderer, Split};
     let Some((device, queue)) = common::gpu() else { return };
-    for name in ["fig7", "cornell-area"] {
+    for name in ["fig7", "cornell-area", "materials-sky", "materials-sky-beckmann"] {
         let mut scene = common::repo_scene(name);
         scene.film.width = 40;
         scene.film.height = 32;

@@ -25,6 +25,7 @@ fn code(features: &Features) -> SceneCode {
         triangles: vec![triangle; 2],
         world_triangles: 2,
         spheres: vec![sphere; 2],
+        materials: vec![Default::default(); 2],
         ..Default::default()
     };
     SceneCode::of(features, &flat)

@@ -130,7 +130,7 @@ fn sample_emitter(p: vec3<f32>, u: vec2<f32>, v: vec2<f32>) -> LightSample {
     var ls = LightSample(p, vec3<f32>(0.0, 0.0, 1.0), 0.0, 0u);
 #ifdef SPHERES
     if e.kind == PRIM_SPHERE {
-        ls = sample_sphere_light(spheres[e.prim], p, v);
+        ls = sample_sphere_light(sphere_at(e.prim), p, v);
     }
 #endif
 #ifdef TRIANGLES
@@ -149,7 +149,7 @@ fn emitter_pdf(kind: u32, prim: u32, origin: vec3<f32>, dir: vec3<f32>, t: f32, 
     var pdf = 0.0;
 #ifdef SPHERES
     if kind == PRIM_SPHERE {
-        let s = spheres[prim];
+        let s = sphere_at(prim);
         if s.emitter != NONE {
             pdf = emitters[s.emitter].pmf * sphere_light_pdf(s, origin, t, dot(ng, dir));
         }

@@ -1,5 +1,5 @@
 // The integrator's settings, override constants set per scene from
-// `[render]` (src/specialise.rs `overrides`). Declared whatever the scene
+// `[render]` (src/specialise/mod.rs `overrides`). Declared whatever the scene
 // holds: the host sets every one of them.
 
 // Maximum surface interactions on a path (0xffffffff: unbounded, Russian

@@ -6,9 +6,6 @@
 #import types
 #import scene
 #import bvh
-#ifdef INLINE
-#import scene_code
-#endif
 #ifdef INDEX_MATCHED
 #import matched
 #endif

@@ -4,6 +4,7 @@
 // sampling by the power heuristic).
 
 #import scene
+#import material
 #import offset
 #import intersect
 #import bsdf
@@ -110,7 +111,7 @@ fn sample_area_lights(b: Bsdf, f: BsdfFrame, o: ShadowOrigin, u: vec2<f32>, v: v
     }
     let d = ls.point - p;
     let wi = normalize(d);
-    let le = emitted(materials[ls.material], ls.n, -wi);
+    let le = emitted(material_at(ls.material), ls.n, -wi);
     if all(le == vec3<f32>(0.0)) {
         return vec3<f32>(0.0);
     }

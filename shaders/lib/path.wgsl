@@ -4,6 +4,7 @@
 
 #import types
 #import scene
+#import material
 #import rng
 #import camera
 #import offset
@@ -125,7 +126,7 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
     let bounces = (*path).bounces + 1u;
     (*path).bounces = bounces;
     let surf = surface(ray, hit);
-    let m = materials[surf.material];
+    let m = material_at(surf.material);
 #ifdef EMITTERS
     // An emitter hit: in full after a camera ray or a delta bounce, else
     // weighted against the light sample that could have found it.

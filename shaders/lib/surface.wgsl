@@ -11,7 +11,7 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
     var s = Surface(ray.origin + hit.t * ray.dir, vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0, 0.0, 1.0), vec2<f32>(0.0), 0u, 0.0, 0.0);
 #ifdef SPHERES
     if hit.kind == PRIM_SPHERE {
-        let sphere = spheres[hit.prim];
+        let sphere = sphere_at(hit.prim);
         s.ng = normalize(s.p - sphere.center);
         // Back onto the sphere where that is the more accurate point: its
         // error is ~ε(|c| + r) against ~ε(|o| + t) for o + t·d (t itself is

@@ -17,7 +17,7 @@ use crate::gpu::constants::{
 };
 use crate::scene::{Distribution, Filter, LightSampling, MaterialKind, SamplerKind, Scene};
 pub use scene_code::SceneCode;
-use scene_code::{INLINE_SPHERES_MAX, INLINE_TRIANGLES_MAX};
+use scene_code::{INLINE_MATERIALS_MAX, INLINE_SPHERES_MAX, INLINE_TRIANGLES_MAX};
 
 /// The shader sources, embedded so the binary runs from any directory.
 /// Two more modules are generated: `constants` (src/gpu/constants.rs) and
@@ -26,6 +26,7 @@ const MODULES: &[(&str, &str)] = &[
     ("trace", include_str!("../../shaders/trace.wgsl")),
     ("types", include_str!("../../shaders/lib/types.wgsl")),
     ("scene", include_str!("../../shaders/lib/scene.wgsl")),
+    ("material", include_str!("../../shaders/lib/material.wgsl")),
     ("triangle", include_str!("../../shaders/lib/triangle.wgsl")),
     ("bvh", include_str!("../../shaders/lib/bvh.wgsl")),
     ("texture", include_str!("../../shaders/lib/texture.wgsl")),
@@ -102,8 +103,10 @@ pub struct Features {
     /// index-matched glass): compiled into the shader as literals and
     /// tested straight through (src/specialise/scene_code.rs), no BVH.
     pub inline_triangles: bool,
-    /// The same for the spheres.
+    /// The same for the spheres (and their records, read once per hit).
     pub inline_spheres: bool,
+    /// The materials are few: picked from literals, not loaded.
+    pub inline_materials: bool,
     /// How many bindings the triangles, the BVH nodes and the shading
     /// records each take (0 or 1: one; see src/gpu/split.rs):
     /// `TRIANGLES_2` .. `TRIANGLES_4` and the like.
@@ -160,6 +163,7 @@ impl Features {
                 && !index_matched
                 && (1..=INLINE_TRIANGLES_MAX).contains(&world_triangles),
             inline_spheres: !index_matched && (1..=INLINE_SPHERES_MAX).contains(&scene.spheres.len()),
+            inline_materials: (1..=INLINE_MATERIALS_MAX).contains(&scene.materials.len()),
             windows: [1; 3],
         }
     }
@@ -186,6 +190,7 @@ impl Features {
             instances: true,
             inline_triangles: false,
             inline_spheres: false,
+            inline_materials: false,
             windows: [4; 3],
         }
     }
@@ -218,6 +223,7 @@ impl Features {
             beckmann: late & 32 != 0,
             inline_triangles: bits & 2 != 0 && bits % 5 == 1,
             inline_spheres: bits & 1 != 0 && bits % 3 == 1,
+            inline_materials: bits % 4 == 1,
             // Windowed arrays in one of four variants.
             windows: match bits % 7 {
                 0 => [2, 1, 1],
@@ -247,6 +253,7 @@ impl Features {
         Features {
             inline_triangles: false,
             inline_spheres: false,
+            inline_materials: false,
             ..self
         }
     }
@@ -264,9 +271,10 @@ impl Features {
             "TRIANGLES" => self.triangles,
             // A traversal for what is not compiled in.
             "BVH" => (self.spheres && !self.inline_spheres) || (self.triangles && !self.inline_triangles),
-            "INLINE" => self.inline_spheres || self.inline_triangles,
+            "INLINE" => self.inline_spheres || self.inline_triangles || self.inline_materials,
             "INLINE_TRIANGLES" => self.inline_triangles,
             "INLINE_SPHERES" => self.inline_spheres,
+            "INLINE_MATERIALS" => self.inline_materials,
             // A BSDF that picks a lobe with a number of its own.
             "LOBE_CHOICE" => self.microfacet || self.plastic,
             "SHADING" => self.shading,

@@ -1,6 +1,7 @@
 //! Scene code: a small scene's geometry compiled into its shader as
 //! literals, tested straight through, instead of read from storage buffers
-//! through a BVH or a list loop.
+//! through a BVH or a list loop; and a few materials and spheres' records
+//! picked from literals instead of loaded by index once per hit.
 //!
 //! Why: on lavapipe (Mesa 22.3) every 32-bit word a lane reads from a
 //! storage buffer inside a loop or a branch is a per-lane scalar load with a
@@ -11,7 +12,10 @@
 //! all without a loop beats visiting a few nodes and leaves of a tree. The
 //! buffers stay, for what is read once per hit by index (a hit's material,
 //! normals, emitter) and for light sampling; the hits are the same
-//! primitives with the same indices, found by the same arithmetic.
+//! primitives with the same indices, found by the same arithmetic. A record
+//! picked from a few literals by a chain of selects (one vector operation
+//! per word and record, on all lanes at once) costs less than the same
+//! record loaded word by word, lane by lane.
 //!
 //! Scenes with index-matched glass (whose shadow rays look materials up per
 //! crossing) and instanced meshes keep the traversal.
@@ -20,13 +24,16 @@ use std::fmt::Write;
 
 use super::Features;
 use crate::flatten::Flattened;
-use crate::gpu::{GpuSphere, GpuTriangle};
+use crate::gpu::{GpuMaterial, GpuSphere, GpuTriangle};
 
 /// Scenes of at most this many world-space triangles are compiled in.
 pub const INLINE_TRIANGLES_MAX: usize = 64;
 
 /// And at most this many spheres.
 pub const INLINE_SPHERES_MAX: usize = 16;
+
+/// Scenes of at most this many materials have them as literals.
+pub const INLINE_MATERIALS_MAX: usize = 16;
 
 /// The generated WGSL module `scene_code`: `inline_triangles` and
 /// `inline_spheres` for the features that ask for them, empty otherwise.
@@ -49,6 +56,10 @@ impl SceneCode {
         }
         if features.inline_spheres {
             spheres(&mut out, &flat.spheres);
+            sphere_records(&mut out, &flat.spheres);
+        }
+        if features.inline_materials {
+            materials(&mut out, &flat.materials);
         }
         SceneCode(out)
     }
@@ -119,6 +130,59 @@ fn spheres(out: &mut String, spheres: &[GpuSphere]) {
         );
     }
     out.push_str("    return (*hit).t < t_start;\n}\n");
+}
+
+/// `sphere_at(i)` (scene.wgsl's accessor) over the literal records.
+fn sphere_records(out: &mut String, spheres: &[GpuSphere]) {
+    let record = |s: &GpuSphere| {
+        format!(
+            "Sphere({}, {}, {}u, {}u, 0u, 0u)",
+            vec3(s.center),
+            literal(s.radius),
+            s.material,
+            s.emitter
+        )
+    };
+    pick(out, "sphere_at", "Sphere", spheres.iter().map(record));
+}
+
+/// `material_at(i)` (scene.wgsl's accessor) over the literal records.
+fn materials(out: &mut String, materials: &[GpuMaterial]) {
+    let record = |m: &GpuMaterial| {
+        format!(
+            "Material({}, {}u, {}, {}u, {}, {}u, {}u, {}, {}, {}u, {}, {}, {}, 0u, 0u, 0u)",
+            vec3(m.albedo),
+            m.kind,
+            vec3(m.emission),
+            m.flags,
+            literal(m.ior),
+            m.fresnel,
+            m.texture,
+            literal(m.alpha),
+            vec3(m.eta),
+            m.table,
+            vec3(m.k),
+            literal(m.specular_weight),
+            literal(m.diffuse_scale),
+        )
+    };
+    pick(out, "material_at", "Material", materials.iter().map(record));
+}
+
+/// `fn name(i: u32) -> ty`: record i of `records` by a chain of
+/// assignments under `i == k` (selects, once the compiler is done; what no
+/// caller reads is left out with the rest of the record). An index past
+/// the last gets record 0, as no valid scene asks.
+fn pick(out: &mut String, name: &str, ty: &str, records: impl Iterator<Item = String>) {
+    let _ = writeln!(out, "\nfn {name}(i: u32) -> {ty} {{\n    var r: {ty};");
+    for (k, record) in records.enumerate() {
+        if k == 0 {
+            let _ = writeln!(out, "    r = {record};");
+        } else {
+            let _ = writeln!(out, "    if i == {k}u {{ r = {record}; }}");
+        }
+    }
+    out.push_str("    return r;\n}\n");
 }
 
 #[cfg(test)]
