@@ -340,7 +340,8 @@ fn scene_code_hits_equal_buffer_hits() {
 /// self-exclusion) included: the three spheres of fig7, the Cornell box
 /// lit by its area light (NEE towards emitting triangles) and the two
 /// material spheres under a sky (every material kind, rough and smooth,
-/// GGX and Beckmann: each record field in use), each with its primitives
+/// GGX and Beckmann: each record field in use), and the Cornell box under
+/// two spot lights (both falloffs) and a point light, each with its primitives
 /// and records compiled in and read from buffers, the same dispatches:
 /// the same paths, so the same image up to the f32 rounding of the running
 /// means (the only arithmetic the compiled-in constants may fold
@@ -349,8 +350,39 @@ fn scene_code_hits_equal_buffer_hits() {
 fn scene_code_renders_equal_buffered_renders() {
     use caustica::accumulate::{Renderer, Split};
     let Some((device, queue)) = common::gpu() else { return };
-    for name in ["fig7", "cornell-area", "materials-sky", "materials-sky-beckmann"] {
-        let mut scene = common::repo_scene(name);
+    let root = env!("CARGO_MANIFEST_DIR");
+    let spots = common::scene(&format!(
+        r#"
+        [camera]
+        position = [278, 273, -800]
+        look_at = [278, 273, 0]
+        [[mesh]]
+        file = "{root}/scenes/meshes/cornell-box.obj"
+        [[light]]
+        type = "spot"
+        position = [200, 500, 200]
+        look_at = [200, 0, 250]
+        intensity = [3e5, 2e5, 1e5]
+        cutoff = 30
+        beam_width = 20
+        [[light]]
+        type = "spot"
+        position = [400, 500, 300]
+        look_at = [350, 0, 300]
+        intensity = 2e5
+        cutoff = 25
+        falloff = "cosine"
+        [[light]]
+        type = "point"
+        position = [278, 540, 279.5]
+        power = 1e6
+        "#
+    ));
+    let scenes = ["fig7", "cornell-area", "materials-sky", "materials-sky-beckmann"]
+        .map(|name| (name, common::repo_scene(name)))
+        .into_iter()
+        .chain([("spots", spots)]);
+    for (name, mut scene) in scenes {
         scene.film.width = 40;
         scene.film.height = 32;
         let features = caustica::specialise::Features::of(&scene);

@@ -7,8 +7,9 @@ use caustica::gpu::{display_layouts, host_layouts, probe_layouts, sampling_layou
 use caustica::gpu::{GpuSphere, GpuTriangle};
 use caustica::specialise::{compose, compose_kernel, validate, Features, SceneCode};
 
-/// The scene code of `features` for two triangles and two spheres, so the
-/// generated per-primitive tests are validated too.
+/// The scene code of `features` for two of each record it compiles in
+/// (triangles, spheres, materials, lights), so the generated code is
+/// validated too.
 fn code(features: &Features) -> SceneCode {
     let triangle = GpuTriangle {
         v0: [0.0, 0.0, 1.0],
@@ -26,6 +27,7 @@ fn code(features: &Features) -> SceneCode {
         world_triangles: 2,
         spheres: vec![sphere; 2],
         materials: vec![Default::default(); 2],
+        lights: vec![Default::default(); 2],
         ..Default::default()
     };
     SceneCode::of(features, &flat)

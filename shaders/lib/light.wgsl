@@ -57,6 +57,20 @@ fn shadow_ray_to(o: ShadowOrigin, to: vec3<f32>) -> ShadowRay {
     return ShadowRay(ray, dist);
 }
 
+#ifdef LIGHTS
+#ifndef INLINE_LIGHTS
+// Light i's record and the number of lights: loaded, or (a scene with few
+// lights) literals of scene_code.
+fn light_at(i: u32) -> PointLight {
+    return lights[i];
+}
+
+fn light_count() -> u32 {
+    return arrayLength(&lights);
+}
+#endif
+#endif
+
 // Sum over the lights of f·|cos θ|·I/d², with a shadow ray per light unless
 // SHADOWS is off. For a diffuse surface this is the seed's
 // P·albedo·max(N·ω, 0)/(4π²d²). The BSDF says which side it takes light
@@ -66,8 +80,8 @@ fn point_lights(b: Bsdf, f: BsdfFrame, o: ShadowOrigin) -> vec3<f32> {
     var l = vec3<f32>(0.0);
 #ifdef LIGHTS
     let p = o.p;
-    for (var i = 0u; i < arrayLength(&lights); i++) {
-        let light = lights[i];
+    for (var i = 0u; i < light_count(); i++) {
+        let light = light_at(i);
         let to_light = light.position - p;
         let d2 = dot(to_light, to_light);
         let wi = to_light * inverseSqrt(d2);

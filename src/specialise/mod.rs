@@ -17,7 +17,7 @@ use crate::gpu::constants::{
 };
 use crate::scene::{Distribution, Filter, LightSampling, MaterialKind, SamplerKind, Scene};
 pub use scene_code::SceneCode;
-use scene_code::{INLINE_MATERIALS_MAX, INLINE_SPHERES_MAX, INLINE_TRIANGLES_MAX};
+use scene_code::{INLINE_LIGHTS_MAX, INLINE_MATERIALS_MAX, INLINE_SPHERES_MAX, INLINE_TRIANGLES_MAX};
 
 /// The shader sources, embedded so the binary runs from any directory.
 /// Two more modules are generated: `constants` (src/gpu/constants.rs) and
@@ -107,6 +107,8 @@ pub struct Features {
     pub inline_spheres: bool,
     /// The materials are few: picked from literals, not loaded.
     pub inline_materials: bool,
+    /// So are the point and spot lights.
+    pub inline_lights: bool,
     /// How many bindings the triangles, the BVH nodes and the shading
     /// records each take (0 or 1: one; see src/gpu/split.rs):
     /// `TRIANGLES_2` .. `TRIANGLES_4` and the like.
@@ -164,6 +166,7 @@ impl Features {
                 && (1..=INLINE_TRIANGLES_MAX).contains(&world_triangles),
             inline_spheres: !index_matched && (1..=INLINE_SPHERES_MAX).contains(&scene.spheres.len()),
             inline_materials: (1..=INLINE_MATERIALS_MAX).contains(&scene.materials.len()),
+            inline_lights: (1..=INLINE_LIGHTS_MAX).contains(&scene.lights.len()),
             windows: [1; 3],
         }
     }
@@ -191,6 +194,7 @@ impl Features {
             inline_triangles: false,
             inline_spheres: false,
             inline_materials: false,
+            inline_lights: false,
             windows: [4; 3],
         }
     }
@@ -224,6 +228,7 @@ impl Features {
             inline_triangles: bits & 2 != 0 && bits % 5 == 1,
             inline_spheres: bits & 1 != 0 && bits % 3 == 1,
             inline_materials: bits % 4 == 1,
+            inline_lights: bits & 16 != 0 && bits % 6 == 1,
             // Windowed arrays in one of four variants.
             windows: match bits % 7 {
                 0 => [2, 1, 1],
@@ -254,6 +259,7 @@ impl Features {
             inline_triangles: false,
             inline_spheres: false,
             inline_materials: false,
+            inline_lights: false,
             ..self
         }
     }
@@ -271,10 +277,11 @@ impl Features {
             "TRIANGLES" => self.triangles,
             // A traversal for what is not compiled in.
             "BVH" => (self.spheres && !self.inline_spheres) || (self.triangles && !self.inline_triangles),
-            "INLINE" => self.inline_spheres || self.inline_triangles || self.inline_materials,
+            "INLINE" => self.inline_spheres || self.inline_triangles || self.inline_materials || self.inline_lights,
             "INLINE_TRIANGLES" => self.inline_triangles,
             "INLINE_SPHERES" => self.inline_spheres,
             "INLINE_MATERIALS" => self.inline_materials,
+            "INLINE_LIGHTS" => self.inline_lights,
             // A BSDF that picks a lobe with a number of its own.
             "LOBE_CHOICE" => self.microfacet || self.plastic,
             "SHADING" => self.shading,

@@ -24,7 +24,7 @@ use std::fmt::Write;
 
 use super::Features;
 use crate::flatten::Flattened;
-use crate::gpu::{GpuMaterial, GpuSphere, GpuTriangle};
+use crate::gpu::{GpuMaterial, GpuPointLight, GpuSphere, GpuTriangle};
 
 /// Scenes of at most this many world-space triangles are compiled in.
 pub const INLINE_TRIANGLES_MAX: usize = 64;
@@ -34,6 +34,9 @@ pub const INLINE_SPHERES_MAX: usize = 16;
 
 /// Scenes of at most this many materials have them as literals.
 pub const INLINE_MATERIALS_MAX: usize = 16;
+
+/// And of at most this many point and spot lights.
+pub const INLINE_LIGHTS_MAX: usize = 16;
 
 /// The generated WGSL module `scene_code`: `inline_triangles` and
 /// `inline_spheres` for the features that ask for them, empty otherwise.
@@ -60,6 +63,9 @@ impl SceneCode {
         }
         if features.inline_materials {
             materials(&mut out, &flat.materials);
+        }
+        if features.inline_lights {
+            lights(&mut out, &flat.lights);
         }
         SceneCode(out)
     }
@@ -167,6 +173,27 @@ fn materials(out: &mut String, materials: &[GpuMaterial]) {
         )
     };
     pick(out, "material_at", "Material", materials.iter().map(record));
+}
+
+/// `light_at(i)` and `light_count()` (light.wgsl's accessors) over the
+/// literal records: a literal count lets the compiler unroll the loop over
+/// the lights (one light: no loop at all).
+fn lights(out: &mut String, lights: &[GpuPointLight]) {
+    let record = |l: &GpuPointLight| {
+        format!(
+            "PointLight({}, {}, {}, {}, {}, {}, {}, {}u, 0.0f, 0.0f)",
+            vec3(l.position),
+            literal(l.cos_cutoff),
+            vec3(l.intensity),
+            literal(l.cutoff),
+            vec3(l.direction),
+            literal(l.inv_transition),
+            literal(l.cos_beam),
+            l.falloff,
+        )
+    };
+    pick(out, "light_at", "PointLight", lights.iter().map(record));
+    let _ = writeln!(out, "\nfn light_count() -> u32 {{\n    return {}u;\n}}", lights.len());
 }
 
 /// `fn name(i: u32) -> ty`: record i of `records` by a chain of
