@@ -34,7 +34,10 @@ fn the_cli_keeps_the_last_checkpoint_and_the_image_so_far_when_the_device_is_los
         let mut c = Command::new(env!("CARGO_BIN_EXE_caustica"));
         c.arg("render")
             .arg(&scene)
-            .args(["--width", "16", "--height", "16", "--spp", "4096", "--quiet", "-o"])
+            // Big enough that checkpoints (every 0.05 s) come before the
+            // loss at 256 spp (16x16 pixels reached it before the first one
+            // once fig7 rendered at ~1.5 Msamples/s).
+            .args(["--width", "64", "--height", "64", "--spp", "1024", "--quiet", "-o"])
             .arg(&out)
             .arg("--checkpoint")
             .arg(&state)
@@ -58,17 +61,17 @@ fn the_cli_keeps_the_last_checkpoint_and_the_image_so_far_when_the_device_is_los
     let partial = dir.path("out.partial.png");
     assert!(stderr.contains("out.partial.png"), "{stderr}");
     let img = image::open(&partial).unwrap().to_rgb8();
-    assert_eq!(img.dimensions(), (16, 16));
+    assert_eq!(img.dimensions(), (64, 64));
     assert!(img.pixels().any(|p| p.0 != [0, 0, 0]), "the image so far is blank");
     let kept = caustica::state::State::read(&state).unwrap();
     assert!(
-        kept.acc.samples > 0 && kept.acc.samples <= 4096,
+        kept.acc.samples > 0 && kept.acc.samples < 1024,
         "{} spp kept",
         kept.acc.samples
     );
     // The kept state goes on to the full count.
     let resumed = run(&["--resume", state.to_str().unwrap()], None);
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
-    assert_eq!(caustica::state::State::read(&state).unwrap().acc.samples, 4096);
+    assert_eq!(caustica::state::State::read(&state).unwrap().acc.samples, 1024);
     assert!(out.exists());
 }
