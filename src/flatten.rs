@@ -13,7 +13,7 @@
 use crate::accel::bvh::{self, Aabb, Bvh};
 use crate::gpu::bindings::{self, Binding};
 use crate::gpu::constants::{
-    CONDUCTOR_COMPENSATED, CONDUCTOR_PERFECT, EMIT_TWO_SIDED, FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK,
+    CONDUCTOR_COMPENSATED, LINK_COUNT_MASK, LINK_SHIFT, CONDUCTOR_PERFECT, EMIT_TWO_SIDED, FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK,
     MATERIAL_CONDUCTOR, MATERIAL_DIFFUSE, MATERIAL_GLASS, MATERIAL_MIRROR, MATERIAL_PLASTIC, MICROFACET_BECKMANN, NONE,
     PRIM_SPHERE, PRIM_TRIANGLE, SCATTER_ONE_SIDED, SHADING_SMOOTH, SHADING_UV, SPOT_FALLOFF_ANGLE, SPOT_FALLOFF_COSINE,
 };
@@ -35,7 +35,10 @@ pub const SPHERE_MAX_LEAF: usize = 16;
 /// (3 words a child test) the tree is 56% faster (0.133 vs 0.085
 /// Msamples/s at 256x256, session 8), so only what a leaf holds anyway
 /// stays a list. (Spheres still win as a list: fig7's 9 as a tree of
-/// 4-sphere leaves renders 0.70x as fast.)
+/// 4-sphere leaves renders 0.70x as fast.) Scenes this small usually have
+/// their primitives compiled into the shader instead (scene code,
+/// src/specialise/scene_code.rs); the list and the tree serve the rest
+/// (index-matched glass, instancing) and the tests that compare the two.
 pub const TRIANGLE_LIST_MAX: usize = bvh::MAX_LEAF;
 
 /// The scene's storage buffers' contents. Empty vectors mean the scene does
@@ -363,9 +366,13 @@ fn append_quantised(nodes: &[GpuBvhNode], out: &mut Flattened, first: u32) -> u3
 /// first primitives by `first`; returns the root's index.
 fn append_nodes(nodes: &[GpuBvhNode], out: &mut Flattened, first: u32) -> u32 {
     let base = out.nodes.len() as u32;
-    out.nodes.extend(nodes.iter().map(|n| GpuBvhNode {
-        left_or_first: n.left_or_first + if n.count == 0 { base } else { first },
-        ..*n
+    out.nodes.extend(nodes.iter().map(|n| {
+        let index = n.left_or_first + if n.count == 0 { base } else { first };
+        assert!(index < 1 << (32 - LINK_SHIFT) && n.count <= LINK_COUNT_MASK, "BVH link out of range");
+        GpuBvhNode {
+            left_or_first: index << LINK_SHIFT | n.count,
+            ..*n
+        }
     }));
     base
 }
@@ -673,12 +680,15 @@ mod tests {
         let bvh = Bvh::build(&boxes, 4);
         let mut out = Flattened::default();
         let root = append_quantised(&bvh.nodes, &mut out, 0) as usize;
-        assert_eq!(out.nodes[root], bvh.nodes[0]);
+        // The root keeps its exact box; every node's link is packed.
+        let packed = |n: &GpuBvhNode| n.left_or_first << LINK_SHIFT | n.count;
+        assert_eq!((out.nodes[root].min, out.nodes[root].max), (bvh.nodes[0].min, bvh.nodes[0].max));
+        assert_eq!(out.nodes[root].left_or_first, packed(&bvh.nodes[0]));
         let lo = Vec3::from(bvh.nodes[0].min).as_dvec3();
         let extent = (Vec3::from(bvh.nodes[0].max) - Vec3::from(bvh.nodes[0].min)).as_dvec3();
         let quantum = extent / 65535.0;
         for (q, exact) in out.nodes[root + 1..].iter().zip(&bvh.nodes[1..]) {
-            assert_eq!((q.left_or_first, q.count), (exact.left_or_first, exact.count));
+            assert_eq!((q.left_or_first, q.count), (packed(exact), exact.count));
             let w = q.min.map(f32::to_bits);
             let unorm = |x: u32| f64::from(x & 0xffff) / 65535.0;
             let qmin = [unorm(w[0]), unorm(w[0] >> 16), unorm(w[1])];
