@@ -13,9 +13,10 @@
 use crate::accel::bvh::{self, Aabb, Bvh};
 use crate::gpu::bindings::{self, Binding};
 use crate::gpu::constants::{
-    CONDUCTOR_COMPENSATED, LINK_COUNT_MASK, LINK_SHIFT, CONDUCTOR_PERFECT, EMIT_TWO_SIDED, FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK,
-    MATERIAL_CONDUCTOR, MATERIAL_DIFFUSE, MATERIAL_GLASS, MATERIAL_MIRROR, MATERIAL_PLASTIC, MICROFACET_BECKMANN, NONE,
-    PRIM_SPHERE, PRIM_TRIANGLE, SCATTER_ONE_SIDED, SHADING_SMOOTH, SHADING_UV, SPOT_FALLOFF_ANGLE, SPOT_FALLOFF_COSINE,
+    CONDUCTOR_COMPENSATED, CONDUCTOR_PERFECT, EMIT_TWO_SIDED, FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK,
+    LINK_COUNT_MASK, LINK_SHIFT, MATERIAL_CONDUCTOR, MATERIAL_DIFFUSE, MATERIAL_GLASS, MATERIAL_MIRROR,
+    MATERIAL_PLASTIC, MICROFACET_BECKMANN, NONE, PRIM_SPHERE, PRIM_TRIANGLE, SCATTER_ONE_SIDED, SHADING_SMOOTH,
+    SHADING_UV, SPOT_FALLOFF_ANGLE, SPOT_FALLOFF_COSINE,
 };
 use crate::gpu::{
     GpuBvhNode, GpuEmitter, GpuEnvCell, GpuEnvironment, GpuFrame, GpuInstance, GpuMaterial, GpuPointLight, GpuSphere,
@@ -363,12 +364,16 @@ fn append_quantised(nodes: &[GpuBvhNode], out: &mut Flattened, first: u32) -> u3
 
 /// Appends `nodes` (a BVH whose root is its node 0) to `out.nodes`, interior
 /// nodes' right children shifted past the nodes already there and leaves'
-/// first primitives by `first`; returns the root's index.
+/// first primitives by `first`, each packed with its count (see
+/// [`GpuBvhNode`]); returns the root's index.
 fn append_nodes(nodes: &[GpuBvhNode], out: &mut Flattened, first: u32) -> u32 {
     let base = out.nodes.len() as u32;
     out.nodes.extend(nodes.iter().map(|n| {
         let index = n.left_or_first + if n.count == 0 { base } else { first };
-        assert!(index < 1 << (32 - LINK_SHIFT) && n.count <= LINK_COUNT_MASK, "BVH link out of range");
+        assert!(
+            index < 1 << (32 - LINK_SHIFT) && n.count <= LINK_COUNT_MASK,
+            "BVH link out of range"
+        );
         GpuBvhNode {
             left_or_first: index << LINK_SHIFT | n.count,
             ..*n
@@ -655,7 +660,7 @@ pub fn frame(scene: &Scene, basis: &CameraBasis, sample_offset: u32, samples_per
 #[cfg(test)]
 mod tests {
     use super::alias_table;
-    use super::{append_quantised, Aabb, Bvh, Flattened};
+    use super::{append_quantised, Aabb, Bvh, Flattened, GpuBvhNode, LINK_SHIFT};
     use glam::Vec3;
 
     /// Every quantised box (16-bit fractions of the root's, as the shader
@@ -682,7 +687,10 @@ mod tests {
         let root = append_quantised(&bvh.nodes, &mut out, 0) as usize;
         // The root keeps its exact box; every node's link is packed.
         let packed = |n: &GpuBvhNode| n.left_or_first << LINK_SHIFT | n.count;
-        assert_eq!((out.nodes[root].min, out.nodes[root].max), (bvh.nodes[0].min, bvh.nodes[0].max));
+        assert_eq!(
+            (out.nodes[root].min, out.nodes[root].max),
+            (bvh.nodes[0].min, bvh.nodes[0].max)
+        );
         assert_eq!(out.nodes[root].left_or_first, packed(&bvh.nodes[0]));
         let lo = Vec3::from(bvh.nodes[0].min).as_dvec3();
         let extent = (Vec3::from(bvh.nodes[0].max) - Vec3::from(bvh.nodes[0].min)).as_dvec3();

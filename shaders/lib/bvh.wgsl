@@ -150,9 +150,10 @@ fn traverse(ray: Ray, root: u32, kind: u32, hit: ptr<function, Hit>, any_hit: bo
     let frame = RayFrame();
 #endif
     let root_node = node_at(root);
+    let root_link = root_node.left_or_first;
     // A root leaf (a handful of spheres): test them, no box, no stack.
-    if root_node.count > 0u {
-        return test_leaf(ray, frame, root_node.left_or_first, root_node.count, kind, hit, any_hit);
+    if (root_link & LINK_COUNT_MASK) != 0u {
+        return test_leaf(ray, frame, root_link >> LINK_SHIFT, root_link & LINK_COUNT_MASK, kind, hit, any_hit);
     }
     let inv_dir = safe_inverse(ray.dir);
     if slab(root_node, ray.origin, inv_dir, (*hit).t) == T_INFINITY {
@@ -186,13 +187,13 @@ fn traverse_tree(
     var found = false;
     loop {
         // Interior nodes, until a leaf (or nothing is left to visit).
-        var node = node_at(index);
+        var link = node_at(index).left_or_first;
         loop {
-            if node.count > 0u {
+            if (link & LINK_COUNT_MASK) != 0u {
                 break;
             }
             let left = index + 1u;
-            let right = node.left_or_first;
+            let right = link >> LINK_SHIFT;
             let t_left = qslab(node_at(left).min, a, b, (*hit).t);
             let t_right = qslab(node_at(right).min, a, b, (*hit).t);
             if t_left != T_INFINITY && t_right != T_INFINITY {
@@ -212,12 +213,12 @@ fn traverse_tree(
                 sp -= 1u;
                 index = bvh_stack[sp];
             }
-            node = node_at(index);
+            link = node_at(index).left_or_first;
         }
         if index == NONE {
             break;
         }
-        if test_leaf(ray, frame, node.left_or_first, node.count, kind, hit, any_hit) {
+        if test_leaf(ray, frame, link >> LINK_SHIFT, link & LINK_COUNT_MASK, kind, hit, any_hit) {
             found = true;
             if any_hit {
                 return true;
@@ -273,8 +274,9 @@ fn test_instances(ray: Ray, first: u32, count: u32, hit: ptr<function, Hit>, any
 // first, each leaf's instances tested as above.
 fn traverse_instances(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool {
     let root_node = node_at(INSTANCE_ROOT);
-    if root_node.count > 0u {
-        return test_instances(ray, root_node.left_or_first, root_node.count, hit, any_hit);
+    let root_link = root_node.left_or_first;
+    if (root_link & LINK_COUNT_MASK) != 0u {
+        return test_instances(ray, root_link >> LINK_SHIFT, root_link & LINK_COUNT_MASK, hit, any_hit);
     }
     let inv_dir = safe_inverse(ray.dir);
     if slab(root_node, ray.origin, inv_dir, (*hit).t) == T_INFINITY {
@@ -287,9 +289,9 @@ fn traverse_instances(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool 
     var index = INSTANCE_ROOT;
     var found = false;
     loop {
-        let node = node_at(index);
-        if node.count > 0u {
-            if test_instances(ray, node.left_or_first, node.count, hit, any_hit) {
+        let link = node_at(index).left_or_first;
+        if (link & LINK_COUNT_MASK) != 0u {
+            if test_instances(ray, link >> LINK_SHIFT, link & LINK_COUNT_MASK, hit, any_hit) {
                 found = true;
                 if any_hit {
                     return true;
@@ -297,7 +299,7 @@ fn traverse_instances(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool 
             }
         } else {
             let left = index + 1u;
-            let right = node.left_or_first;
+            let right = link >> LINK_SHIFT;
             let t_left = qslab(node_at(left).min, a, b, (*hit).t);
             let t_right = qslab(node_at(right).min, a, b, (*hit).t);
             if t_left != T_INFINITY && t_right != T_INFINITY {

@@ -89,6 +89,13 @@ pub const PROBE_BOTH: u32 = 0;
 pub const PROBE_CLOSEST: u32 = 1;
 pub const PROBE_ANY: u32 = 2;
 
+/// On the device a BVH node's `left_or_first` packs its index and its
+/// primitive count, `(index << LINK_SHIFT) | count`: a traversal step reads
+/// one word for both (a leaf holds at most 16 primitives; indices stay
+/// below 2^27, far past what four 128 MiB windows hold).
+pub const LINK_SHIFT: u32 = 5;
+pub const LINK_COUNT_MASK: u32 = (1 << LINK_SHIFT) - 1;
+
 /// The trace kernel's workgroup, `@workgroup_size(WORKGROUP_X, WORKGROUP_Y)`:
 /// 8x8 pixels, one SIMD group of lavapipe's 8 lanes per row.
 pub const WORKGROUP_X: u32 = 8;
@@ -139,6 +146,8 @@ const SHARED: &[(&str, u32)] = &[
     ("PROBE_BOTH", PROBE_BOTH),
     ("PROBE_CLOSEST", PROBE_CLOSEST),
     ("PROBE_ANY", PROBE_ANY),
+    ("LINK_SHIFT", LINK_SHIFT),
+    ("LINK_COUNT_MASK", LINK_COUNT_MASK),
     ("WORKGROUP_X", WORKGROUP_X),
     ("WORKGROUP_Y", WORKGROUP_Y),
     ("PROBE_WORKGROUP", PROBE_WORKGROUP),

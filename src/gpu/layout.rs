@@ -178,10 +178,13 @@ pub struct GpuTriangleShading {
 
 /// Mirror of WGSL `BvhNode`: an interior node (`count == 0`) has its left
 /// child next in the array and its right child at `left_or_first`; a leaf
-/// holds primitives `left_or_first .. left_or_first + count`. Below the
-/// root of each BVH (spheres, triangles, the top level over instances),
-/// `min` holds the node's box quantised against the root's (flatten's
-/// `append_quantised`) and `max` is unused.
+/// holds primitives `left_or_first .. left_or_first + count`. In the
+/// flattened scene (what the device reads) `left_or_first` packs both,
+/// `(left_or_first << LINK_SHIFT) | count` (src/gpu/constants.rs), so a
+/// traversal step reads one word for them, and `count` stays for the host.
+/// Below the root of each BVH (spheres, triangles, the top level over
+/// instances), `min` holds the node's box quantised against the root's
+/// (flatten's `append_quantised`) and `max` is unused.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuBvhNode {
