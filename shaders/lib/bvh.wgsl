@@ -89,7 +89,7 @@ fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: 
             // more than the test on SIMD hardware (measured on lavapipe).
             let is_self = i == self_index;
             let s = spheres[i];
-            let r = intersect_sphere(ray, s.center, s.radius, (*hit).t, is_self);
+            let r = intersect_sphere(ray, s.center, s.radius, (*hit).t, is_self, true);
             t = select(r, T_INFINITY, is_self && (ray.source & 2u) == 0u);
         }
 #endif
@@ -97,7 +97,7 @@ fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: 
         if kind == PRIM_TRIANGLE {
             // A ray leaving a triangle's plane never meets it again.
             let tri = triangle_at(i);
-            let r = intersect_triangle(frame, tri.v0, tri.v1, tri.v2, (*hit).t);
+            let r = intersect_triangle(frame, tri.v0, tri.v1, tri.v2, (*hit).t, true);
             t = select(r.x, T_INFINITY, i == self_index);
             bary = r.yz;
         }
@@ -120,7 +120,7 @@ fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: 
                     // than the one found, is in range too.
                     if kind == PRIM_SPHERE {
                         let s = spheres[i];
-                        let far = intersect_sphere(ray, s.center, s.radius, (*hit).t, true);
+                        let far = intersect_sphere(ray, s.center, s.radius, (*hit).t, true, true);
                         if far < (*hit).t && far != t {
                             shadow_tint *= m.albedo;
                         }

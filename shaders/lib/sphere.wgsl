@@ -6,21 +6,23 @@
 // Distance to the nearest intersection of `ray` with the sphere of `center`
 // and `radius` in (0, t_max), or T_INFINITY (a centre and radius, not a
 // record: the traversal passes loaded ones, scene code literal ones). The
-// precision-improved quadratic of Haines et al., "Precision Improvements
-// for Ray/Sphere Intersection", Ray Tracing Gems ch. 7, 2019: the discriminant is r² − |l|², l the closest-approach
-// vector (no cancellation of b² against c), the constant term is factored
-// as (|f| − r)(|f| + r) for huge radii, and the near root comes from c/q
-// (no cancellation of b against the root). Misses cost no square root and
-// a near hit skips the far root (early exits measured 15% faster on
-// lavapipe than selecting among both roots). With `far_only` (a ray spawned
-// into this sphere from its surface) the near root, the spawn point itself
-// up to rounding, is skipped.
-fn intersect_sphere(ray: Ray, center: vec3<f32>, radius: f32, t_max: f32, far_only: bool) -> f32 {
+// precision-improved quadratic of Haines et al., "Precision Improvements for
+// Ray/Sphere Intersection", Ray Tracing Gems ch. 7, 2019: the discriminant
+// is r² − |l|², l the closest-approach vector (no cancellation of b² against
+// c), the constant term is factored as (|f| − r)(|f| + r) for huge radii,
+// and the near root comes from c/q (no cancellation of b against the root).
+// Misses cost no square root and a near hit skips the far root (early exits
+// measured 15% faster on lavapipe than selecting among both roots, in the
+// traversal's loop; scene code's straight-line tests pass `early_exits`
+// false: every step computed, the answer selected at the end, the same
+// arithmetic). With `far_only` (a ray spawned into this sphere from its
+// surface) the near root, the spawn point itself up to rounding, is skipped.
+fn intersect_sphere(ray: Ray, center: vec3<f32>, radius: f32, t_max: f32, far_only: bool, early_exits: bool) -> f32 {
     let f = ray.origin - center;
     let b = -dot(f, ray.dir);
     let l = f + b * ray.dir;
     let disc = radius * radius - dot(l, l);
-    if disc < 0.0 {
+    if early_exits && disc < 0.0 {
         return T_INFINITY;
     }
     // c = ‖o − centre‖² − r², accurate where it cancels (an origin near a
@@ -39,14 +41,15 @@ fn intersect_sphere(ray: Ray, center: vec3<f32>, radius: f32, t_max: f32, far_on
     let correction = 2.0 * dot(f, e);
     let c = d2 + rest + correction;
     // Origin outside (c > 0) and the sphere behind it (b < 0): no hit ahead.
-    if c > 0.0 && b < 0.0 {
+    let behind = c > 0.0 && b < 0.0;
+    if early_exits && behind {
         return T_INFINITY;
     }
-    let q = b + select(-1.0, 1.0, b >= 0.0) * sqrt(disc);
-    if q == 0.0 {
+    let q = b + select(-1.0, 1.0, b >= 0.0) * sqrt(max(disc, 0.0));
+    if early_exits && q == 0.0 {
         return T_INFINITY;
     }
-    let r0 = c / q;
+    let r0 = c / select(q, 1.0, q == 0.0);
     let t0 = min(r0, q);
     let t1 = max(r0, q);
     // Conservative roots: a root below the error of c/q, t_min = (the
@@ -59,15 +62,12 @@ fn intersect_sphere(ray: Ray, center: vec3<f32>, radius: f32, t_max: f32, far_on
     // hid hits closer than 0.06).
     let bound = GAMMA5 * (abs(d2) + rest + abs(correction)) + 3.4641016 * m * ray.origin_error;
     let aq = abs(q);
-    if t0 * aq > bound && t0 < t_max && !far_only {
-        return t0;
-    }
+    let near = t0 * aq > bound && t0 < t_max && !far_only;
     // Entering from the surface, the far root is the exit however short the
     // chord (a grazing one is shorter than t_min; skipping it would count
     // one crossing of two).
-    if t1 * aq > select(bound, 0.0, far_only) && t1 < t_max {
-        return t1;
-    }
-    return T_INFINITY;
+    let far = t1 * aq > select(bound, 0.0, far_only) && t1 < t_max;
+    let missed = disc < 0.0 || behind || q == 0.0;
+    return select(select(select(T_INFINITY, t1, far), t0, near), T_INFINITY, missed);
 }
 #endif

@@ -43,8 +43,14 @@ fn ray_frame(ray: Ray) -> RayFrame {
 
 // (t, b1, b2) of a hit on the triangle (v0, v1, v2) in (0, t_max), or
 // t = T_INFINITY. Vertices, not a record: the traversal passes loaded ones,
-// scene code (src/specialise/scene_code.rs) literal ones.
-fn intersect_triangle(r: RayFrame, v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, t_max: f32) -> vec3<f32> {
+// scene code (src/specialise/scene_code.rs) literal ones. With
+// `early_exits` a miss returns as soon as it is known (the traversal's
+// loops); without, every step is computed and the answer selected at the
+// end (scene code's straight-line tests, where each exit would be a masked
+// branch around the rest: 7-43% faster there on lavapipe). A literal at
+// each call site, so the compiler keeps one form. The same arithmetic
+// either way, the same answer.
+fn intersect_triangle(r: RayFrame, v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, t_max: f32, early_exits: bool) -> vec3<f32> {
     let a = v0 - r.origin;
     let b = v1 - r.origin;
     let c = v2 - r.origin;
@@ -59,19 +65,21 @@ fn intersect_triangle(r: RayFrame, v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, 
     let v = ax * cy - ay * cx;
     let w = bx * ay - by * ax;
     let miss = vec3<f32>(T_INFINITY, 0.0, 0.0);
-    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+    let outside = (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0);
+    if early_exits && outside {
         return miss;
     }
     let det = u + v + w;
-    if det == 0.0 {
+    if early_exits && det == 0.0 {
         return miss;
     }
     let t = u * (s.z * a[r.kz]) + v * (s.z * b[r.kz]) + w * (s.z * c[r.kz]);
     // t/det in (0, t_max) without dividing: signs follow det.
-    if (det < 0.0 && (t >= 0.0 || t <= t_max * det)) || (det > 0.0 && (t <= 0.0 || t >= t_max * det)) {
+    let out_of_range = (det < 0.0 && (t >= 0.0 || t <= t_max * det)) || (det > 0.0 && (t <= 0.0 || t >= t_max * det));
+    if early_exits && out_of_range {
         return miss;
     }
-    let inv = 1.0 / det;
-    return vec3<f32>(t * inv, v * inv, w * inv);
+    let inv = 1.0 / select(det, 1.0, det == 0.0);
+    return select(vec3<f32>(t * inv, v * inv, w * inv), miss, outside || det == 0.0 || out_of_range);
 }
 #endif

@@ -105,7 +105,7 @@ fn triangles(out: &mut String, triangles: &[GpuTriangle]) {
     for (i, t) in triangles.iter().enumerate() {
         let _ = writeln!(
             out,
-            "    r = intersect_triangle(frame, {}, {}, {}, (*hit).t);\n    \
+            "    r = intersect_triangle(frame, {}, {}, {}, (*hit).t, false);\n    \
              if r.x < (*hit).t && self_index != {i}u {{ *hit = Hit(r.x, {i}u, PRIM_TRIANGLE, r.yz, NONE); }}",
             vec3(t.v0),
             vec3(t.v1),
@@ -129,7 +129,7 @@ fn spheres(out: &mut String, spheres: &[GpuSphere]) {
     for (i, s) in spheres.iter().enumerate() {
         let _ = writeln!(
             out,
-            "    t = intersect_sphere(ray, {}, {}, (*hit).t, self_index == {i}u);\n    \
+            "    t = intersect_sphere(ray, {}, {}, (*hit).t, self_index == {i}u, false);\n    \
              if t < (*hit).t && !(leaving && self_index == {i}u) {{ *hit = Hit(t, {i}u, PRIM_SPHERE, vec2<f32>(0.0), NONE); }}",
             vec3(s.center),
             literal(s.radius),
