@@ -48,6 +48,28 @@ pub struct RayBatch {
     bind_group: wgpu::BindGroup,
 }
 
+/// How a [`Probe`] binds and compiles the scene; the default is what
+/// renders use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ProbeOptions {
+    /// The triangles, nodes and shading records are bound in windows of at
+    /// most this many bytes (capped at the device's limit).
+    pub max_binding: u64,
+    /// A small scene's primitives compiled into the shader
+    /// (src/specialise/scene_code.rs); off, they are read from their
+    /// buffers, so tests compare the two.
+    pub scene_code: bool,
+}
+
+impl Default for ProbeOptions {
+    fn default() -> Self {
+        ProbeOptions {
+            max_binding: u64::MAX,
+            scene_code: true,
+        }
+    }
+}
+
 impl Probe {
     /// Compiles the probe kernel for `scene` (flattened as `flat`) answering
     /// `query`, and uploads the scene's geometry.
@@ -58,51 +80,26 @@ impl Probe {
         flat: &Flattened,
         query: Query,
     ) -> Result<Self> {
-        Self::with_options(device, queue, scene, flat, query, u64::MAX, true)
+        Self::with_options(device, queue, scene, flat, query, ProbeOptions::default())
     }
 
-    /// As [`Probe::new`], a small scene's primitives read from their
-    /// buffers, not compiled in (src/specialise/scene_code.rs): tests
-    /// compare the two.
-    pub fn without_scene_code(
+    /// As [`Probe::new`], with `options` (tests force small bindings, or
+    /// read a small scene's primitives from their buffers).
+    pub fn with_options(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         scene: &Scene,
         flat: &Flattened,
         query: Query,
-    ) -> Result<Self> {
-        Self::with_options(device, queue, scene, flat, query, u64::MAX, false)
-    }
-
-    /// As [`Probe::new`], the triangles, nodes and shading records bound in
-    /// windows of at most `max_binding` bytes (tests force small ones).
-    pub fn with_binding_limit(
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        scene: &Scene,
-        flat: &Flattened,
-        query: Query,
-        max_binding: u64,
-    ) -> Result<Self> {
-        Self::with_options(device, queue, scene, flat, query, max_binding, true)
-    }
-
-    fn with_options(
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        scene: &Scene,
-        flat: &Flattened,
-        query: Query,
-        max_binding: u64,
-        scene_code: bool,
+        options: ProbeOptions,
     ) -> Result<Self> {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let buffers = SceneBuffers::new(device, flat, max_binding)?;
+        let buffers = SceneBuffers::new(device, flat, options.max_binding)?;
         let mut constants = specialise::geometry_overrides(flat);
         constants.extend(buffers.overrides());
         constants.push(("PROBE_QUERY", f64::from(query as u32)));
         let mut features = buffers.features(Features::of(scene));
-        if !scene_code {
+        if !options.scene_code {
             features = features.without_scene_code();
         }
         let code = SceneCode::of(&features, flat);

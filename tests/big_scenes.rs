@@ -7,7 +7,7 @@ mod common;
 
 use caustica::accumulate::Split;
 use caustica::gpu::split::Windows;
-use caustica::probe::{GpuProbeRay, Probe, Query};
+use caustica::probe::{GpuProbeRay, Probe, ProbeOptions, Query};
 use caustica::Renderer;
 
 /// Two bunnies (stored placed: too small to instance) on a floor under a
@@ -69,7 +69,11 @@ fn windowed_scenes_match_whole_ones() {
             })
             .collect();
         let answers = |limit: u64| {
-            let probe = Probe::with_binding_limit(&device, &queue, &scene, &flat, Query::Both, limit).unwrap();
+            let options = ProbeOptions {
+                max_binding: limit,
+                ..Default::default()
+            };
+            let probe = Probe::with_options(&device, &queue, &scene, &flat, Query::Both, options).unwrap();
             let batch = probe.upload(&rays).unwrap();
             probe.run(&batch).unwrap();
             probe.hits(&batch).unwrap()

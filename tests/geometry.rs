@@ -317,9 +317,13 @@ fn scene_code_hits_equal_buffer_hits() {
         probe.run(&batch).unwrap();
         probe.hits(&batch).unwrap()
     };
-    use caustica::probe::{Probe, Query};
+    use caustica::probe::{Probe, ProbeOptions, Query};
     let compiled = run(Probe::new(&device, &queue, &scene, &flat, Query::Both).unwrap());
-    let buffered = run(Probe::without_scene_code(&device, &queue, &scene, &flat, Query::Both).unwrap());
+    let buffered = ProbeOptions {
+        scene_code: false,
+        ..Default::default()
+    };
+    let buffered = run(Probe::with_options(&device, &queue, &scene, &flat, Query::Both, buffered).unwrap());
     let mut kinds = [0usize; 3];
     let mut occluded = 0;
     for (k, (a, b)) in compiled.iter().zip(&buffered).enumerate() {
