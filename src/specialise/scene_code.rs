@@ -1,7 +1,7 @@
 //! Scene code: a small scene's geometry compiled into its shader as
 //! literals, tested straight through, instead of read from storage buffers
-//! through a BVH or a list loop; and a few materials and spheres' records
-//! picked from literals instead of loaded by index once per hit.
+//! through a BVH or a list loop; and its few materials, lights and
+//! spheres' records picked from literals instead of loaded by index.
 //!
 //! Why: on lavapipe (Mesa 22.3) every 32-bit word a lane reads from a
 //! storage buffer inside a loop or a branch is a per-lane scalar load with a
@@ -38,8 +38,10 @@ pub const INLINE_MATERIALS_MAX: usize = 16;
 /// And of at most this many point and spot lights.
 pub const INLINE_LIGHTS_MAX: usize = 16;
 
-/// The generated WGSL module `scene_code`: `inline_triangles` and
-/// `inline_spheres` for the features that ask for them, empty otherwise.
+/// The generated WGSL module `scene_code`: `inline_triangles`,
+/// `inline_spheres` and `sphere_at`, `material_at`, `light_at` and
+/// `light_count` for the features that ask for them (the `inline_*`
+/// flags), nothing otherwise.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct SceneCode(String);
 
