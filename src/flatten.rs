@@ -352,13 +352,14 @@ fn append_quantised(nodes: &[GpuBvhNode], out: &mut Flattened, first: u32) -> u3
         let k = if up { x.ceil() + 1.0 } else { x.floor() - 1.0 };
         k.clamp(0.0, 65535.0) as u32
     };
-    for n in &mut out.nodes[base + 1..] {
+    use rayon::prelude::*;
+    out.nodes[base + 1..].par_iter_mut().for_each(|n| {
         let (mn, mx) = (n.min, n.max);
         let w0 = q(mn[0], 0, false) | q(mn[1], 1, false) << 16;
         let w1 = q(mn[2], 2, false) | q(mx[0], 0, true) << 16;
         let w2 = q(mx[1], 1, true) | q(mx[2], 2, true) << 16;
         n.min = [f32::from_bits(w0), f32::from_bits(w1), f32::from_bits(w2)];
-    }
+    });
     base as u32
 }
 
@@ -406,17 +407,21 @@ fn append_bvh(meshes: &[&Mesh], out: &mut Flattened) -> (u32, Aabb) {
     };
     // Shading records, in leaf order, for the triangles of meshes that have
     // normals or uvs: each such triangle's record index is the number of
-    // them before it.
+    // them before it. The list of those triangles makes the records' pass
+    // an indexed one (written in place, not gathered and copied).
     let has_shading = |m: u32| {
         let mesh = meshes[m as usize];
         !mesh.normals.is_empty() || !mesh.uvs.is_empty()
     };
     let mut next = out.shading.len() as u32;
+    let mut shaded: Vec<(u32, u32)> = Vec::new();
     let shading_index: Vec<u32> = bvh
         .order
         .iter()
         .map(|&k| {
-            if has_shading(all[k as usize].0) {
+            let (m, t) = all[k as usize];
+            if has_shading(m) {
+                shaded.push((m, t));
                 next += 1;
                 next - 1
             } else {
@@ -438,29 +443,23 @@ fn append_bvh(meshes: &[&Mesh], out: &mut Flattened) -> (u32, Aabb) {
                 emitter: NONE,
             }
         }));
-    out.shading.par_extend(
-        bvh.order
-            .par_iter()
-            .filter(|&&k| has_shading(all[k as usize].0))
-            .map(|&k| {
-                let (m, t) = all[k as usize];
-                let mesh = meshes[m as usize];
-                let idx = mesh.triangles[t as usize];
-                let n = |c: usize| mesh.normals.get(idx[c] as usize).map_or([0.0; 3], |n| n.to_array());
-                let uv = |c: usize| mesh.uvs.get(idx[c] as usize).map_or([0.0; 2], |t| t.to_array());
-                GpuTriangleShading {
-                    n0: n(0),
-                    n1: n(1),
-                    n2: n(2),
-                    flags: if mesh.normals.is_empty() { 0 } else { SHADING_SMOOTH }
-                        | if mesh.uvs.is_empty() { 0 } else { SHADING_UV },
-                    uv0: uv(0),
-                    uv1: uv(1),
-                    uv2: uv(2),
-                    ..Default::default()
-                }
-            }),
-    );
+    out.shading.par_extend(shaded.par_iter().map(|&(m, t)| {
+        let mesh = meshes[m as usize];
+        let idx = mesh.triangles[t as usize];
+        let n = |c: usize| mesh.normals.get(idx[c] as usize).map_or([0.0; 3], |n| n.to_array());
+        let uv = |c: usize| mesh.uvs.get(idx[c] as usize).map_or([0.0; 2], |t| t.to_array());
+        GpuTriangleShading {
+            n0: n(0),
+            n1: n(1),
+            n2: n(2),
+            flags: if mesh.normals.is_empty() { 0 } else { SHADING_SMOOTH }
+                | if mesh.uvs.is_empty() { 0 } else { SHADING_UV },
+            uv0: uv(0),
+            uv1: uv(1),
+            uv2: uv(2),
+            ..Default::default()
+        }
+    }));
     let root = &bvh.nodes[0];
     let bounds = Aabb {
         min: Vec3::from(root.min),

@@ -1,5 +1,6 @@
 //! Bounding volume hierarchy: built on the host with binned SAH (Wald, "On
-//! fast Construction of SAH-based Bounding Volume Hierarchies", IEEE RT 2007),
+//! fast Construction of SAH-based Bounding Volume Hierarchies", IEEE RT 2007;
+//! small nodes by an exact sweep, MacDonald & Booth 1990),
 //! flattened depth-first into 32-byte nodes (a node's left child follows it;
 //! its right child index is stored), and a CPU twin of the shader's traversal
 //! used by tests to check the GPU against brute force.
@@ -160,7 +161,8 @@ const PARALLEL_BINNING_MIN: usize = 65_536;
 
 impl Bvh {
     /// Builds a binned-SAH BVH over primitive boxes (at least one) with
-    /// leaves of at most `max_leaf` primitives. Every axis is binned in one
+    /// leaves of at most `max_leaf` primitives (nodes of up to [`SWEEP_MAX`]
+    /// primitives split by an exact sweep instead). Every axis is binned in one
     /// pass over contiguous primitive records, each side's box comes from
     /// its bins (no pass over the primitives to bound a child), and large
     /// subtrees are built in parallel; nodes are laid out depth-first in the
@@ -238,12 +240,20 @@ fn build_node(
     if n == 1 || depth + 1 >= MAX_DEPTH {
         return;
     }
-    let Some(split) = find_split(prims, bounds, centroids, max_leaf) else {
+    let found = if n <= SWEEP_MAX {
+        sweep_split(prims, bounds, max_leaf)
+    } else {
+        find_split(prims, bounds, centroids, max_leaf)
+    };
+    let Some(split) = found else {
         return;
     };
     let (mid, centroids_left, centroids_right) = match split.axis {
         // All centroids coincide: no plane separates them.
         usize::MAX => (n / 2, centroids, centroids),
+        // A sweep's split: `prims` are sorted along its axis, the first
+        // `bin` of them go left; below SWEEP_MAX no child bins centroids.
+        _ if n <= SWEEP_MAX => (split.bin, centroids, centroids),
         axis => {
             let scale = BINS as f32 / (centroids.max[axis] - centroids.min[axis]);
             partition(prims, |p| {
@@ -303,6 +313,83 @@ fn append_shifted(out: &mut Vec<GpuBvhNode>, sub: &[GpuBvhNode]) {
         },
         ..*n
     }));
+}
+
+/// Nodes over at most this many primitives find their split by a full
+/// sweep over the primitives sorted along each axis (exact SAH) instead of
+/// binning: for small nodes the bins' fixed cost (48 bins to clear, fill and
+/// sweep) dominates, and the sweep is exact.
+const SWEEP_MAX: usize = 16;
+
+/// The cheapest SAH split of a small set of `prims` by a sweep over each
+/// axis's centroid order (MacDonald & Booth 1990), `None` when a leaf is
+/// cheaper (and small enough). On return `prims` are sorted along the
+/// split's axis, and the split's `bin` is how many of them go left.
+fn sweep_split(prims: &mut [Prim], bounds: Aabb, max_leaf: usize) -> Option<Split> {
+    let n = prims.len();
+    // A split costs at least the traversal step: sets no larger than that
+    // (and small enough for a leaf) stay leaves without a look.
+    if n as f32 <= TRAVERSAL_COST && n <= max_leaf {
+        return None;
+    }
+    let mut best: Option<(f32, usize, usize, [u8; SWEEP_MAX])> = None;
+    let mut left_area = [0.0f32; SWEEP_MAX];
+    for axis in 0..3 {
+        // The primitives' order along the axis, as (centroid, position)
+        // keys; ties go by position, so the order is the same every run.
+        let mut keys = [(0.0f32, 0u8); SWEEP_MAX];
+        for (k, p) in prims.iter().enumerate() {
+            keys[k] = (p.centroid2()[axis], k as u8);
+        }
+        let keys = &mut keys[..n];
+        keys.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let mut acc = EMPTY_BIN;
+        for (k, &(_, i)) in keys.iter().enumerate().take(n - 1) {
+            acc.add(&prims[i as usize]);
+            left_area[k] = acc.bounds().area();
+        }
+        let mut right = EMPTY_BIN;
+        for k in (1..n).rev() {
+            right.add(&prims[keys[k].1 as usize]);
+            // k primitives on the left, n - k on the right.
+            let cost = left_area[k - 1] * k as f32 + right.bounds().area() * (n - k) as f32;
+            if best.as_ref().is_none_or(|b| cost < b.0) {
+                let mut order = [0u8; SWEEP_MAX];
+                for (o, key) in order.iter_mut().zip(keys.iter()) {
+                    *o = key.1;
+                }
+                best = Some((cost, axis, k, order));
+            }
+        }
+    }
+    let (cost, axis, mid, order) = best?;
+    let split_cost = TRAVERSAL_COST + cost / bounds.area().max(f32::MIN_POSITIVE);
+    if split_cost >= n as f32 && n <= max_leaf {
+        return None;
+    }
+    // Reorder the primitives along the chosen axis; bound both sides.
+    let mut sorted = [Prim {
+        min: Vec4::ZERO,
+        max: Vec4::ZERO,
+    }; SWEEP_MAX];
+    for (s, &i) in sorted.iter_mut().zip(&order[..n]) {
+        *s = prims[i as usize];
+    }
+    prims.copy_from_slice(&sorted[..n]);
+    let side = |ps: &[Prim]| {
+        ps.iter()
+            .fold(EMPTY_BIN, |mut b, p| {
+                b.add(p);
+                b
+            })
+            .bounds()
+    };
+    Some(Split {
+        axis,
+        bin: mid,
+        left: side(&prims[..mid]),
+        right: side(&prims[mid..]),
+    })
 }
 
 /// The bin of a centroid coordinate `c` on an axis starting at `min`.
