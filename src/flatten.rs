@@ -16,7 +16,7 @@ use crate::gpu::constants::{
     CONDUCTOR_COMPENSATED, CONDUCTOR_PERFECT, EMIT_TWO_SIDED, FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK,
     LINK_COUNT_MASK, LINK_SHIFT, MATERIAL_CONDUCTOR, MATERIAL_DIFFUSE, MATERIAL_GLASS, MATERIAL_MIRROR,
     MATERIAL_PLASTIC, MICROFACET_BECKMANN, NONE, PRIM_SPHERE, PRIM_TRIANGLE, SCATTER_ONE_SIDED, SHADING_SMOOTH,
-    SHADING_UV, SPOT_FALLOFF_ANGLE, SPOT_FALLOFF_COSINE,
+    SHADING_UV, SHADING_ZERO_SHIFT, SPOT_FALLOFF_ANGLE, SPOT_FALLOFF_COSINE,
 };
 use crate::gpu::{
     GpuBvhNode, GpuEmitter, GpuEnvCell, GpuEnvironment, GpuFrame, GpuInstance, GpuMaterial, GpuPointLight, GpuSphere,
@@ -406,12 +406,16 @@ fn append_bvh(meshes: &[&Mesh], out: &mut Flattened) -> (u32, Aabb) {
         Bvh::build(&bounds, bvh::MAX_LEAF)
     };
     // Shading records, in leaf order, for the triangles of meshes that have
-    // normals or uvs: each such triangle's record index is the number of
-    // them before it. The list of those triangles makes the records' pass
-    // an indexed one (written in place, not gathered and copied).
-    let has_shading = |m: u32| {
+    // normals or uvs: one each, two more with uvs; a triangle's index is
+    // the number of records before it. The list of those triangles makes
+    // the records' pass a parallel one.
+    let records = |m: u32| {
         let mesh = meshes[m as usize];
-        !mesh.normals.is_empty() || !mesh.uvs.is_empty()
+        match (mesh.normals.is_empty(), mesh.uvs.is_empty()) {
+            (true, true) => 0,
+            (_, true) => 1,
+            (_, false) => 3,
+        }
     };
     let mut next = out.shading.len() as u32;
     let mut shaded: Vec<(u32, u32)> = Vec::new();
@@ -420,12 +424,13 @@ fn append_bvh(meshes: &[&Mesh], out: &mut Flattened) -> (u32, Aabb) {
         .iter()
         .map(|&k| {
             let (m, t) = all[k as usize];
-            if has_shading(m) {
-                shaded.push((m, t));
-                next += 1;
-                next - 1
-            } else {
-                NONE
+            match records(m) {
+                0 => NONE,
+                r => {
+                    shaded.push((m, t));
+                    next += r;
+                    next - r
+                }
             }
         })
         .collect();
@@ -443,22 +448,21 @@ fn append_bvh(meshes: &[&Mesh], out: &mut Flattened) -> (u32, Aabb) {
                 emitter: NONE,
             }
         }));
-    out.shading.par_extend(shaded.par_iter().map(|&(m, t)| {
+    // Each vertex normal encoded once (a vertex is shared by ~6 triangles).
+    let words: Vec<Vec<Option<u32>>> = meshes
+        .iter()
+        .map(|mesh| {
+            mesh.normals
+                .par_iter()
+                .map(|&n| (n != Vec3::ZERO).then(|| octahedral(n)))
+                .collect()
+        })
+        .collect();
+    out.shading.par_extend(shaded.par_iter().flat_map_iter(|&(m, t)| {
         let mesh = meshes[m as usize];
-        let idx = mesh.triangles[t as usize];
-        let n = |c: usize| mesh.normals.get(idx[c] as usize).map_or([0.0; 3], |n| n.to_array());
-        let uv = |c: usize| mesh.uvs.get(idx[c] as usize).map_or([0.0; 2], |t| t.to_array());
-        GpuTriangleShading {
-            n0: n(0),
-            n1: n(1),
-            n2: n(2),
-            flags: if mesh.normals.is_empty() { 0 } else { SHADING_SMOOTH }
-                | if mesh.uvs.is_empty() { 0 } else { SHADING_UV },
-            uv0: uv(0),
-            uv1: uv(1),
-            uv2: uv(2),
-            ..Default::default()
-        }
+        shading_records(mesh, &words[m as usize], mesh.triangles[t as usize])
+            .into_iter()
+            .take(records(m) as usize)
     }));
     let root = &bvh.nodes[0];
     let bounds = Aabb {
@@ -467,6 +471,94 @@ fn append_bvh(meshes: &[&Mesh], out: &mut Flattened) -> (u32, Aabb) {
     };
     out.triangle_order.extend_from_slice(&bvh.order);
     (append_quantised(&bvh.nodes, out, first), bounds)
+}
+
+/// A triangle's shading records (see [`GpuTriangleShading`]): its normals
+/// (`words`: the mesh's vertex normals as [`octahedral`] words, `None` for
+/// a zero normal) and flags, then its uvs' bits (used when the mesh has uvs).
+fn shading_records(mesh: &Mesh, words: &[Option<u32>], corners: [u32; 3]) -> [GpuTriangleShading; 3] {
+    let mut flags =
+        if mesh.normals.is_empty() { 0 } else { SHADING_SMOOTH } | if mesh.uvs.is_empty() { 0 } else { SHADING_UV };
+    let mut n = [0u32; 3];
+    if !words.is_empty() {
+        for c in 0..3 {
+            match words[corners[c] as usize] {
+                Some(w) => n[c] = w,
+                None => flags |= 1 << (SHADING_ZERO_SHIFT + c as u32),
+            }
+        }
+    }
+    let uv = |c: usize| {
+        mesh.uvs
+            .get(corners[c] as usize)
+            .map_or([0; 2], |t| t.to_array().map(f32::to_bits))
+    };
+    let (uv0, uv1, uv2) = (uv(0), uv(1), uv(2));
+    [
+        GpuTriangleShading {
+            n0: n[0],
+            n1: n[1],
+            n2: n[2],
+            flags,
+        },
+        GpuTriangleShading {
+            n0: uv0[0],
+            n1: uv0[1],
+            n2: uv1[0],
+            flags: uv1[1],
+        },
+        GpuTriangleShading {
+            n0: uv2[0],
+            n1: uv2[1],
+            ..Default::default()
+        },
+    ]
+}
+
+/// A non-zero direction as two 16-bit snorm octahedral coordinates in one
+/// word, x in the low half (WGSL's `unpack2x16snorm` order; Cigolle et al.
+/// 2014): projected onto the octahedron |x| + |y| + |z| = 1, the lower half
+/// folded over the diagonals. Of the four nearest grid points the one
+/// whose decoded direction is closest is kept (their "precise" variant).
+pub fn octahedral(n: Vec3) -> u32 {
+    let p = n / (n.x.abs() + n.y.abs() + n.z.abs());
+    let sign = |v: f32| if v >= 0.0 { 1.0 } else { -1.0 };
+    let (x, y) = if p.z >= 0.0 {
+        (p.x, p.y)
+    } else {
+        ((1.0 - p.y.abs()) * sign(p.x), (1.0 - p.x.abs()) * sign(p.y))
+    };
+    let snorm = |v: f32| v.clamp(-1.0, 1.0) * 32767.0;
+    let (fx, fy) = (snorm(x), snorm(y));
+    // Compared in f64 by the sine of the angle: near 1 an f32 cosine cannot
+    // tell the candidates apart.
+    let unit = n.as_dvec3().normalize();
+    let mut best = (f64::INFINITY, 0u32);
+    for qx in [fx.floor(), fx.ceil()] {
+        for qy in [fy.floor(), fy.ceil()] {
+            let word = (qx as i16 as u16 as u32) | (qy as i16 as u16 as u32) << 16;
+            let sin = octahedral_decode(word).as_dvec3().cross(unit).length();
+            if sin < best.0 {
+                best = (sin, word);
+            }
+        }
+    }
+    best.1
+}
+
+/// The unit direction of an [`octahedral`] word, as the shader decodes it
+/// (`corner_normal` in shaders/lib/surface.wgsl).
+pub fn octahedral_decode(word: u32) -> Vec3 {
+    let unpack = |h: u32| ((h as u16 as i16) as f32 / 32767.0).max(-1.0);
+    let (x, y) = (unpack(word & 0xffff), unpack(word >> 16));
+    let z = 1.0 - x.abs() - y.abs();
+    let sign = |v: f32| if v >= 0.0 { 1.0 } else { -1.0 };
+    let v = if z < 0.0 {
+        Vec3::new((1.0 - y.abs()) * sign(x), (1.0 - x.abs()) * sign(y), z)
+    } else {
+        Vec3::new(x, y, z)
+    };
+    v.normalize()
 }
 
 fn flatten_spheres(scene: &Scene, out: &mut Flattened) {
@@ -716,6 +808,44 @@ mod tests {
                 assert!(b >= eb + margin || b >= root_max, "axis {axis}: {b} vs {eb}");
             }
         }
+    }
+
+    /// Octahedral words decode within 5e-5 rad of the direction they
+    /// encode, over random directions (both hemispheres), the axes and the
+    /// fold's edges; non-unit directions encode as their unit ones. The
+    /// bound: the grid step is 2/65534 in octahedral coordinates, so the
+    /// nearest point is at most 2.2e-5 away, and the map onto the sphere
+    /// stretches distances by up to ~2 (measured worst: 4.3e-5 rad).
+    #[test]
+    fn octahedral_normals_decode_within_their_bound() {
+        let mut state = 0x9e37_79b9u32;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32 * 2.0 - 1.0
+        };
+        let mut dirs: Vec<Vec3> = (0..100_000)
+            .map(|_| Vec3::new(next(), next(), next()))
+            .filter(|v| v.length() > 1e-3)
+            .collect();
+        for a in [Vec3::X, Vec3::Y, Vec3::Z] {
+            dirs.extend([a, -a, a * 7.0]);
+        }
+        dirs.extend([
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(-1.0, 1.0, -1e-7),
+            Vec3::new(0.5, -0.5, -1e-3),
+        ]);
+        let mut worst = 0.0f64;
+        for d in dirs {
+            let back = super::octahedral_decode(super::octahedral(d)).as_dvec3();
+            // atan2 of |cross| and dot in f64: an f32 acos near 1 is too coarse.
+            let d = d.as_dvec3().normalize();
+            let angle = back.cross(d).length().atan2(back.dot(d));
+            worst = worst.max(angle);
+        }
+        assert!(worst < 5e-5, "worst angle {worst} rad");
     }
 
     /// The alias table reproduces its weights exactly: the probability of

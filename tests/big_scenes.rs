@@ -11,7 +11,8 @@ use caustica::probe::{GpuProbeRay, Probe, ProbeOptions, Query};
 use caustica::Renderer;
 
 /// Two bunnies (stored placed: too small to instance) on a floor under a
-/// point light and a sky; `smooth` adds a shading record per triangle.
+/// point light and a sky; `smooth` gives them normals and planar uvs, three
+/// 16-byte shading records per triangle.
 fn scene(smooth: bool) -> caustica::Scene {
     let root = env!("CARGO_MANIFEST_DIR");
     let bunny = |x: f64, turn: f64| {
@@ -20,7 +21,7 @@ fn scene(smooth: bool) -> caustica::Scene {
              rotate = [0, {turn}, 0]\ntranslate = [{x}, 0, 0]\n"
         )
     };
-    common::scene(&format!(
+    let mut scene = common::scene(&format!(
         "[camera]\nposition = [0, 12, 40]\nlook_at = [0, 4, 0]\nvfov = 40\n\
          [film]\nwidth = 40\nheight = 32\n[render]\nspp = 8\nmax_bounces = 3\nbackground = [0.3, 0.4, 0.5]\n\
          [[material]]\nname = \"w\"\ntype = \"diffuse\"\nalbedo = [0.7, 0.6, 0.5]\n\
@@ -29,7 +30,13 @@ fn scene(smooth: bool) -> caustica::Scene {
          {}{}",
         bunny(-6.0, 20.0),
         bunny(6.0, 200.0)
-    ))
+    ));
+    if smooth {
+        for m in scene.meshes.iter_mut().filter(|m| !m.normals.is_empty()) {
+            m.uvs = m.positions.iter().map(|p| glam::Vec2::new(p.x, p.y)).collect();
+        }
+    }
+    scene
 }
 
 /// The window counts a binding limit gives the scene's three arrays.
@@ -38,19 +45,19 @@ fn windows(flat: &caustica::flatten::Flattened, limit: u64) -> [u32; 3] {
     [
         of(flat.triangles.len(), 48),
         of(flat.nodes.len(), 32),
-        of(flat.shading.len(), 80),
+        of(flat.shading.len(), 16),
     ]
 }
 
 /// Flat bunnies at 128 KiB bindings (triangles in 4 windows, nodes in 2) and
-/// smooth ones at 256 KiB (triangles in 2, shading records in 4): every
+/// smooth textured ones at 256 KiB (triangles in 2, shading records in 2): every
 /// probe answer equals the whole binding's, bit for bit (the same test on
 /// the same records), and so does the image but for the f32 rounding of
 /// merged dispatches (1e-6 relative, as for split films).
 #[test]
 fn windowed_scenes_match_whole_ones() {
     let Some((device, queue)) = common::gpu() else { return };
-    for (smooth, limit, want) in [(false, 128u64 << 10, [4, 2, 1]), (true, 256 << 10, [2, 1, 4])] {
+    for (smooth, limit, want) in [(false, 128u64 << 10, [4, 2, 1]), (true, 256 << 10, [2, 1, 2])] {
         let scene = scene(smooth);
         let flat = caustica::flatten::flatten(&scene);
         assert_eq!(windows(&flat, limit), want, "smooth {smooth}: windows at {limit} bytes");

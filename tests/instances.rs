@@ -239,7 +239,12 @@ fn device_hits_match_brute_force_over_the_placed_triangles() {
 /// may go another way. Measured: every pixel within 1.4e-7 (a few ulps);
 /// required: the image sums within 0.5% and 99% of the pixels within 1e-4
 /// relative (a path that went another way moves its pixel by far more).
-/// Smooth bunnies check the normals' trip through the inverse transpose.
+/// Smooth bunnies check the normals' trip through the inverse transpose:
+/// their normals are stored octahedral, within 5e-5 rad, each side in its
+/// own space (object, world), so shading normals differ by up to 1e-4 rad
+/// and some paths bounce elsewhere: measured, 99% of the pixels within
+/// 2e-3; required, within 1e-2. Transforming the normals by the object's
+/// to-world matrix instead puts 1% of the pixels 0.18 or more apart.
 #[test]
 fn instanced_render_matches_the_baked_scene() {
     let Some((device, queue)) = common::gpu() else { return };
@@ -252,12 +257,13 @@ fn instanced_render_matches_the_baked_scene() {
         let b = common::render(&device, &queue, &baked).image();
         let sum = |p: &[f32; 3]| f64::from(p[0] + p[1] + p[2]);
         let (ma, mb): (f64, f64) = (a.pixels.iter().map(sum).sum(), b.pixels.iter().map(sum).sum());
+        let tolerance = if smooth { 1e-2 } else { 1e-4 };
         assert!((ma - mb).abs() <= 5e-3 * mb, "{extra}: image sums {ma} vs {mb}");
         let alike = a
             .pixels
             .iter()
             .zip(&b.pixels)
-            .filter(|(p, q)| (sum(p) - sum(q)).abs() <= 1e-4 * sum(q).max(1e-3))
+            .filter(|(p, q)| (sum(p) - sum(q)).abs() <= tolerance * sum(q).max(1e-3))
             .count();
         assert!(
             alike * 100 >= a.pixels.len() * 99,

@@ -4,6 +4,21 @@
 #import types
 #import scene
 
+#ifdef SHADING
+// A corner's unit normal from its octahedral word (Cigolle et al. 2014:
+// the upper half of the octahedron as is, the lower folded over its
+// diagonals), or zero where the flags say it is zero.
+fn corner_normal(word: u32, flags: u32, corner: u32) -> vec3<f32> {
+    let e = unpack2x16snorm(word);
+    var v = vec3<f32>(e, 1.0 - abs(e.x) - abs(e.y));
+    if v.z < 0.0 {
+        let s = select(vec2<f32>(-1.0), vec2<f32>(1.0), e >= vec2<f32>(0.0));
+        v = vec3<f32>((1.0 - abs(e.yx)) * s, v.z);
+    }
+    return select(normalize(v), vec3<f32>(0.0), (flags & (1u << (SHADING_ZERO_SHIFT + corner))) != 0u);
+}
+#endif
+
 // The surface at a hit. Triangle points are rebuilt from barycentrics (exact
 // to the triangle's own rounding, not the ray's), as Wächter & Binder's
 // offset assumes.
@@ -67,7 +82,8 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
         if tri.shading != NONE {
             let sh = shading_at(tri.shading);
             if (sh.flags & SHADING_SMOOTH) != 0u {
-                var n = b.x * sh.n0 + b.y * sh.n1 + b.z * sh.n2;
+                var n = b.x * corner_normal(sh.n0, sh.flags, 0u) + b.y * corner_normal(sh.n1, sh.flags, 1u)
+                    + b.z * corner_normal(sh.n2, sh.flags, 2u);
 #ifdef INSTANCES
                 // Normals transform by the inverse transpose: the columns
                 // of the world-to-object rows.
@@ -80,7 +96,12 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
                 }
             }
             if (sh.flags & SHADING_UV) != 0u {
-                s.uv = b.x * sh.uv0 + b.y * sh.uv1 + b.z * sh.uv2;
+                let a = shading_at(tri.shading + 1u);
+                let c = shading_at(tri.shading + 2u);
+                let uv0 = bitcast<vec2<f32>>(vec2<u32>(a.n0, a.n1));
+                let uv1 = bitcast<vec2<f32>>(vec2<u32>(a.n2, a.flags));
+                let uv2 = bitcast<vec2<f32>>(vec2<u32>(c.n0, c.n1));
+                s.uv = b.x * uv0 + b.y * uv1 + b.z * uv2;
             }
         }
 #endif

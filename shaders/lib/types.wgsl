@@ -104,20 +104,15 @@ struct Triangle {
     emitter: u32,
 }
 
-// Per-corner normals and texture coordinates of one triangle.
+// Per-corner normals of one triangle, each two 16-bit snorm octahedral
+// coordinates in a word (see GpuTriangleShading); with SHADING_UV, the next
+// two records hold its uvs' f32 bits: (uv0, uv1), (uv2, 0, 0).
 struct TriangleShading {
-    n0: vec3<f32>,
-    _pad0: u32,
-    n1: vec3<f32>,
-    _pad1: u32,
-    n2: vec3<f32>,
-    // SHADING_SMOOTH | SHADING_UV.
+    n0: u32,
+    n1: u32,
+    n2: u32,
+    // SHADING_SMOOTH | SHADING_UV | zero-normal bits from SHADING_ZERO_SHIFT.
     flags: u32,
-    uv0: vec2<f32>,
-    uv1: vec2<f32>,
-    uv2: vec2<f32>,
-    _pad2: u32,
-    _pad3: u32,
 }
 
 // Interior (count == 0): left child is the next node, right child at

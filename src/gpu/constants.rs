@@ -28,9 +28,12 @@ pub const FILTER_GAUSSIAN: u32 = 2;
 pub const SAMPLER_INDEPENDENT: u32 = 0;
 pub const SAMPLER_SOBOL: u32 = 1;
 
-/// `TriangleShading.flags` bits: interpolate the normals; has uvs.
+/// `TriangleShading.flags` bits: interpolate the normals; has uvs (in the
+/// two records that follow); bit `SHADING_ZERO_SHIFT + c`: corner c's
+/// normal is zero (the octahedral encoding has no zero).
 pub const SHADING_SMOOTH: u32 = 1;
 pub const SHADING_UV: u32 = 2;
+pub const SHADING_ZERO_SHIFT: u32 = 2;
 
 /// `Hit.kind` / `ProbeHit.kind`: what a ray hit.
 pub const PRIM_NONE: u32 = 0;
@@ -121,6 +124,7 @@ const SHARED: &[(&str, u32)] = &[
     ("SAMPLER_SOBOL", SAMPLER_SOBOL),
     ("SHADING_SMOOTH", SHADING_SMOOTH),
     ("SHADING_UV", SHADING_UV),
+    ("SHADING_ZERO_SHIFT", SHADING_ZERO_SHIFT),
     ("PRIM_NONE", PRIM_NONE),
     ("PRIM_SPHERE", PRIM_SPHERE),
     ("PRIM_TRIANGLE", PRIM_TRIANGLE),

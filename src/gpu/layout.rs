@@ -158,22 +158,23 @@ pub struct GpuTriangle {
     pub emitter: u32,
 }
 
-/// Mirror of WGSL `TriangleShading`: vertex normals and texture coordinates.
+/// Mirror of WGSL `TriangleShading`: a triangle's vertex normals, each in
+/// one word as two 16-bit snorm octahedral coordinates (Cigolle et al., "A
+/// Survey of Efficient Representations for Independent Unit Vectors", JCGT
+/// 3(2), 2014: at most 5e-5 rad from the normal it encodes), and its flags.
+/// A textured triangle's record (`flags & SHADING_UV`) is followed by two
+/// more holding its texture coordinates' f32 bits: (uv0, uv1) in the first,
+/// (uv2, 0, 0) in the second. 16 bytes per smooth triangle, 48 per textured
+/// one, instead of 80 for both with f32 normals.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuTriangleShading {
-    pub n0: [f32; 3],
-    pub _pad0: u32,
-    pub n1: [f32; 3],
-    pub _pad1: u32,
-    pub n2: [f32; 3],
-    /// Bit 0: interpolate the normals (smooth); bit 1: has uvs.
+    pub n0: u32,
+    pub n1: u32,
+    pub n2: u32,
+    /// `SHADING_SMOOTH`, `SHADING_UV`, and bit `SHADING_ZERO_SHIFT + c` when
+    /// corner c's normal is zero (it then weighs nothing).
     pub flags: u32,
-    pub uv0: [f32; 2],
-    pub uv1: [f32; 2],
-    pub uv2: [f32; 2],
-    pub _pad2: u32,
-    pub _pad3: u32,
 }
 
 /// Mirror of WGSL `BvhNode`: an interior node (`count == 0`) has its left
@@ -387,11 +388,7 @@ pub fn host_layouts() -> Vec<HostLayout> {
             [prim, kind, pmf, area, alias_entry, threshold, _pad0, _pad1]
         ),
         host_layout!(GpuTriangle, "Triangle", [v0, material, v1, shading, v2, emitter]),
-        host_layout!(
-            GpuTriangleShading,
-            "TriangleShading",
-            [n0, _pad0, n1, _pad1, n2, flags, uv0, uv1, uv2, _pad2, _pad3]
-        ),
+        host_layout!(GpuTriangleShading, "TriangleShading", [n0, n1, n2, flags]),
         host_layout!(GpuBvhNode, "BvhNode", [min, left_or_first, max, count]),
         host_layout!(
             GpuInstance,

@@ -18,9 +18,9 @@ pub struct Mesh {
     /// The file it came from (for messages).
     pub source: PathBuf,
     pub positions: Vec<Vec3>,
-    /// Vertex normals when the mesh is smooth, else empty: unit, but for a
-    /// baked instance's (see [`Instance::bake`]); the device normalises
-    /// after interpolating.
+    /// Vertex normals when the mesh is smooth, else empty: unit (or zero),
+    /// but for a baked instance's (see [`Instance::bake`]); stored as unit
+    /// directions, and the device normalises after interpolating.
     pub normals: Vec<Vec3>,
     /// Texture coordinates per vertex when any triangle is textured, else empty.
     pub uvs: Vec<Vec2>,
@@ -51,9 +51,11 @@ pub struct Instance {
 
 impl Instance {
     /// The mesh placed by this instance, in world space: positions through
-    /// `to_world`, normals through its inverse transpose and not
-    /// renormalised (the device interpolates an instance's object-space
-    /// normals, then transforms and normalises: the same normal), materials
+    /// `to_world`, normals through its inverse transpose (their lengths go
+    /// when they are stored, as octahedral directions: the device then
+    /// interpolates unit world-space normals where it interpolates an
+    /// instance's unit object-space ones and transforms the sum, a
+    /// difference of the second order within a triangle), materials
     /// overridden.
     pub fn bake(&self, mesh: &Mesh) -> Mesh {
         let normal = Mat3::from_mat4(self.to_world).inverse().transpose();
