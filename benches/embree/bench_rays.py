@@ -33,13 +33,17 @@ def load(d):
     return tris, sets, ours
 
 
-def build(tris):
+def build(tris, timings=None):
     from embreex import mesh_construction, rtcore_scene
 
+    start = time.perf_counter()
     scene = rtcore_scene.EmbreeScene()
     mesh_construction.TriangleMesh(scene, tris)
-    # The BVH is built on the first query; one ray forces it.
+    copied = time.perf_counter()
+    # The BVH is built on the first query (rtcCommitScene); one ray forces it.
     scene.run(np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32))
+    if timings is not None:
+        timings.extend([copied - start, time.perf_counter() - copied])
     return scene
 
 
@@ -63,10 +67,12 @@ def main():
     ap.add_argument("--repeat", type=int, default=5)
     a = ap.parse_args()
     tris, sets, ours = load(a.dir)
-    start = time.perf_counter()
-    build(tris)
-    build_s = time.perf_counter() - start
-    print(f"embree: {len(tris)} triangles, BVH build {build_s:.3f} s (one process, Embree's own threads)")
+    timings = []
+    build(tris, timings)
+    print(
+        f"embree: {len(tris)} triangles, BVH build {timings[1]:.3f} s (one process, Embree's own threads; "
+        f"embreex's copy of the triangles before it {timings[0]:.3f} s)"
+    )
     ok = True
     for name, (o, d) in sets.items():
         for query, label in (("INTERSECT", "closest"), ("OCCLUDED", "any")):
