@@ -197,11 +197,12 @@ impl Renderer {
         // reported as what was asked for, not as a device error later.
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let buffers = SceneBuffers::new(device, flat, split.scene_binding_bytes)?;
+        let mut buffers = SceneBuffers::new(device, flat, split.scene_binding_bytes)?;
         let mut features = buffers.features(Features::of(scene));
         if !split.scene_code {
             features = features.without_scene_code();
         }
+        buffers.retain_declared(Kernel::Trace, &features);
         let code = SceneCode::of(&features, flat);
         let mut constants = specialise::overrides(scene, flat);
         constants.extend(buffers.overrides());
@@ -939,6 +940,15 @@ impl SceneBuffers {
 
     fn buffer(&self, number: u32) -> Option<&wgpu::Buffer> {
         self.buffers.iter().find(|(n, _)| *n == number).map(|(_, b)| b)
+    }
+
+    /// Drops the buffers `kernel` does not declare in a scene of
+    /// `features`: those of records the scene's shader holds as literals
+    /// (src/specialise/scene_code.rs), which would keep device memory for
+    /// nothing.
+    pub fn retain_declared(&mut self, kernel: Kernel, features: &Features) {
+        let declared: Vec<u32> = features.bindings(kernel).map(|b| b.number).collect();
+        self.buffers.retain(|(number, _)| declared.contains(number));
     }
 
     /// `features` with the windows these buffers are bound in.

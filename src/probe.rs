@@ -94,7 +94,7 @@ impl Probe {
         options: ProbeOptions,
     ) -> Result<Self> {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let buffers = SceneBuffers::new(device, flat, options.max_binding)?;
+        let mut buffers = SceneBuffers::new(device, flat, options.max_binding)?;
         let mut constants = specialise::geometry_overrides(flat);
         constants.extend(buffers.overrides());
         constants.push(("PROBE_QUERY", f64::from(query as u32)));
@@ -102,6 +102,7 @@ impl Probe {
         if !options.scene_code {
             features = features.without_scene_code();
         }
+        buffers.retain_declared(Kernel::Probe, &features);
         let code = SceneCode::of(&features, flat);
         let kernel = specialised_pipeline(device, Kernel::Probe, &features, &code, &constants)?;
         // Only `limit_probe` is read.

@@ -103,6 +103,38 @@ fn unused_features_leave_no_code_or_binding() {
     }
 }
 
+/// A scene whose spheres, materials and lights are compiled in (scene
+/// code) binds no buffer for them, in the trace kernel and the probe; the
+/// same scene read from buffers declares all three.
+#[test]
+fn compiled_in_records_leave_their_bindings_out() {
+    let inlined = Features {
+        inline_spheres: true,
+        inline_materials: true,
+        inline_lights: true,
+        ..Features::all()
+    };
+    let declarations = [
+        "var<storage, read> spheres",
+        "var<storage, read> materials",
+        "var<storage, read> lights",
+    ];
+    for kernel in [Kernel::Trace, Kernel::Probe] {
+        let with = compose_kernel(kernel, &inlined, &code(&inlined)).unwrap();
+        validate(&with).unwrap_or_else(|e| panic!("{kernel:?}:\n{e}"));
+        let buffered = inlined.without_scene_code();
+        let without = compose_kernel(kernel, &buffered, &code(&buffered)).unwrap();
+        for d in declarations {
+            assert!(!with.contains(d), "{kernel:?}: `{d}` declared though compiled in");
+            // The probe reads no lights, and materials only for
+            // index-matched glass (on in `all`).
+            if kernel == Kernel::Trace || !d.contains("lights") {
+                assert!(without.contains(d), "{kernel:?}: `{d}` missing from the buffered scene");
+            }
+        }
+    }
+}
+
 #[test]
 fn gpu_mirrors_match_naga_layouts() {
     check_layouts(Kernel::Trace, host_layouts());

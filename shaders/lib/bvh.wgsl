@@ -13,6 +13,7 @@
 #endif
 #ifdef INDEX_MATCHED
 #import matched
+#import material
 #endif
 
 #ifdef BVH
@@ -83,15 +84,17 @@ fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: 
         var t = T_INFINITY;
         var bary = vec2<f32>(0.0);
 #ifdef SPHERES
+#ifndef INLINE_SPHERES
         if kind == PRIM_SPHERE {
             // Leaving a sphere outward: it cannot be met again; entering it:
             // only its far side. Branch-free: a branch around the test costs
             // more than the test on SIMD hardware (measured on lavapipe).
             let is_self = i == self_index;
-            let s = spheres[i];
+            let s = sphere_at(i);
             let r = intersect_sphere(ray, s.center, s.radius, (*hit).t, is_self, true);
             t = select(r, T_INFINITY, is_self && (ray.source & 2u) == 0u);
         }
+#endif
 #endif
 #ifdef TRIANGLES
         if kind == PRIM_TRIANGLE {
@@ -109,9 +112,9 @@ fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: 
             // product counts every crossing once).
             if any_hit {
 #ifdef INSTANCES
-                let m = materials[prim_material(kind, i, traversed_instance)];
+                let m = material_at(prim_material(kind, i, traversed_instance));
 #else
-                let m = materials[prim_material(kind, i, NONE)];
+                let m = material_at(prim_material(kind, i, NONE));
 #endif
                 if index_matched(m) {
                     shadow_tint *= m.albedo;
@@ -119,7 +122,7 @@ fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: 
                     // A sphere is crossed twice when its far root, another
                     // than the one found, is in range too.
                     if kind == PRIM_SPHERE {
-                        let s = spheres[i];
+                        let s = sphere_at(i);
                         let far = intersect_sphere(ray, s.center, s.radius, (*hit).t, true, true);
                         if far < (*hit).t && far != t {
                             shadow_tint *= m.albedo;

@@ -10,7 +10,7 @@ fn prim_material(kind: u32, prim: u32, instance: u32) -> u32 {
     var m = 0u;
 #ifdef SPHERES
     if kind == PRIM_SPHERE {
-        m = spheres[prim].material;
+        m = sphere_at(prim).material;
     }
 #endif
 #ifdef TRIANGLES

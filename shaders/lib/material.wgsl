@@ -1,7 +1,7 @@
 // A material's record by index: loaded, or (a scene with few materials)
 // picked from the literals of scene_code (src/specialise/scene_code.rs).
-// Kernels that shade import this; the probe, which binds materials only
-// for index-matched glass, does not.
+// Kernels that shade import this, and the traversal where shadow rays
+// pass index-matched glass.
 
 #import types
 #import scene

@@ -110,7 +110,7 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
 #ifdef INDEX_MATCHED
     // Index-matched glass: carry straight on, tinted, without a bounce or a
     // random number, so a clear one changes nothing in the image.
-    let crossed = materials[prim_material(hit.kind, hit.prim, hit.instance)];
+    let crossed = material_at(prim_material(hit.kind, hit.prim, hit.instance));
     if index_matched(crossed) {
         // The ray goes on along the same line (no offset off the line, which
         // would shift what is seen through it): self-exclusion skips the

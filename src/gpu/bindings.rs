@@ -69,8 +69,9 @@ pub struct Binding {
     /// Its WGSL type.
     pub ty: &'static str,
     pub access: Access,
-    /// The kernels that declare it, each with the feature it needs there
-    /// (`""`: always).
+    /// The kernels that declare it, each with the features it needs there
+    /// (`""`: always; `A&!B`: feature A on and B off, as `#ifdef` spells
+    /// them).
     pub used_by: &'static [(Kernel, &'static str)],
 }
 
@@ -78,9 +79,16 @@ impl Binding {
     /// Whether `kernel` declares this binding in a scene that `has` the
     /// features named.
     pub fn used(&self, kernel: Kernel, has: impl Fn(&str) -> bool) -> bool {
+        let holds = |condition: &str| {
+            condition.is_empty()
+                || condition.split('&').all(|f| match f.strip_prefix('!') {
+                    Some(off) => !has(off),
+                    None => has(f),
+                })
+        };
         self.used_by
             .iter()
-            .any(|&(k, feature)| k == kernel && (feature.is_empty() || has(feature)))
+            .any(|&(k, condition)| k == kernel && holds(condition))
     }
 
     /// The WGSL declaration.
@@ -137,22 +145,31 @@ pub const MATERIALS: Binding = Binding {
     ty: "array<Material>",
     access: Access::Read,
     // Any-hit queries pass index-matched glass, so the probe needs
-    // materials only where the scene has it.
-    used_by: &[(TRACE, ""), (PROBE, "INDEX_MATCHED"), (SAMPLING, "")],
+    // materials only where the scene has it; scene code holds a small
+    // scene's materials as literals (src/specialise/scene_code.rs).
+    used_by: &[
+        (TRACE, "!INLINE_MATERIALS"),
+        (PROBE, "INDEX_MATCHED&!INLINE_MATERIALS"),
+        (SAMPLING, ""),
+    ],
 };
 pub const SPHERES: Binding = Binding {
     number: 4,
     name: "spheres",
     ty: "array<Sphere>",
     access: Access::Read,
-    used_by: &[(TRACE, "SPHERES"), (PROBE, "SPHERES"), (SAMPLING, "SPHERES")],
+    used_by: &[
+        (TRACE, "SPHERES&!INLINE_SPHERES"),
+        (PROBE, "SPHERES&!INLINE_SPHERES"),
+        (SAMPLING, "SPHERES"),
+    ],
 };
 pub const LIGHTS: Binding = Binding {
     number: 5,
     name: "lights",
     ty: "array<PointLight>",
     access: Access::Read,
-    used_by: &[(TRACE, "LIGHTS")],
+    used_by: &[(TRACE, "LIGHTS&!INLINE_LIGHTS")],
 };
 pub const TRIANGLES: Binding = Binding {
     number: 6,
