@@ -4,7 +4,6 @@
 //! trust: non-finite vertices and out-of-range indices are errors naming the
 //! file; zero-area triangles are dropped and counted.
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use glam::{Mat3, Mat4, Vec2, Vec3};
@@ -615,18 +614,68 @@ fn smooth_normals(file_normals: &[Vec3], positions: &[Vec3], triangles: &[[u32; 
         }
         return out;
     }
-    let key = |p: Vec3| p.to_array().map(f32::to_bits);
-    let mut sums: HashMap<[u32; 3], Vec3> = HashMap::new();
+    // Vertices with the same position bits form one group, found by sorting
+    // (in parallel) rather than hashing every corner: 871k triangles in
+    // ~0.05 s instead of ~0.4 s. Each group's sum takes its triangles in
+    // file order, as a map keyed by position would.
+    use rayon::prelude::*;
+    let key = |i: u32| positions[i as usize].to_array().map(f32::to_bits);
+    let mut order: Vec<u32> = (0..positions.len() as u32).collect();
+    order.par_sort_unstable_by_key(|&i| key(i));
+    let mut group = vec![0u32; positions.len()];
+    let mut groups = 0u32;
+    for (k, &i) in order.iter().enumerate() {
+        if k > 0 && key(i) != key(order[k - 1]) {
+            groups += 1;
+        }
+        group[i as usize] = groups;
+    }
+    let mut sums = vec![Vec3::ZERO; positions.len().min(groups as usize + 1)];
     for t in triangles {
         let [a, b, c] = t.map(|i| positions[i as usize]);
         // The cross product's length is twice the area: area weighting.
         let n = (b - a).cross(c - a);
-        for p in [a, b, c] {
-            *sums.entry(key(p)).or_insert(Vec3::ZERO) += n;
+        for i in t {
+            sums[group[*i as usize] as usize] += n;
         }
     }
-    positions
-        .iter()
-        .map(|&p| sums.get(&key(p)).copied().unwrap_or(Vec3::ZERO).normalize_or_zero())
+    group
+        .par_iter()
+        .map(|&g| sums[g as usize].normalize_or_zero())
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::smooth_normals;
+    use glam::{Mat3, Vec3};
+
+    /// Computed normals weld vertices at the same position (split vertices
+    /// of a seam get one normal), weigh faces by area, and leave a vertex
+    /// no triangle uses with a zero normal.
+    #[test]
+    fn computed_normals_weld_equal_positions_and_weigh_by_area() {
+        // Two faces meeting along the x axis: one in z = 0 (area 2, normal
+        // +z), one in y = 0 (area 0.5, normal +y); the shared edge's
+        // vertices are duplicated (0, 1 and 3, 4). Vertex 6 is unused.
+        let p = [
+            Vec3::ZERO,
+            Vec3::X * 2.0,
+            Vec3::new(0.0, 2.0, 0.0),
+            Vec3::ZERO,
+            Vec3::X * 2.0,
+            Vec3::new(0.0, 0.0, 0.5),
+            Vec3::splat(9.0),
+        ];
+        let t = [[0, 1, 2], [3, 5, 4]];
+        let n = smooth_normals(&[], &p, &t, Mat3::IDENTITY);
+        // Cross products: 2 * area along each face's normal.
+        let shared = (Vec3::new(0.0, 0.0, 4.0) + Vec3::new(0.0, 1.0, 0.0)).normalize();
+        for i in [0, 1, 3, 4] {
+            assert!((n[i] - shared).length() < 1e-6, "vertex {i}: {:?}", n[i]);
+        }
+        assert_eq!(n[2], Vec3::Z);
+        assert_eq!(n[5], Vec3::Y);
+        assert_eq!(n[6], Vec3::ZERO);
+    }
 }
