@@ -818,16 +818,12 @@ mod tests {
     /// stretches distances by up to ~2 (measured worst: 4.3e-5 rad).
     #[test]
     fn octahedral_normals_decode_within_their_bound() {
-        let mut state = 0x9e37_79b9u32;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 17;
-            state ^= state << 5;
-            state as f32 / u32::MAX as f32 * 2.0 - 1.0
-        };
-        let mut dirs: Vec<Vec3> = (0..100_000)
-            .map(|_| Vec3::new(next(), next(), next()))
-            .filter(|v| v.length() > 1e-3)
+        // Uniform on the sphere (the ray benchmark's fixed-seed directions),
+        // every other one scaled off unit length.
+        let mut dirs: Vec<Vec3> = crate::raybench::random_rays([0.0; 3], [0.0; 3], 100_000)
+            .iter()
+            .enumerate()
+            .map(|(k, r)| Vec3::from(r.dir) * if k % 2 == 0 { 1.0 } else { 0.3 })
             .collect();
         for a in [Vec3::X, Vec3::Y, Vec3::Z] {
             dirs.extend([a, -a, a * 7.0]);

@@ -244,7 +244,7 @@ fn device_hits_match_brute_force_over_the_placed_triangles() {
 /// own space (object, world), so shading normals differ by up to 1e-4 rad
 /// and some paths bounce elsewhere: measured, 99% of the pixels within
 /// 2e-3; required, within 1e-2. Transforming the normals by the object's
-/// to-world matrix instead puts 1% of the pixels 0.18 or more apart.
+/// to-world matrix instead puts 1% of the pixels 0.17 or more apart.
 #[test]
 fn instanced_render_matches_the_baked_scene() {
     let Some((device, queue)) = common::gpu() else { return };

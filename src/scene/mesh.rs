@@ -615,9 +615,9 @@ fn smooth_normals(file_normals: &[Vec3], positions: &[Vec3], triangles: &[[u32; 
         return out;
     }
     // Vertices with the same position bits form one group, found by sorting
-    // (in parallel) rather than hashing every corner: 871k triangles in
-    // ~0.05 s instead of ~0.4 s. Each group's sum takes its triangles in
-    // file order, as a map keyed by position would.
+    // (in parallel) rather than hashing every corner (the 871k dragon's
+    // whole start-up 2.70 -> 2.15 s, BENCHMARKS.md). Each group's sum takes
+    // its triangles in file order, as a map keyed by position would.
     use rayon::prelude::*;
     let key = |i: u32| positions[i as usize].to_array().map(f32::to_bits);
     let mut order: Vec<u32> = (0..positions.len() as u32).collect();

@@ -154,7 +154,7 @@ fn sphere_records(out: &mut String, spheres: &[GpuSphere]) {
     pick(out, "sphere_at", "Sphere", spheres.iter().map(record));
 }
 
-/// `material_at(i)` (scene.wgsl's accessor) over the literal records.
+/// `material_at(i)` (material.wgsl's accessor) over the literal records.
 fn materials(out: &mut String, materials: &[GpuMaterial]) {
     let record = |m: &GpuMaterial| {
         format!(
