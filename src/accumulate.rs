@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 use crate::film::Accumulation;
 use crate::flatten::{self, Flattened};
 use crate::gpu::bindings::{self, Binding, Kernel};
-use crate::gpu::constants::{WORKGROUP_X, WORKGROUP_Y};
+use crate::gpu::constants::{TEXEL_ROW, WORKGROUP_X, WORKGROUP_Y};
 use crate::gpu::split::{self, Windows};
 use crate::gpu::{GpuAccumRecord, GpuFrame, GpuMaterial, GpuStats};
 use crate::scene::{CameraBasis, Scene};
@@ -61,9 +61,9 @@ pub struct Renderer {
 /// How a render is split over bindings and buffers: the film in bands of
 /// rows whose accumulation slice holds at most `band_bytes` (one dispatch
 /// and one binding each), in buffers of at most `part_bytes` holding whole
-/// bands; the scene's triangles, nodes and shading records in windows of at
-/// most `scene_binding_bytes` ([`crate::gpu::split`]). Each figure is capped
-/// at the device's limit. With `scene_code` off, a small scene's
+/// bands; the scene's triangles, nodes and shading records in textures
+/// (windows) of at most `scene_binding_bytes` ([`crate::gpu::split`]). Each
+/// figure is capped at the device's limit. With `scene_code` off, a small scene's
 /// primitives are read from their buffers (a BVH or a list) instead of
 /// compiled into the shader (src/specialise/scene_code.rs): the same hits,
 /// so tests compare the two.
@@ -81,7 +81,8 @@ impl Split {
         Split {
             band_bytes: limits.max_storage_buffer_binding_size,
             part_bytes: limits.max_buffer_size,
-            scene_binding_bytes: limits.max_storage_buffer_binding_size,
+            // The largest texture the device allows ([`SceneBuffers::new`]).
+            scene_binding_bytes: u64::MAX,
             scene_code: true,
         }
     }
@@ -197,7 +198,7 @@ impl Renderer {
         // reported as what was asked for, not as a device error later.
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let mut buffers = SceneBuffers::new(device, flat, split.scene_binding_bytes)?;
+        let mut buffers = SceneBuffers::new(device, queue, flat, split.scene_binding_bytes)?;
         let mut features = buffers.features(Features::of(scene));
         if !split.scene_code {
             features = features.without_scene_code();
@@ -260,18 +261,18 @@ impl Renderer {
                 .find(|p| row_start < p.row_start + p.rows)
                 .expect("parts cover the film");
             let pixels = |r: u32| u64::from(r) * u64::from(width);
-            fn slice(buffer: &wgpu::Buffer, offset: u64, size: u64) -> wgpu::BufferBinding<'_> {
-                wgpu::BufferBinding {
+            fn slice(buffer: &wgpu::Buffer, offset: u64, size: u64) -> wgpu::BindingResource<'_> {
+                wgpu::BindingResource::Buffer(wgpu::BufferBinding {
                     buffer,
                     offset,
                     size: std::num::NonZeroU64::new(size),
-                }
+                })
             }
             let (first, count) = (pixels(row_start - part.row_start), pixels(rows));
             let bind_group = kernel.bind_group(device, |b| match b.number {
-                n if n == bindings::FRAME.number => Some(frame_buffer.as_entire_buffer_binding()),
+                n if n == bindings::FRAME.number => Some(frame_buffer.as_entire_binding()),
                 n if n == bindings::ACCUM.number => Some(slice(&part.accum, first * ACCUM_TEXEL, count * ACCUM_TEXEL)),
-                n if n == bindings::STATS.number => Some(stats_buffer.as_entire_buffer_binding()),
+                n if n == bindings::STATS.number => Some(stats_buffer.as_entire_binding()),
                 n if n == bindings::PROGRESS.number => Some(slice(&part.progress, first * 4, count * 4)),
                 _ => buffers.get(b),
             })?;
@@ -696,15 +697,14 @@ impl SpecialisedKernel {
     pub fn bind_group<'a>(
         &self,
         device: &wgpu::Device,
-        buffer: impl Fn(&Binding) -> Option<wgpu::BufferBinding<'a>>,
+        resource: impl Fn(&Binding) -> Option<wgpu::BindingResource<'a>>,
     ) -> Result<wgpu::BindGroup> {
         let entries = self
             .features
             .bindings(self.kernel)
             .map(|b| {
-                let resource = wgpu::BindingResource::Buffer(
-                    buffer(b).ok_or_else(|| Error::Gpu(format!("no buffer for binding {} `{}`", b.number, b.name)))?,
-                );
+                let resource = resource(b)
+                    .ok_or_else(|| Error::Gpu(format!("no buffer for binding {} `{}`", b.number, b.name)))?;
                 Ok(wgpu::BindGroupEntry {
                     binding: b.number,
                     resource,
@@ -842,22 +842,25 @@ pub(crate) fn map_and_wait(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Resu
         .map_err(|e| lost(e.to_string()))
 }
 
-/// The flattened scene's storage buffers, one per scene binding of the
-/// binding table; absent when the scene has none of it.
+/// The flattened scene's storage buffers and textures, one per scene
+/// binding of the binding table (the split arrays' windows one texture
+/// each); absent when the scene has none of it.
 pub struct SceneBuffers {
     buffers: Vec<(u32, wgpu::Buffer)>,
+    /// The split arrays' windows by binding number.
+    textures: Vec<(u32, wgpu::TextureView)>,
     /// How the triangles, nodes and shading records are bound
-    /// ([`split::ARRAYS`] order), and their record counts.
+    /// ([`split::ARRAYS`] order).
     windows: [Windows; 3],
-    records: [u64; 3],
 }
 
 impl SceneBuffers {
     /// Uploads the buffers, first checking each against the device's
     /// limits (a clear error instead of a wgpu panic). Triangles, nodes and
-    /// shading records past one binding of `max_binding` bytes (at most the
-    /// device's) are bound as windows ([`crate::gpu::split`]).
-    pub fn new(device: &wgpu::Device, flat: &Flattened, max_binding: u64) -> Result<Self> {
+    /// shading records go into textures of at most `max_binding` bytes (and
+    /// the device's largest), windows of the array past one
+    /// ([`crate::gpu::split`]).
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, flat: &Flattened, max_binding: u64) -> Result<Self> {
         // The trace kernel always declares the material array; a scene
         // without objects still binds one (unused) record since bindings
         // can't be empty.
@@ -865,11 +868,10 @@ impl SceneBuffers {
         // Likewise the tables of a rough scene without a rough plastic.
         let no_tables = [0.0f32];
         let limits = device.limits();
-        let max_binding = max_binding.min(limits.max_storage_buffer_binding_size);
-        let alignment = u64::from(limits.min_storage_buffer_offset_alignment);
+        let max_texture = max_binding.min(split::texture_bytes(limits.max_texture_dimension_2d));
         let mut buffers = Vec::new();
+        let mut textures = Vec::new();
         let mut windows = [Windows { count: 1, shift: 31 }; 3];
-        let mut records = [0u64; 3];
         for binding in bindings::ALL {
             let Some((mut bytes, mut count)) = flat.contents(binding) else {
                 continue;
@@ -884,26 +886,33 @@ impl SceneBuffers {
                 continue;
             }
             let what = binding.name;
-            match split::window_of(binding) {
-                Some((a, 0)) => {
-                    let w = Windows::of(count as u64, (bytes.len() / count) as u64, max_binding, alignment);
-                    if w.count > split::MAX_WINDOWS || bytes.len() as u64 > limits.max_buffer_size {
-                        return Err(Error::DeviceLimit(format!(
-                            "the `{what}` buffer needs {} bytes ({count} records): more than {} bindings of this device's storage binding size ({max_binding} bytes) hold, or over its buffer size of {} bytes",
-                            bytes.len(),
-                            split::MAX_WINDOWS,
-                            limits.max_buffer_size,
-                        )));
-                    }
-                    (windows[a], records[a]) = (w, count as u64);
+            if let Some((a, k)) = split::window_of(binding) {
+                if k > 0 {
+                    continue;
                 }
-                _ => check_binding(
-                    &format!("`{what}` buffer"),
-                    bytes.len() as u64,
-                    &limits,
-                    &format!("{count} records"),
-                )?,
+                let record = bytes.len() / count;
+                let w = Windows::of(count as u64, record as u64, max_texture, 1);
+                if w.count > split::MAX_WINDOWS {
+                    return Err(Error::DeviceLimit(format!(
+                        "the `{what}` array needs {} bytes ({count} records): more than {} textures of {max_texture} bytes (this device's largest, or the binding cap) hold",
+                        bytes.len(),
+                        split::MAX_WINDOWS,
+                    )));
+                }
+                let array = &split::ARRAYS[a];
+                for (k, chunk) in bytes.chunks(w.records() as usize * record).enumerate() {
+                    let binding = if k == 0 { &array.first } else { &array.rest[k - 1] };
+                    textures.push((binding.number, texel_texture(device, queue, binding.name, chunk)));
+                }
+                windows[a] = w;
+                continue;
             }
+            check_binding(
+                &format!("`{what}` buffer"),
+                bytes.len() as u64,
+                &limits,
+                &format!("{count} records"),
+            )?;
             let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(what),
                 contents: bytes,
@@ -913,33 +922,20 @@ impl SceneBuffers {
         }
         Ok(SceneBuffers {
             buffers,
+            textures,
             windows,
-            records,
         })
     }
 
-    /// The buffer (or window of one) bound at `binding`, if the scene has it.
-    pub fn get(&self, binding: &Binding) -> Option<wgpu::BufferBinding<'_>> {
-        let Some((a, k)) = split::window_of(binding) else {
-            return self.buffer(binding.number).map(|b| b.as_entire_buffer_binding());
-        };
-        let buffer = self.buffer(split::ARRAYS[a].first.number)?;
-        let w = self.windows[a];
-        if w.count == 1 {
-            return (k == 0).then(|| buffer.as_entire_buffer_binding());
+    /// The buffer or texture bound at `binding`, if the scene has it.
+    pub fn get(&self, binding: &Binding) -> Option<wgpu::BindingResource<'_>> {
+        if let Some((_, view)) = self.textures.iter().find(|(n, _)| *n == binding.number) {
+            return Some(wgpu::BindingResource::TextureView(view));
         }
-        let first = u64::from(k) * w.records();
-        let record = buffer.size() / self.records[a];
-        let count = w.records().min(self.records[a].checked_sub(first)?);
-        Some(wgpu::BufferBinding {
-            buffer,
-            offset: first * record,
-            size: std::num::NonZeroU64::new(count * record),
-        })
-    }
-
-    fn buffer(&self, number: u32) -> Option<&wgpu::Buffer> {
-        self.buffers.iter().find(|(n, _)| *n == number).map(|(_, b)| b)
+        self.buffers
+            .iter()
+            .find(|(n, _)| *n == binding.number)
+            .map(|(_, b)| b.as_entire_binding())
     }
 
     /// Drops the buffers `kernel` does not declare in a scene of
@@ -949,6 +945,7 @@ impl SceneBuffers {
     pub fn retain_declared(&mut self, kernel: Kernel, features: &Features) {
         let declared: Vec<u32> = features.bindings(kernel).map(|b| b.number).collect();
         self.buffers.retain(|(number, _)| declared.contains(number));
+        self.textures.retain(|(number, _)| declared.contains(number));
     }
 
     /// `features` with the windows these buffers are bound in.
@@ -968,6 +965,58 @@ impl SceneBuffers {
             .map(|(a, w)| (a.shift_constant, f64::from(w.shift)))
             .collect()
     }
+}
+
+/// An `rgba32uint` texture holding `bytes` (whole 16-byte texels) in rows
+/// of [`TEXEL_ROW`] texels, the last row partly filled.
+fn texel_texture(device: &wgpu::Device, queue: &wgpu::Queue, label: &str, bytes: &[u8]) -> wgpu::TextureView {
+    let texels = (bytes.len() / 16) as u32;
+    let rows = texels.div_ceil(TEXEL_ROW);
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: texels.min(TEXEL_ROW),
+            height: rows,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba32Uint,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    // The full rows in one copy, then the rest of the last.
+    let full = texels / TEXEL_ROW;
+    let row_bytes = TEXEL_ROW as usize * 16;
+    let write = |y: u32, width: u32, height: u32, data: &[u8]| {
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d { x: 0, y, z: 0 },
+                aspect: wgpu::TextureAspect::All,
+            },
+            data,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(width * 16),
+                rows_per_image: None,
+            },
+            wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+        );
+    };
+    if full > 0 {
+        write(0, TEXEL_ROW, full, &bytes[..full as usize * row_bytes]);
+    }
+    if !texels.is_multiple_of(TEXEL_ROW) {
+        write(full, texels % TEXEL_ROW, 1, &bytes[full as usize * row_bytes..]);
+    }
+    texture.create_view(&wgpu::TextureViewDescriptor::default())
 }
 
 /// Fails clearly when one storage binding would exceed the device's limit.

@@ -52,8 +52,8 @@ pub struct RayBatch {
 /// renders use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ProbeOptions {
-    /// The triangles, nodes and shading records are bound in windows of at
-    /// most this many bytes (capped at the device's limit).
+    /// The triangles, nodes and shading records are held in textures
+    /// (windows) of at most this many bytes (capped at the device's limit).
     pub max_binding: u64,
     /// A small scene's primitives compiled into the shader
     /// (src/specialise/scene_code.rs); off, they are read from their
@@ -94,7 +94,7 @@ impl Probe {
         options: ProbeOptions,
     ) -> Result<Self> {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let mut buffers = SceneBuffers::new(device, flat, options.max_binding)?;
+        let mut buffers = SceneBuffers::new(device, queue, flat, options.max_binding)?;
         let mut constants = specialise::geometry_overrides(flat);
         constants.extend(buffers.overrides());
         constants.push(("PROBE_QUERY", f64::from(query as u32)));
@@ -150,9 +150,9 @@ impl Probe {
             mapped_at_creation: false,
         });
         let bind_group = self.kernel.bind_group(device, |b| match b.number {
-            n if n == bindings::FRAME.number => Some(self.frame_buffer.as_entire_buffer_binding()),
-            n if n == bindings::PROBE_RAYS.number => Some(ray_buffer.as_entire_buffer_binding()),
-            n if n == bindings::PROBE_HITS.number => Some(hit_buffer.as_entire_buffer_binding()),
+            n if n == bindings::FRAME.number => Some(self.frame_buffer.as_entire_binding()),
+            n if n == bindings::PROBE_RAYS.number => Some(ray_buffer.as_entire_binding()),
+            n if n == bindings::PROBE_HITS.number => Some(hit_buffer.as_entire_binding()),
             _ => self.buffers.get(b),
         })?;
         if let Some(e) = pollster::block_on(scope.pop()) {

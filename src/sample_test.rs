@@ -27,7 +27,7 @@ pub fn draw(
 ) -> Result<Vec<[[f32; 4]; 3]>> {
     let flat = flatten::flatten(scene);
     let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let buffers = SceneBuffers::new(device, &flat, u64::MAX)?;
+    let buffers = SceneBuffers::new(device, queue, &flat, u64::MAX)?;
     let mut constants = specialise::geometry_overrides(&flat);
     constants.extend(buffers.overrides());
     let features = buffers.features(Features::of(scene));
@@ -45,8 +45,8 @@ pub fn draw(
         mapped_at_creation: false,
     });
     let bind_group = kernel.bind_group(device, |b| match b.number {
-        n if n == bindings::SAMPLE_QUERY.number => Some(query_buffer.as_entire_buffer_binding()),
-        n if n == bindings::SAMPLE_OUT.number => Some(out.as_entire_buffer_binding()),
+        n if n == bindings::SAMPLE_QUERY.number => Some(query_buffer.as_entire_binding()),
+        n if n == bindings::SAMPLE_OUT.number => Some(out.as_entire_binding()),
         _ => buffers.get(b),
     })?;
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {

@@ -123,7 +123,7 @@ fn too_many_windows_is_a_clear_error() {
         .expect("refused")
         .to_string();
     assert!(
-        e.contains("`triangles` buffer") && e.contains("354144 bytes") && e.contains("4 bindings"),
+        e.contains("`triangles` array") && e.contains("354144 bytes") && e.contains("4 textures"),
         "{e}"
     );
 }

@@ -52,12 +52,19 @@ impl Kernel {
     }
 }
 
-/// How a kernel sees a buffer.
+/// How a kernel sees a resource.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Access {
     Uniform,
     Read,
     ReadWrite,
+    /// An `rgba32uint` 2D texture of 16-byte texels holding records of the
+    /// struct its `ty` names, read by `textureLoad` (the split arrays,
+    /// [`crate::gpu::split`]): on lavapipe a texel fetch whose address
+    /// varies per lane is an unrolled gather, where a storage load inside a
+    /// loop is a per-lane loop per 32-bit word, about ten times the cost
+    /// for data in cache (`cargo run --release --example loads`).
+    Texels,
 }
 
 /// One resource of group 0.
@@ -66,7 +73,8 @@ pub struct Binding {
     pub number: u32,
     /// The WGSL variable (and the buffer's label).
     pub name: &'static str,
-    /// Its WGSL type.
+    /// Its WGSL type; for [`Access::Texels`], the record type its texels
+    /// hold.
     pub ty: &'static str,
     pub access: Access,
     /// The kernels that declare it, each with the features it needs there
@@ -97,6 +105,12 @@ impl Binding {
             Access::Uniform => "uniform",
             Access::Read => "storage, read",
             Access::ReadWrite => "storage, read_write",
+            Access::Texels => {
+                return format!(
+                    "@group(0) @binding({}) var {}: texture_2d<u32>;\n",
+                    self.number, self.name
+                )
+            }
         };
         format!(
             "@group(0) @binding({}) var<{space}> {}: {};\n",
@@ -174,24 +188,24 @@ pub const LIGHTS: Binding = Binding {
 pub const TRIANGLES: Binding = Binding {
     number: 6,
     name: "triangles",
-    ty: "array<Triangle>",
-    access: Access::Read,
+    ty: "Triangle",
+    access: Access::Texels,
     used_by: &[(TRACE, "TRIANGLES"), (PROBE, "TRIANGLES"), (SAMPLING, "TRIANGLES")],
 };
 /// Triangle BVH (root 0) then sphere BVH (root `SPHERE_ROOT`).
 pub const NODES: Binding = Binding {
     number: 7,
     name: "nodes",
-    ty: "array<BvhNode>",
-    access: Access::Read,
+    ty: "BvhNode",
+    access: Access::Texels,
     used_by: &[(TRACE, "BVH"), (PROBE, "BVH")],
 };
 /// Vertex normals and uvs of the triangles that have them.
 pub const SHADING: Binding = Binding {
     number: 8,
     name: "shading",
-    ty: "array<TriangleShading>",
-    access: Access::Read,
+    ty: "TriangleShading",
+    access: Access::Texels,
     used_by: &[(TRACE, "SHADING")],
 };
 pub const TEXTURES: Binding = Binding {
@@ -310,7 +324,7 @@ pub const INSTANCES: Binding = Binding {
 };
 /// The windows past the first of the arrays that may exceed one storage
 /// binding (see [`crate::gpu::split`]): a scene with `TRIANGLES_2` binds a
-/// second window of the triangle buffer, and so on up to four.
+/// second window of the triangles, and so on up to four.
 const fn window(
     number: u32,
     name: &'static str,
@@ -321,14 +335,14 @@ const fn window(
         number,
         name,
         ty,
-        access: Access::Read,
+        access: Access::Texels,
         used_by,
     }
 }
 pub const TRIANGLES_1: Binding = window(
     23,
     "triangles_1",
-    "array<Triangle>",
+    "Triangle",
     &[
         (TRACE, "TRIANGLES_2"),
         (PROBE, "TRIANGLES_2"),
@@ -338,7 +352,7 @@ pub const TRIANGLES_1: Binding = window(
 pub const TRIANGLES_2: Binding = window(
     24,
     "triangles_2",
-    "array<Triangle>",
+    "Triangle",
     &[
         (TRACE, "TRIANGLES_3"),
         (PROBE, "TRIANGLES_3"),
@@ -348,34 +362,19 @@ pub const TRIANGLES_2: Binding = window(
 pub const TRIANGLES_3: Binding = window(
     25,
     "triangles_3",
-    "array<Triangle>",
+    "Triangle",
     &[
         (TRACE, "TRIANGLES_4"),
         (PROBE, "TRIANGLES_4"),
         (SAMPLING, "TRIANGLES_4"),
     ],
 );
-pub const NODES_1: Binding = window(
-    26,
-    "nodes_1",
-    "array<BvhNode>",
-    &[(TRACE, "NODES_2"), (PROBE, "NODES_2")],
-);
-pub const NODES_2: Binding = window(
-    27,
-    "nodes_2",
-    "array<BvhNode>",
-    &[(TRACE, "NODES_3"), (PROBE, "NODES_3")],
-);
-pub const NODES_3: Binding = window(
-    28,
-    "nodes_3",
-    "array<BvhNode>",
-    &[(TRACE, "NODES_4"), (PROBE, "NODES_4")],
-);
-pub const SHADING_1: Binding = window(29, "shading_1", "array<TriangleShading>", &[(TRACE, "SHADING_2")]);
-pub const SHADING_2: Binding = window(30, "shading_2", "array<TriangleShading>", &[(TRACE, "SHADING_3")]);
-pub const SHADING_3: Binding = window(31, "shading_3", "array<TriangleShading>", &[(TRACE, "SHADING_4")]);
+pub const NODES_1: Binding = window(26, "nodes_1", "BvhNode", &[(TRACE, "NODES_2"), (PROBE, "NODES_2")]);
+pub const NODES_2: Binding = window(27, "nodes_2", "BvhNode", &[(TRACE, "NODES_3"), (PROBE, "NODES_3")]);
+pub const NODES_3: Binding = window(28, "nodes_3", "BvhNode", &[(TRACE, "NODES_4"), (PROBE, "NODES_4")]);
+pub const SHADING_1: Binding = window(29, "shading_1", "TriangleShading", &[(TRACE, "SHADING_2")]);
+pub const SHADING_2: Binding = window(30, "shading_2", "TriangleShading", &[(TRACE, "SHADING_3")]);
+pub const SHADING_3: Binding = window(31, "shading_3", "TriangleShading", &[(TRACE, "SHADING_4")]);
 /// Every binding, by number.
 pub const ALL: &[Binding] = &[
     FRAME,
@@ -437,14 +436,21 @@ pub fn layout<'a>(
         .map(|b| wgpu::BindGroupLayoutEntry {
             binding: b.number,
             visibility: kernel.stages(),
-            ty: wgpu::BindingType::Buffer {
-                ty: match b.access {
-                    Access::Uniform => wgpu::BufferBindingType::Uniform,
-                    Access::Read => wgpu::BufferBindingType::Storage { read_only: true },
-                    Access::ReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
+            ty: match b.access {
+                Access::Texels => wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Uint,
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
                 },
-                has_dynamic_offset: false,
-                min_binding_size: None,
+                access => wgpu::BindingType::Buffer {
+                    ty: match access {
+                        Access::Uniform => wgpu::BufferBindingType::Uniform,
+                        Access::ReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
+                        _ => wgpu::BufferBindingType::Storage { read_only: true },
+                    },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
             },
             count: None,
         })

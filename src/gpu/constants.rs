@@ -95,9 +95,16 @@ pub const PROBE_ANY: u32 = 2;
 /// On the device a BVH node's `left_or_first` packs its index and its
 /// primitive count, `(index << LINK_SHIFT) | count`: a traversal step reads
 /// one word for both (a leaf holds at most 16 primitives; indices stay
-/// below 2^27, far past what four 128 MiB windows hold).
+/// below 2^27: [`crate::gpu::split`] caps a window's texture at 2^25
+/// records).
 pub const LINK_SHIFT: u32 = 5;
 pub const LINK_COUNT_MASK: u32 = (1 << LINK_SHIFT) - 1;
+
+/// The split arrays' textures ([`crate::gpu::split`]) are rows of
+/// 2^TEXEL_ROW_SHIFT texels (4096: the least maxImageDimension2D Vulkan
+/// allows), texel k at (k mod 4096, k / 4096).
+pub const TEXEL_ROW_SHIFT: u32 = 12;
+pub const TEXEL_ROW: u32 = 1 << TEXEL_ROW_SHIFT;
 
 /// The trace kernel's workgroup, `@workgroup_size(WORKGROUP_X, WORKGROUP_Y)`:
 /// 8x8 pixels, one SIMD group of lavapipe's 8 lanes per row.
@@ -152,6 +159,8 @@ const SHARED: &[(&str, u32)] = &[
     ("PROBE_ANY", PROBE_ANY),
     ("LINK_SHIFT", LINK_SHIFT),
     ("LINK_COUNT_MASK", LINK_COUNT_MASK),
+    ("TEXEL_ROW_SHIFT", TEXEL_ROW_SHIFT),
+    ("TEXEL_ROW", TEXEL_ROW),
     ("WORKGROUP_X", WORKGROUP_X),
     ("WORKGROUP_Y", WORKGROUP_Y),
     ("PROBE_WORKGROUP", PROBE_WORKGROUP),

@@ -1,20 +1,34 @@
-//! Arrays past one storage binding. A device binds at most
-//! `max_storage_buffer_binding_size` bytes per binding (128 MiB on
-//! lavapipe, and wgpu's default elsewhere) but holds far larger buffers
-//! (2 GiB on lavapipe). The arrays that grow with a scene, the triangles,
-//! their shading records and the BVH nodes, are each uploaded as one buffer
-//! and bound as up to [`MAX_WINDOWS`] windows of 2^shift records; the
-//! shader's accessors (`triangle_at`, `node_at`, `shading_at`, generated
-//! here into the module `bindings`) pick the window by an index's high
-//! bits. A scene
-//! whose arrays fit one binding binds them whole, and its shader has no
+//! The arrays that grow with a scene: the triangles, their shading records
+//! and the BVH nodes. Each is held in `rgba32uint` 2D textures of 16-byte
+//! texels, not storage buffers: on lavapipe a storage load whose index
+//! varies per lane inside a loop is a per-lane loop per 32-bit word, where
+//! a texel fetch is an unrolled gather of whole texels, about ten times
+//! cheaper for data in cache and two to three times for data past it
+//! (`cargo run --release --example loads`; BENCHMARKS.md, issue 9). A
+//! texture holds at most [`TEXEL_ROW`] x `max_texture_dimension_2d` texels
+//! (a scene's binding cap may ask for fewer), so an array past that is
+//! bound as up to [`MAX_WINDOWS`] windows of 2^shift records, one texture
+//! each; the shader's accessors (`triangle_at`, `node_at`, `shading_at`,
+//! generated here into the module `bindings`) pick the window by an
+//! index's high bits. A scene whose arrays fit one texture each has no
 //! window code at all.
 
 use super::bindings::{self, Binding};
+use super::constants::TEXEL_ROW;
 
-/// Windows per array: lavapipe allows 32 storage buffers per shader stage,
-/// and the trace kernel's other bindings take up to 19 of them.
+/// Windows per array (three arrays of four take 12 of the 16 sampled
+/// textures per stage every Vulkan device allows).
 pub const MAX_WINDOWS: u32 = 4;
+
+/// The most records one window holds: 2^25, so node indices (packed with
+/// a count under `LINK_SHIFT`) stay below 2^27 over four windows.
+pub const MAX_WINDOW_RECORDS: u64 = 1 << 25;
+
+/// The bytes one texture of a split array holds on a device whose 2D
+/// textures are at most `max_dimension` texels high.
+pub fn texture_bytes(max_dimension: u32) -> u64 {
+    u64::from(TEXEL_ROW) * u64::from(max_dimension) * 16
+}
 
 /// How one array is bound.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -26,10 +40,11 @@ pub struct Windows {
 }
 
 impl Windows {
-    /// The windows of `records` records of `record` bytes under a binding
-    /// size of `max_binding` bytes whose offsets must be multiples of
-    /// `alignment` (a power of two up to 256 in wgpu).
+    /// The windows of `records` records of `record` bytes when one window
+    /// holds at most `max_binding` bytes and starts at a multiple of
+    /// `alignment` records (a power of two).
     pub fn of(records: u64, record: u64, max_binding: u64, alignment: u64) -> Windows {
+        let max_binding = max_binding.min(MAX_WINDOW_RECORDS * record);
         if records * record <= max_binding {
             return Windows { count: 1, shift: 31 };
         }
@@ -57,6 +72,11 @@ pub struct SplitArray {
     pub shift_constant: &'static str,
     /// The WGSL function that reads record i (generated: [`accessors`]).
     pub accessor: &'static str,
+    /// Texels per record (its size over 16 bytes).
+    pub texels: u32,
+    /// The record built from its texels `t0`, `t1`, ... (WGSL, the
+    /// struct's fields in order).
+    pub decode: &'static str,
 }
 
 /// The three, in the order of [`crate::specialise::Features::windows`].
@@ -66,39 +86,53 @@ pub const ARRAYS: [SplitArray; 3] = [
         rest: [bindings::TRIANGLES_1, bindings::TRIANGLES_2, bindings::TRIANGLES_3],
         shift_constant: "TRIANGLE_WINDOW_SHIFT",
         accessor: "triangle_at",
+        texels: 3,
+        decode: "Triangle(bitcast<vec3<f32>>(t0.xyz), t0.w, bitcast<vec3<f32>>(t1.xyz), t1.w, bitcast<vec3<f32>>(t2.xyz), t2.w)",
     },
     SplitArray {
         first: bindings::NODES,
         rest: [bindings::NODES_1, bindings::NODES_2, bindings::NODES_3],
         shift_constant: "NODE_WINDOW_SHIFT",
         accessor: "node_at",
+        texels: 2,
+        decode: "BvhNode(bitcast<vec3<f32>>(t0.xyz), t0.w, bitcast<vec3<f32>>(t1.xyz), t1.w)",
     },
     SplitArray {
         first: bindings::SHADING,
         rest: [bindings::SHADING_1, bindings::SHADING_2, bindings::SHADING_3],
         shift_constant: "SHADING_WINDOW_SHIFT",
         accessor: "shading_at",
+        texels: 1,
+        decode: "TriangleShading(t0.x, t0.y, t0.z, t0.w)",
     },
 ];
 
 impl SplitArray {
     /// The WGSL accessor of this array (`fn triangle_at(i: u32) ->
     /// Triangle`) for a kernel that declares `bindings` (its windows among
-    /// them): the array indexed directly when it is whole, else the window
-    /// picked by the index's high bits. `None` when the kernel does not
-    /// bind the array.
+    /// them): record i's texels fetched from the one texture when it is
+    /// whole, else from the window picked by the index's high bits (a
+    /// helper takes the window's texture as its argument). `None` when the
+    /// kernel does not bind the array.
     pub fn accessor(&self, bindings: &[&Binding]) -> Option<String> {
         let declared = |b: &Binding| bindings.iter().any(|d| d.number == b.number);
         if !declared(&self.first) {
             return None;
         }
-        let record = self.first.ty.trim_start_matches("array<").trim_end_matches('>');
+        let record = self.first.ty;
+        let name = self.accessor;
         let windows: Vec<&Binding> = std::iter::once(&self.first)
             .chain(self.rest.iter().take_while(|b| declared(b)))
             .collect();
+        let mut fetch = format!("fn {name}_in(t: texture_2d<u32>, j: u32) -> {record} {{\n");
+        fetch.push_str(&format!("    let k = {}u * j;\n", self.texels));
+        for c in 0..self.texels {
+            fetch.push_str(&format!("    let t{c} = texel_at(t, k + {c}u);\n"));
+        }
+        fetch.push_str(&format!("    return {};\n}}\n", self.decode));
         let mut body = String::new();
         if windows.len() == 1 {
-            body.push_str(&format!("    return {}[i];\n", self.first.name));
+            body.push_str(&format!("    return {name}_in({}, i);\n", self.first.name));
         } else {
             let shift = self.shift_constant;
             body.push_str(&format!(
@@ -106,23 +140,29 @@ impl SplitArray {
             ));
             for (k, b) in windows.iter().enumerate().skip(1).rev() {
                 body.push_str(&format!(
-                    "    if window == {k}u {{\n        return {}[j];\n    }}\n",
+                    "    if window == {k}u {{\n        return {name}_in({}, j);\n    }}\n",
                     b.name
                 ));
             }
-            body.push_str(&format!("    return {}[j];\n", self.first.name));
+            body.push_str(&format!("    return {name}_in({}, j);\n", self.first.name));
         }
-        Some(format!("fn {}(i: u32) -> {record} {{\n{body}}}\n", self.accessor))
+        Some(format!("{fetch}fn {name}(i: u32) -> {record} {{\n{body}}}\n"))
     }
 }
 
 /// The accessors of every split array a kernel with `bindings` declares.
 pub fn accessors(bindings: &[&Binding]) -> String {
     let mut out = String::from("// Generated by src/gpu/split.rs: the split arrays' accessors.\n");
-    for a in &ARRAYS {
-        if let Some(f) = a.accessor(bindings) {
-            out.push_str(&f);
-        }
+    let functions: Vec<String> = ARRAYS.iter().filter_map(|a| a.accessor(bindings)).collect();
+    if !functions.is_empty() {
+        out.push_str(
+            "// Texel k of a split array's texture: rows of TEXEL_ROW texels.\n\
+             fn texel_at(t: texture_2d<u32>, k: u32) -> vec4<u32> {\n    \
+             return textureLoad(t, vec2<u32>(k & (TEXEL_ROW - 1u), k >> TEXEL_ROW_SHIFT), 0);\n}\n",
+        );
+    }
+    for f in functions {
+        out.push_str(&f);
     }
     out
 }
