@@ -197,17 +197,25 @@ fn traverse_tree(
             }
             let left = index + 1u;
             let right = link >> LINK_SHIFT;
-            let t_left = qslab(node_at(left).min, a, b, (*hit).t);
-            let t_right = qslab(node_at(right).min, a, b, (*hit).t);
+            // A child's box and its own link share its first texel: the
+            // link of the child visited next comes with its box.
+            let l = node_at(left);
+            let r = node_at(right);
+            let t_left = qslab(l.min, a, b, (*hit).t);
+            let t_right = qslab(r.min, a, b, (*hit).t);
             if t_left != T_INFINITY && t_right != T_INFINITY {
                 // Both: visit the nearer first, defer the other.
-                index = select(right, left, t_left <= t_right);
-                bvh_stack[sp] = select(left, right, t_left <= t_right);
+                let near_left = t_left <= t_right;
+                index = select(right, left, near_left);
+                link = select(r.left_or_first, l.left_or_first, near_left);
+                bvh_stack[sp] = select(left, right, near_left);
                 sp = min(sp + 1u, BVH_STACK - 1u);
             } else if t_left != T_INFINITY {
                 index = left;
+                link = l.left_or_first;
             } else if t_right != T_INFINITY {
                 index = right;
+                link = r.left_or_first;
             } else {
                 if sp == 0u {
                     index = NONE;
@@ -215,8 +223,8 @@ fn traverse_tree(
                 }
                 sp -= 1u;
                 index = bvh_stack[sp];
+                link = node_at(index).left_or_first;
             }
-            link = node_at(index).left_or_first;
         }
         if index == NONE {
             break;
