@@ -18,6 +18,8 @@ override MODE: u32 = 0u;
 override STEPS: u32 = 64u;
 override MASK: u32 = 1023u;
 const WIDTH_SHIFT: u32 = 12u;
+// A traversal stack's kind of memory: private, indexed per lane.
+var<private> stack: array<u32, 64>;
 
 fn fetch(i: u32) -> vec4<u32> {
     if MODE == 0u {
@@ -34,6 +36,16 @@ fn fetch(i: u32) -> vec4<u32> {
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var i = (gid.x * 2654435761u) & MASK;
     var acc = 0u;
+    if MODE == 3u {
+        // One private store and one private load a step.
+        for (var s = 0u; s < STEPS; s++) {
+            stack[i & 63u] = acc + s;
+            acc ^= stack[(i >> 6u) & 63u];
+            i = (acc ^ (i * 1664525u + 1013904223u)) & MASK;
+        }
+        sink[gid.x] = acc;
+        return;
+    }
     for (var s = 0u; s < STEPS; s++) {
         let v = fetch(i);
         acc ^= v.x + v.y + v.z + v.w;
@@ -118,6 +130,7 @@ fn main() {
             (0u32, "storage vec4", 4u32),
             (1, "texture rgba32uint", 4),
             (2, "storage u32", 1),
+            (3, "private store+load", 2),
         ] {
             let constants = [
                 ("MODE", f64::from(mode)),

@@ -23,8 +23,9 @@ const BVH_STACK: u32 = 64u;
 // t_far padding 1 + 2γ₃ (Ize, "Robust BVH Ray Traversal", JCGT 2(2), 2013):
 // rounding in the slab test never culls a box the triangle test would hit.
 const BOX_PAD: f32 = 1.0000004;
-// The same for a quantised box, whose distances a + q·b take up to seven
-// roundings (a, b, q, the product and the sum): 1 + 2γ₇.
+// The same for a quantised box, whose distances a + u·step take up to
+// seven roundings (two in a, three in step, the product and the sum; the
+// integer u converts exactly): 1 + 2γ₇.
 const QBOX_PAD: f32 = 1.000001;
 
 // The traversal stack, per invocation. A private-space variable is
@@ -58,19 +59,21 @@ fn slab_entry(t0: vec3<f32>, t1: vec3<f32>, pad: f32, t_max: f32) -> f32 {
 }
 
 // Entry distance into a node's quantised box (append_quantised in
-// src/flatten.rs: 16-bit fractions of the root's box, packed in its `min`
-// fields) within [0, t_max), or T_INFINITY. `a` and `b` are the root box's
-// corner and extent in ray distances ((min − o)/d and (max − min)/d), so a
-// coordinate q of the box is at t = a + q·b: three words and six
-// multiply-adds instead of six words and six multiplies. On lavapipe the
-// words are what cost: every component loaded inside a loop is a per-lane
-// scalar loop (BENCHMARKS.md, issue 9).
-fn qslab(packed: vec3<f32>, a: vec3<f32>, b: vec3<f32>, t_max: f32) -> f32 {
+// src/flatten.rs: 16-bit fractions u/65535 of the root's box, packed in its
+// `min` fields) within [0, t_max), or T_INFINITY. `a` is the root box's
+// corner in ray distances, (min − o)/d, and `step` one 65535th of its
+// extent, (max − min)/d/65535, so a coordinate u of the box is at
+// t = a + u·step: three words and six multiply-adds instead of six words
+// and six multiplies (the words cost on lavapipe: BENCHMARKS.md, issue 9),
+// the integers converted exactly, the 1/65535 scale paid once per ray.
+fn qslab(packed: vec3<f32>, a: vec3<f32>, step: vec3<f32>, t_max: f32) -> f32 {
     let w = bitcast<vec3<u32>>(packed);
-    let xy = unpack2x16unorm(w.x);
-    let zx = unpack2x16unorm(w.y);
-    let yz = unpack2x16unorm(w.z);
-    return slab_entry(a + vec3<f32>(xy.x, xy.y, zx.x) * b, a + vec3<f32>(zx.y, yz.x, yz.y) * b, QBOX_PAD, t_max);
+    // Words (x_lo | y_lo << 16), (z_lo | x_hi << 16), (y_hi | z_hi << 16).
+    let low = vec3<f32>(w & vec3<u32>(0xffffu));
+    let high = vec3<f32>(w >> vec3<u32>(16u));
+    let lo = vec3<f32>(low.x, high.x, low.y);
+    let hi = vec3<f32>(high.y, low.z, high.z);
+    return slab_entry(a + lo * step, a + hi * step, QBOX_PAD, t_max);
 }
 
 // Tests primitives first .. first + count of `kind` against the ray,
@@ -163,9 +166,9 @@ fn traverse(ray: Ray, root: u32, kind: u32, hit: ptr<function, Hit>, any_hit: bo
         return false;
     }
     // The other nodes' boxes are 16-bit fractions of the root's: in ray
-    // distances, t = a + q·b per axis.
+    // distances, t = a + u·b per axis for a 16-bit coordinate u.
     let a = (root_node.min - ray.origin) * inv_dir;
-    let b = (root_node.max - root_node.min) * inv_dir;
+    let b = (root_node.max - root_node.min) * inv_dir / 65535.0;
     return traverse_tree(ray, a, b, frame, root, kind, hit, any_hit);
 }
 
@@ -295,7 +298,7 @@ fn traverse_instances(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool 
     }
     // Quantised boxes below the root, as in traverse.
     let a = (root_node.min - ray.origin) * inv_dir;
-    let b = (root_node.max - root_node.min) * inv_dir;
+    let b = (root_node.max - root_node.min) * inv_dir / 65535.0;
     var sp = 0u;
     var index = INSTANCE_ROOT;
     var found = false;
