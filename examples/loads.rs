@@ -3,7 +3,9 @@
 //! of the traversal (BENCHMARKS.md, issue 9). Each invocation follows a
 //! dependent chain of `STEPS` reads through random 16-byte records, as a BVH
 //! walk does, from a storage buffer (one `vec4<u32>` or one `u32` a read)
-//! or an `rgba32uint` texture (`textureLoad`), with the working set given.
+//! or an `rgba32uint` texture (`textureLoad`), with the working set given;
+//! beside them a private array (a traversal stack's memory: one store and
+//! one load a step) and a 64 KiB uniform block, the most one may hold.
 //!
 //! `cargo run --release --example loads` (prints reads/s and words/s).
 
@@ -13,6 +15,7 @@ const SHADER: &str = r#"
 @group(0) @binding(0) var<storage, read> words: array<vec4<u32>>;
 @group(0) @binding(1) var texels: texture_2d<u32>;
 @group(0) @binding(2) var<storage, read_write> sink: array<u32>;
+@group(0) @binding(3) var<uniform> block: array<vec4<u32>, 4096>;
 
 override MODE: u32 = 0u;
 override STEPS: u32 = 64u;
@@ -27,6 +30,9 @@ fn fetch(i: u32) -> vec4<u32> {
     }
     if MODE == 1u {
         return textureLoad(texels, vec2<u32>(i & ((1u << WIDTH_SHIFT) - 1u), i >> WIDTH_SHIFT), 0);
+    }
+    if MODE == 4u {
+        return block[i & 4095u];
     }
     // One word of the record.
     return vec4<u32>(words[i].x, 0u, 0u, 0u);
@@ -96,6 +102,16 @@ fn main() {
                 usage: wgpu::BufferUsages::STORAGE,
             },
         );
+        // The first 64 KiB again as a uniform block (the first size only
+        // compares all records; later ones wrap the index).
+        let uniform = wgpu::util::DeviceExt::create_buffer_init(
+            &device,
+            &wgpu::util::BufferInitDescriptor {
+                label: Some("block"),
+                contents: bytemuck::cast_slice(&data[..(4096 * 4).min(data.len())]),
+                usage: wgpu::BufferUsages::UNIFORM,
+            },
+        );
         let width = 1u32 << 12;
         let height = records.div_ceil(width);
         let size = wgpu::Extent3d {
@@ -131,6 +147,7 @@ fn main() {
             (1, "texture rgba32uint", 4),
             (2, "storage u32", 1),
             (3, "private store+load", 2),
+            (4, "uniform vec4 (64 KiB)", 4),
         ] {
             let constants = [
                 ("MODE", f64::from(mode)),
@@ -163,6 +180,10 @@ fn main() {
                     wgpu::BindGroupEntry {
                         binding: 2,
                         resource: sink.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: uniform.as_entire_binding(),
                     },
                 ],
             });
