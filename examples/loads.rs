@@ -63,7 +63,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
 
 fn main() {
     let (device, queue, info) = caustica::device::create_device().expect("a Vulkan adapter");
-    println!("{} ({:?})", info.name, info.device_type);
+    let limits = device.limits();
+    println!(
+        "{} ({:?}): 2D textures up to {} texels a side, {} sampled textures per stage",
+        info.name, info.device_type, limits.max_texture_dimension_2d, limits.max_sampled_textures_per_shader_stage
+    );
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("loads"),
         source: wgpu::ShaderSource::Wgsl(SHADER.into()),

@@ -49,7 +49,7 @@ fn sampling(@builtin(global_invocation_id) gid: vec3<u32>) {
     } else if q.routine == SAMPLE_TRIANGLE {
         out0 = vec4<f32>(sample_uniform_triangle(u), 0.0);
     } else if q.routine == SAMPLE_RECIPROCITY {
-        let b = bsdf_at(materials[q.material], vec2<f32>(0.0));
+        let b = bsdf_at(material_at(q.material), vec2<f32>(0.0));
         let n_wo = select(-q.n, q.n, dot(q.wo, q.n) > 0.0);
         let f = BsdfFrame(q.wo, n_wo, n_wo, q.n, q.n);
         let s = bsdf_sample(b, f, u, v.x);
@@ -59,7 +59,7 @@ fn sampling(@builtin(global_invocation_id) gid: vec3<u32>) {
         out1 = vec4<f32>(bsdf_eval(b, f, s.dir), abs(dot(s.dir, q.n)));
         out2 = vec4<f32>(bsdf_eval(b, back, q.wo), abs(dot(q.wo, q.n)));
     } else if q.routine == SAMPLE_BSDF {
-        let b = bsdf_at(materials[q.material], vec2<f32>(0.0));
+        let b = bsdf_at(material_at(q.material), vec2<f32>(0.0));
         let f = BsdfFrame(q.wo, q.n, q.n, q.n, q.n);
         let s = bsdf_sample(b, f, u, v.x);
         out0 = vec4<f32>(s.dir, s.pdf);
@@ -81,7 +81,7 @@ fn sampling(@builtin(global_invocation_id) gid: vec3<u32>) {
         let t = length(d);
         out0 = vec4<f32>(d / t, ls.pdf);
         out1 = vec4<f32>(ls.point, f32(picked));
-        let e = emitters[picked];
+        let e = emitter_at(picked);
         out2 = vec4<f32>(emitter_pdf(e.kind, e.prim, q.p, d / t, t, ls.n), 0.0, 0.0, 0.0);
     }
 #endif

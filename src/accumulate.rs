@@ -12,7 +12,7 @@ use wgpu::util::DeviceExt;
 use crate::error::{Error, Result};
 use crate::film::Accumulation;
 use crate::flatten::{self, Flattened};
-use crate::gpu::bindings::{self, Binding, Kernel};
+use crate::gpu::bindings::{self, Access, Binding, Kernel};
 use crate::gpu::constants::{TEXEL_ROW, WORKGROUP_X, WORKGROUP_Y};
 use crate::gpu::split::{self, Windows};
 use crate::gpu::{GpuAccumRecord, GpuFrame, GpuMaterial, GpuStats};
@@ -852,6 +852,8 @@ pub struct SceneBuffers {
     /// How the triangles, nodes and shading records are bound
     /// ([`split::ARRAYS`] order).
     windows: [Windows; 3],
+    /// The record arrays' lengths by binding number.
+    counts: Vec<(u32, u32)>,
 }
 
 impl SceneBuffers {
@@ -872,6 +874,7 @@ impl SceneBuffers {
         let mut buffers = Vec::new();
         let mut textures = Vec::new();
         let mut windows = [Windows { count: 1, shift: 31 }; 3];
+        let mut counts = Vec::new();
         for binding in bindings::ALL {
             let Some((mut bytes, mut count)) = flat.contents(binding) else {
                 continue;
@@ -907,6 +910,18 @@ impl SceneBuffers {
                 windows[a] = w;
                 continue;
             }
+            if binding.access == Access::Texels {
+                // A record array in one texture.
+                if bytes.len() as u64 > split::texture_bytes(limits.max_texture_dimension_2d) {
+                    return Err(Error::DeviceLimit(format!(
+                        "the `{what}` array needs {} bytes ({count} records), more than one texture of this device holds",
+                        bytes.len()
+                    )));
+                }
+                textures.push((binding.number, texel_texture(device, queue, what, bytes)));
+                counts.push((binding.number, count as u32));
+                continue;
+            }
             check_binding(
                 &format!("`{what}` buffer"),
                 bytes.len() as u64,
@@ -920,10 +935,18 @@ impl SceneBuffers {
             });
             buffers.push((binding.number, buffer));
         }
+        if textures.len() as u32 > limits.max_sampled_textures_per_shader_stage {
+            return Err(Error::DeviceLimit(format!(
+                "the scene's arrays need {} textures, more than this device binds in one shader stage ({})",
+                textures.len(),
+                limits.max_sampled_textures_per_shader_stage
+            )));
+        }
         Ok(SceneBuffers {
             buffers,
             textures,
             windows,
+            counts,
         })
     }
 
@@ -963,7 +986,19 @@ impl SceneBuffers {
             .iter()
             .zip(&self.windows)
             .map(|(a, w)| (a.shift_constant, f64::from(w.shift)))
+            .chain([
+                ("LIGHT_COUNT", f64::from(self.count(&bindings::LIGHTS))),
+                ("EMITTER_COUNT", f64::from(self.count(&bindings::EMITTERS))),
+            ])
             .collect()
+    }
+
+    /// The records of a record array (0 when the scene has none).
+    fn count(&self, binding: &Binding) -> u32 {
+        self.counts
+            .iter()
+            .find(|(n, _)| *n == binding.number)
+            .map_or(0, |&(_, c)| c)
     }
 }
 

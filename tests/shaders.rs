@@ -83,12 +83,12 @@ fn every_specialisation_translates_to_spirv() {
 /// Code and bindings that exist only for a feature: gone from an empty
 /// scene's shader, present with every feature on.
 const FEATURE_ONLY: &[&str] = &[
-    "var<storage, read> spheres",
-    "var<storage, read> lights",
+    "var spheres: texture_2d<u32>",
+    "var lights: texture_2d<u32>",
     "fn glass_sample",
     "fn mirror_sample",
     "fn diffuse_sample",
-    "var<storage, read> emitters",
+    "var emitters: texture_2d<u32>",
     "fn sample_area_lights",
     "APERTURE * sample_concentric_disk",
 ];
@@ -104,8 +104,8 @@ fn unused_features_leave_no_code_or_binding() {
 }
 
 /// A scene whose spheres, materials and lights are compiled in (scene
-/// code) binds no buffer for them, in the trace kernel and the probe; the
-/// same scene read from buffers declares all three.
+/// code) binds no texture for them, in the trace kernel and the probe; the
+/// same scene read from textures declares all three.
 #[test]
 fn compiled_in_records_leave_their_bindings_out() {
     let inlined = Features {
@@ -115,9 +115,9 @@ fn compiled_in_records_leave_their_bindings_out() {
         ..Features::all()
     };
     let declarations = [
-        "var<storage, read> spheres",
-        "var<storage, read> materials",
-        "var<storage, read> lights",
+        "var spheres: texture_2d<u32>",
+        "var materials: texture_2d<u32>",
+        "var lights: texture_2d<u32>",
     ];
     for kernel in [Kernel::Trace, Kernel::Probe] {
         let with = compose_kernel(kernel, &inlined, &code(&inlined)).unwrap();

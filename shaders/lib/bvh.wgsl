@@ -262,7 +262,7 @@ var<private> traversed_instance: u32;
 fn test_instances(ray: Ray, first: u32, count: u32, hit: ptr<function, Hit>, any_hit: bool) -> bool {
     var found = false;
     for (var k = first; k < first + count; k++) {
-        let inst = instances[k];
+        let inst = instance_at(k);
         // Self-exclusion only in the placement the ray leaves.
         let source = select(NONE, ray.source, ray.source_instance == k);
         let local = Ray(

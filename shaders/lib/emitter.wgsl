@@ -116,17 +116,18 @@ fn sample_triangle_light(tri: Triangle, area: f32, p: vec3<f32>, u: vec2<f32>) -
 // The emitter the alias table picks for u: u.x picks the column, u.y
 // keeps it or takes its alias.
 fn pick_emitter(u: vec2<f32>) -> u32 {
-    let count = arrayLength(&emitters);
+    let count = EMITTER_COUNT;
     let column = min(u32(u.x * f32(count)), count - 1u);
-    if u.y >= emitters[column].threshold {
-        return emitters[column].alias_entry;
+    let e = emitter_at(column);
+    if u.y >= e.threshold {
+        return e.alias_entry;
     }
     return column;
 }
 
 // One light picked by the alias table (u), then a point on it (v).
 fn sample_emitter(p: vec3<f32>, u: vec2<f32>, v: vec2<f32>) -> LightSample {
-    let e = emitters[pick_emitter(u)];
+    let e = emitter_at(pick_emitter(u));
     var ls = LightSample(p, vec3<f32>(0.0, 0.0, 1.0), 0.0, 0u);
 #ifdef SPHERES
     if e.kind == PRIM_SPHERE {
@@ -151,7 +152,7 @@ fn emitter_pdf(kind: u32, prim: u32, origin: vec3<f32>, dir: vec3<f32>, t: f32, 
     if kind == PRIM_SPHERE {
         let s = sphere_at(prim);
         if s.emitter != NONE {
-            pdf = emitters[s.emitter].pmf * sphere_light_pdf(s, origin, t, dot(ng, dir));
+            pdf = emitter_at(s.emitter).pmf * sphere_light_pdf(s, origin, t, dot(ng, dir));
         }
     }
 #endif
@@ -159,7 +160,7 @@ fn emitter_pdf(kind: u32, prim: u32, origin: vec3<f32>, dir: vec3<f32>, t: f32, 
     if kind == PRIM_TRIANGLE {
         let tri = triangle_at(prim);
         if tri.emitter != NONE {
-            let e = emitters[tri.emitter];
+            let e = emitter_at(tri.emitter);
             pdf = e.pmf * t * t / (e.area * max(abs(dot(ng, dir)), 1e-12));
         }
     }

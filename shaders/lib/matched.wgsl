@@ -17,7 +17,7 @@ fn prim_material(kind: u32, prim: u32, instance: u32) -> u32 {
     if kind == PRIM_TRIANGLE {
         m = triangle_at(prim).material;
 #ifdef INSTANCES
-        let placed = instances[instance].material;
+        let placed = instance_at(instance).material;
         m = select(m, placed, placed != NONE);
 #endif
     }

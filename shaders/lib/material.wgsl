@@ -6,8 +6,6 @@
 #import types
 #import scene
 
-#ifndef INLINE_MATERIALS
-fn material_at(i: u32) -> Material {
-    return materials[i];
-}
-#endif
+// material_at itself is generated (src/gpu/split.rs: the record's texels
+// fetched from the `materials` texture) or, with INLINE_MATERIALS, part of
+// scene_code.

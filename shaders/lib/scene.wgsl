@@ -24,22 +24,19 @@ override SPHERE_LEAF_COUNT: u32 = 0u;
 // index `instances`.
 override INSTANCE_ROOT: u32 = 0u;
 
-// Arrays past one storage binding (src/gpu/split.rs): the triangles, BVH
-// nodes and shading records are bound as windows of 2^shift records each;
-// an index's high bits pick the window. A scene whose arrays fit one
-// binding compiles none of this: the accessors (triangle_at, node_at,
-// shading_at, generated into the module `bindings` by src/gpu/split.rs for
-// the arrays a kernel binds) index the array.
+// Arrays past one texture (src/gpu/split.rs): the triangles, BVH nodes and
+// shading records are bound as windows of 2^shift records each; an index's
+// high bits pick the window. A scene whose arrays fit one texture each
+// compiles none of this.
 override TRIANGLE_WINDOW_SHIFT: u32 = 31u;
 override NODE_WINDOW_SHIFT: u32 = 31u;
 override SHADING_WINDOW_SHIFT: u32 = 31u;
 
-// A sphere's record by index: loaded, or (a scene with few spheres) picked
-// from the literals of scene_code.
-#ifdef SPHERES
-#ifndef INLINE_SPHERES
-fn sphere_at(i: u32) -> Sphere {
-    return spheres[i];
-}
-#endif
-#endif
+// Records by index: sphere_at, material_at, light_at, emitter_at,
+// instance_at (like triangle_at, node_at, shading_at) are generated into
+// the module `bindings` by src/gpu/split.rs, each fetching its record's
+// texels from the array's texture; a scene with few spheres, materials or
+// lights has them picked from the literals of scene_code instead.
+// The lights' and area lights' counts (a texture's size does not give them).
+override LIGHT_COUNT: u32 = 0u;
+override EMITTER_COUNT: u32 = 0u;

@@ -56,7 +56,7 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
         var tri = triangle_at(hit.prim);
 #ifdef INSTANCES
         // The triangle placed in the world by its instance.
-        let inst = instances[hit.instance];
+        let inst = instance_at(hit.instance);
         tri.v0 = affine_point(inst.to_world_x, inst.to_world_y, inst.to_world_z, tri.v0);
         tri.v1 = affine_point(inst.to_world_x, inst.to_world_y, inst.to_world_z, tri.v1);
         tri.v2 = affine_point(inst.to_world_x, inst.to_world_y, inst.to_world_z, tri.v2);

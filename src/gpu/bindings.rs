@@ -156,33 +156,33 @@ pub const STATS: Binding = Binding {
 pub const MATERIALS: Binding = Binding {
     number: 3,
     name: "materials",
-    ty: "array<Material>",
-    access: Access::Read,
+    ty: "Material",
+    access: Access::Texels,
     // Any-hit queries pass index-matched glass, so the probe needs
     // materials only where the scene has it; scene code holds a small
     // scene's materials as literals (src/specialise/scene_code.rs).
     used_by: &[
         (TRACE, "!INLINE_MATERIALS"),
         (PROBE, "INDEX_MATCHED&!INLINE_MATERIALS"),
-        (SAMPLING, ""),
+        (SAMPLING, "!INLINE_MATERIALS"),
     ],
 };
 pub const SPHERES: Binding = Binding {
     number: 4,
     name: "spheres",
-    ty: "array<Sphere>",
-    access: Access::Read,
+    ty: "Sphere",
+    access: Access::Texels,
     used_by: &[
         (TRACE, "SPHERES&!INLINE_SPHERES"),
         (PROBE, "SPHERES&!INLINE_SPHERES"),
-        (SAMPLING, "SPHERES"),
+        (SAMPLING, "SPHERES&!INLINE_SPHERES"),
     ],
 };
 pub const LIGHTS: Binding = Binding {
     number: 5,
     name: "lights",
-    ty: "array<PointLight>",
-    access: Access::Read,
+    ty: "PointLight",
+    access: Access::Texels,
     used_by: &[(TRACE, "LIGHTS&!INLINE_LIGHTS")],
 };
 pub const TRIANGLES: Binding = Binding {
@@ -260,8 +260,8 @@ pub const VIEW: Binding = Binding {
 pub const EMITTERS: Binding = Binding {
     number: 15,
     name: "emitters",
-    ty: "array<Emitter>",
-    access: Access::Read,
+    ty: "Emitter",
+    access: Access::Texels,
     used_by: &[(TRACE, "EMITTERS"), (SAMPLING, "EMITTERS")],
 };
 /// The sampling test kernel's query (`SampleQuery`).
@@ -318,8 +318,8 @@ pub const ENV_CELLS: Binding = Binding {
 pub const INSTANCES: Binding = Binding {
     number: 22,
     name: "instances",
-    ty: "array<Instance>",
-    access: Access::Read,
+    ty: "Instance",
+    access: Access::Texels,
     used_by: &[(TRACE, "INSTANCES"), (PROBE, "INSTANCES")],
 };
 /// The windows past the first of the arrays that may exceed one storage

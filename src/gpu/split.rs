@@ -16,8 +16,9 @@
 use super::bindings::{self, Binding};
 use super::constants::TEXEL_ROW;
 
-/// Windows per array (three arrays of four take 12 of the 16 sampled
-/// textures per stage every Vulkan device allows).
+/// Windows per array: with the five record arrays ([`RECORDS`]) a scene
+/// binds at most 17 textures (lavapipe and desktop GPUs allow thousands per
+/// stage; Vulkan's least, 16, is checked when the textures are made).
 pub const MAX_WINDOWS: u32 = 4;
 
 /// The most records one window holds: 2^25, so node indices (packed with
@@ -72,11 +73,145 @@ pub struct SplitArray {
     pub shift_constant: &'static str,
     /// The WGSL function that reads record i (generated: [`accessors`]).
     pub accessor: &'static str,
-    /// Texels per record (its size over 16 bytes).
-    pub texels: u32,
-    /// The record built from its texels `t0`, `t1`, ... (WGSL, the
-    /// struct's fields in order).
-    pub decode: &'static str,
+}
+
+/// A record array held in one texture ([`bindings::Access::Texels`]) that
+/// is never split (a window holds 2^25 records, far more than a scene has
+/// materials, spheres, lights, emitters or placements), and its accessor.
+pub struct RecordArray {
+    pub binding: Binding,
+    pub accessor: &'static str,
+}
+
+/// The single-texture record arrays.
+pub const RECORDS: [RecordArray; 5] = [
+    RecordArray {
+        binding: bindings::MATERIALS,
+        accessor: "material_at",
+    },
+    RecordArray {
+        binding: bindings::SPHERES,
+        accessor: "sphere_at",
+    },
+    RecordArray {
+        binding: bindings::LIGHTS,
+        accessor: "light_at",
+    },
+    RecordArray {
+        binding: bindings::EMITTERS,
+        accessor: "emitter_at",
+    },
+    RecordArray {
+        binding: bindings::INSTANCES,
+        accessor: "instance_at",
+    },
+];
+
+/// The struct `record` of types.wgsl by naga's reflection (parsed once):
+/// its size in bytes and its members' offsets and types.
+fn reflect(record: &str) -> (u32, Vec<(u32, naga::TypeInner)>) {
+    use std::sync::OnceLock;
+    static TYPES: OnceLock<naga::Module> = OnceLock::new();
+    let module = TYPES.get_or_init(|| {
+        let types: String = crate::specialise::module_text("types")
+            .lines()
+            .filter(|l| !l.trim_start().starts_with('#'))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let source = format!("{}{types}", super::constants::wgsl());
+        naga::front::wgsl::parse_str(&source).expect("types.wgsl parses")
+    });
+    let ty = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some(record))
+        .unwrap_or_else(|| panic!("no struct {record} in types.wgsl"))
+        .1;
+    let naga::TypeInner::Struct { ref members, span } = ty.inner else {
+        panic!("{record} is not a struct")
+    };
+    let members = members
+        .iter()
+        .map(|m| (m.offset, module.types[m.ty].inner.clone()))
+        .collect();
+    (span, members)
+}
+
+fn members(record: &str) -> Vec<(u32, naga::TypeInner)> {
+    reflect(record).1
+}
+
+/// Texels (16 bytes each) per record of `record`.
+pub fn texels_of(record: &str) -> u32 {
+    let (span, _) = reflect(record);
+    assert!(span % 16 == 0, "{record}: {span} bytes is not whole texels");
+    span / 16
+}
+
+/// The WGSL expression building a `record` from its texels `t0`, `t1`, ...:
+/// each member from the words at its offset, bitcast to its type.
+pub fn decoder(record: &str) -> String {
+    let word = |k: u32| format!("t{}.{}", k / 4, ["x", "y", "z", "w"][(k % 4) as usize]);
+    let fields: Vec<String> = members(record)
+        .into_iter()
+        .map(|(offset, inner)| {
+            let k = offset / 4;
+            let (n, scalar) = match inner {
+                naga::TypeInner::Scalar(s) => (1, s),
+                naga::TypeInner::Vector { size, scalar } => (size as u32, scalar),
+                other => panic!("{record}: a member of type {other:?} has no texel decoding"),
+            };
+            assert_eq!(scalar.width, 4, "{record}: 32-bit members only");
+            let bits = if n == 1 {
+                word(k)
+            } else if k % 4 + n <= 4 {
+                // Within one texel: a swizzle.
+                format!("t{}.{}", k / 4, &"xyzw"[(k % 4) as usize..(k % 4 + n) as usize])
+            } else {
+                format!("vec{n}<u32>({})", (k..k + n).map(word).collect::<Vec<_>>().join(", "))
+            };
+            let ty = match scalar.kind {
+                naga::ScalarKind::Uint => return bits,
+                naga::ScalarKind::Float => "f32",
+                naga::ScalarKind::Sint => "i32",
+                other => panic!("{record}: {other:?} members have no texel decoding"),
+            };
+            if n == 1 {
+                format!("bitcast<{ty}>({bits})")
+            } else {
+                format!("bitcast<vec{n}<{ty}>>({bits})")
+            }
+        })
+        .collect();
+    format!("{record}({})", fields.join(", "))
+}
+
+/// `fn NAME_in(t, j)`: record j of `record` from texture `t`.
+fn fetch_function(name: &str, record: &str) -> String {
+    let texels = texels_of(record);
+    let mut f = format!("fn {name}_in(t: texture_2d<u32>, j: u32) -> {record} {{\n");
+    f.push_str(&format!("    let k = {texels}u * j;\n"));
+    for c in 0..texels {
+        f.push_str(&format!("    let t{c} = texel_at(t, k + {c}u);\n"));
+    }
+    f.push_str(&format!("    return {};\n}}\n", decoder(record)));
+    f
+}
+
+impl RecordArray {
+    /// Its accessor (`fn material_at(i: u32) -> Material`) when `bindings`
+    /// declare it.
+    pub fn accessor(&self, bindings: &[&Binding]) -> Option<String> {
+        if !bindings.iter().any(|d| d.number == self.binding.number) {
+            return None;
+        }
+        let (name, record) = (self.accessor, self.binding.ty);
+        Some(format!(
+            "{}fn {name}(i: u32) -> {record} {{\n    return {name}_in({}, i);\n}}\n",
+            fetch_function(name, record),
+            self.binding.name
+        ))
+    }
 }
 
 /// The three, in the order of [`crate::specialise::Features::windows`].
@@ -86,24 +221,18 @@ pub const ARRAYS: [SplitArray; 3] = [
         rest: [bindings::TRIANGLES_1, bindings::TRIANGLES_2, bindings::TRIANGLES_3],
         shift_constant: "TRIANGLE_WINDOW_SHIFT",
         accessor: "triangle_at",
-        texels: 3,
-        decode: "Triangle(bitcast<vec3<f32>>(t0.xyz), t0.w, bitcast<vec3<f32>>(t1.xyz), t1.w, bitcast<vec3<f32>>(t2.xyz), t2.w)",
     },
     SplitArray {
         first: bindings::NODES,
         rest: [bindings::NODES_1, bindings::NODES_2, bindings::NODES_3],
         shift_constant: "NODE_WINDOW_SHIFT",
         accessor: "node_at",
-        texels: 2,
-        decode: "BvhNode(bitcast<vec3<f32>>(t0.xyz), t0.w, bitcast<vec3<f32>>(t1.xyz), t1.w)",
     },
     SplitArray {
         first: bindings::SHADING,
         rest: [bindings::SHADING_1, bindings::SHADING_2, bindings::SHADING_3],
         shift_constant: "SHADING_WINDOW_SHIFT",
         accessor: "shading_at",
-        texels: 1,
-        decode: "TriangleShading(t0.x, t0.y, t0.z, t0.w)",
     },
 ];
 
@@ -124,12 +253,7 @@ impl SplitArray {
         let windows: Vec<&Binding> = std::iter::once(&self.first)
             .chain(self.rest.iter().take_while(|b| declared(b)))
             .collect();
-        let mut fetch = format!("fn {name}_in(t: texture_2d<u32>, j: u32) -> {record} {{\n");
-        fetch.push_str(&format!("    let k = {}u * j;\n", self.texels));
-        for c in 0..self.texels {
-            fetch.push_str(&format!("    let t{c} = texel_at(t, k + {c}u);\n"));
-        }
-        fetch.push_str(&format!("    return {};\n}}\n", self.decode));
+        let fetch = fetch_function(name, record);
         let mut body = String::new();
         if windows.len() == 1 {
             body.push_str(&format!("    return {name}_in({}, i);\n", self.first.name));
@@ -150,10 +274,14 @@ impl SplitArray {
     }
 }
 
-/// The accessors of every split array a kernel with `bindings` declares.
+/// The accessors of every texel array a kernel with `bindings` declares.
 pub fn accessors(bindings: &[&Binding]) -> String {
-    let mut out = String::from("// Generated by src/gpu/split.rs: the split arrays' accessors.\n");
-    let functions: Vec<String> = ARRAYS.iter().filter_map(|a| a.accessor(bindings)).collect();
+    let mut out = String::from("// Generated by src/gpu/split.rs: the texel arrays' accessors.\n");
+    let functions: Vec<String> = ARRAYS
+        .iter()
+        .filter_map(|a| a.accessor(bindings))
+        .chain(RECORDS.iter().filter_map(|r| r.accessor(bindings)))
+        .collect();
     if !functions.is_empty() {
         out.push_str(
             "// Texel k of a split array's texture: rows of TEXEL_ROW texels.\n\
@@ -185,6 +313,52 @@ pub fn window_of(binding: &Binding) -> Option<(usize, u32)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::gpu::*;
+
+    /// Every texel array's record takes whole texels, as many as its `Gpu*`
+    /// mirror's bytes (the host uploads the mirrors' bytes).
+    #[test]
+    fn texel_records_match_their_mirrors() {
+        let sizes = [
+            ("Triangle", std::mem::size_of::<GpuTriangle>()),
+            ("BvhNode", std::mem::size_of::<GpuBvhNode>()),
+            ("TriangleShading", std::mem::size_of::<GpuTriangleShading>()),
+            ("Material", std::mem::size_of::<GpuMaterial>()),
+            ("Sphere", std::mem::size_of::<GpuSphere>()),
+            ("PointLight", std::mem::size_of::<GpuPointLight>()),
+            ("Emitter", std::mem::size_of::<GpuEmitter>()),
+            ("Instance", std::mem::size_of::<GpuInstance>()),
+        ];
+        let arrays: Vec<&str> = ARRAYS
+            .iter()
+            .map(|a| a.first.ty)
+            .chain(RECORDS.iter().map(|r| r.binding.ty))
+            .collect();
+        assert_eq!(arrays.len(), sizes.len());
+        for (record, bytes) in sizes {
+            assert!(arrays.contains(&record), "{record}");
+            assert_eq!(texels_of(record) as usize * 16, bytes, "{record}");
+        }
+    }
+
+    /// Members come from the words at their offsets, bitcast to their types
+    /// (a vector within one texel as a swizzle).
+    #[test]
+    fn decoders_read_each_member_at_its_offset() {
+        assert_eq!(
+            decoder("Triangle"),
+            "Triangle(bitcast<vec3<f32>>(t0.xyz), t0.w, bitcast<vec3<f32>>(t1.xyz), t1.w, bitcast<vec3<f32>>(t2.xyz), t2.w)"
+        );
+        assert_eq!(
+            decoder("Emitter"),
+            "Emitter(t0.x, t0.y, bitcast<f32>(t0.z), bitcast<f32>(t0.w), t1.x, bitcast<f32>(t1.y), t1.z, t1.w)"
+        );
+        assert_eq!(
+            decoder("Instance"),
+            "Instance(bitcast<vec4<f32>>(t0.xyzw), bitcast<vec4<f32>>(t1.xyzw), bitcast<vec4<f32>>(t2.xyzw), \
+             bitcast<vec4<f32>>(t3.xyzw), bitcast<vec4<f32>>(t4.xyzw), bitcast<vec4<f32>>(t5.xyzw), t6.x, t6.y, t6.z, t6.w)"
+        );
+    }
 
     #[test]
     fn windows_cover_the_array_and_fit_a_binding() {

@@ -344,6 +344,12 @@ struct Sources<'a> {
     code: &'a SceneCode,
 }
 
+/// The text of the shader file module `name` (shaders/lib/NAME.wgsl or an
+/// entry point's file), as embedded.
+pub fn module_text(name: &str) -> &'static str {
+    MODULES.iter().find(|(n, _)| *n == name).map_or("", |(_, s)| *s)
+}
+
 /// The source of module `name`: a file under shaders/, or generated.
 fn module_source(name: &str, sources: &Sources) -> Option<(&'static str, Cow<'static, str>)> {
     let Sources { kernel, features, code } = *sources;
