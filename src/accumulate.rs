@@ -918,7 +918,15 @@ impl SceneBuffers {
                         bytes.len()
                     )));
                 }
-                textures.push((binding.number, texel_texture(device, queue, what, bytes)));
+                // Word arrays end on a whole texel.
+                let padded: std::borrow::Cow<[u8]> = if bytes.len() % 16 == 0 {
+                    bytes.into()
+                } else {
+                    let mut v = bytes.to_vec();
+                    v.resize(bytes.len().next_multiple_of(16), 0);
+                    v.into()
+                };
+                textures.push((binding.number, texel_texture(device, queue, what, &padded)));
                 counts.push((binding.number, count as u32));
                 continue;
             }

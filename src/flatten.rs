@@ -353,6 +353,7 @@ fn append_quantised(nodes: &[GpuBvhNode], out: &mut Flattened, first: u32) -> u3
         k.clamp(0.0, 65535.0) as u32
     };
     use rayon::prelude::*;
+    // Every node after the root (and the zeroed slot before the pairs).
     out.nodes[base + 1..].par_iter_mut().for_each(|n| {
         let (mn, mx) = (n.min, n.max);
         let w0 = q(mn[0], 0, false) | q(mn[1], 1, false) << 16;
@@ -363,24 +364,53 @@ fn append_quantised(nodes: &[GpuBvhNode], out: &mut Flattened, first: u32) -> u3
     base as u32
 }
 
-/// Appends `nodes` (a BVH whose root is its node 0) to `out.nodes`, interior
-/// nodes' right children shifted past the nodes already there and leaves'
-/// first primitives by `first`, each packed with its count (see
-/// [`GpuBvhNode`]); returns the root's index.
+/// Appends `nodes` (a depth-first BVH whose root is its node 0: an interior
+/// node's left child next, its right at `left_or_first`) to `out.nodes` in
+/// the device's layout: the root first, then every interior node's two
+/// children side by side as a pair at an even index (a 64-byte cache line:
+/// one line holds both boxes a traversal step tests), pairs in depth-first
+/// order of their parents; an interior node links to its pair, a leaf to
+/// its first primitive shifted by `first`, each packed with its count (see
+/// [`GpuBvhNode`]). A slot left to align the first pair stays zeroed.
+/// Returns the root's index.
 fn append_nodes(nodes: &[GpuBvhNode], out: &mut Flattened, first: u32) -> u32 {
-    let base = out.nodes.len() as u32;
-    out.nodes.extend(nodes.iter().map(|n| {
-        let index = n.left_or_first + if n.count == 0 { base } else { first };
+    let base = out.nodes.len();
+    // The first pair at the even index after the root.
+    let pairs = (base + 2) & !1;
+    let len = if nodes.len() == 1 {
+        base + 1
+    } else {
+        pairs + nodes.len() - 1
+    };
+    out.nodes.resize(len, GpuBvhNode::default());
+    let pack = |index: u32, count: u32| {
         assert!(
-            index < 1 << (32 - LINK_SHIFT) && n.count <= LINK_COUNT_MASK,
+            index < 1 << (32 - LINK_SHIFT) && count <= LINK_COUNT_MASK,
             "BVH link out of range"
         );
-        GpuBvhNode {
-            left_or_first: index << LINK_SHIFT | n.count,
-            ..*n
-        }
-    }));
-    base
+        index << LINK_SHIFT | count
+    };
+    let mut next = pairs;
+    // (node in `nodes`, its slot in `out.nodes`), left subtrees first.
+    let mut todo = vec![(0usize, base)];
+    while let Some((i, slot)) = todo.pop() {
+        let n = nodes[i];
+        let link = if n.count == 0 {
+            let pair = next;
+            next += 2;
+            todo.push((n.left_or_first as usize, pair + 1));
+            todo.push((i + 1, pair));
+            pack(pair as u32, 0)
+        } else {
+            pack(n.left_or_first + first, n.count)
+        };
+        out.nodes[slot] = GpuBvhNode {
+            left_or_first: link,
+            ..n
+        };
+    }
+    debug_assert!(nodes.len() == 1 || next == out.nodes.len());
+    base as u32
 }
 
 /// Builds a BVH over the triangles of `meshes` and appends it: triangles
@@ -776,18 +806,34 @@ mod tests {
         let bvh = Bvh::build(&boxes, 4);
         let mut out = Flattened::default();
         let root = append_quantised(&bvh.nodes, &mut out, 0) as usize;
-        // The root keeps its exact box; every node's link is packed.
+        // The root keeps its exact box; leaves' links are packed, interior
+        // nodes' lead to their children side by side at an even index.
         let packed = |n: &GpuBvhNode| n.left_or_first << LINK_SHIFT | n.count;
         assert_eq!(
             (out.nodes[root].min, out.nodes[root].max),
             (bvh.nodes[0].min, bvh.nodes[0].max)
         );
-        assert_eq!(out.nodes[root].left_or_first, packed(&bvh.nodes[0]));
         let lo = Vec3::from(bvh.nodes[0].min).as_dvec3();
         let extent = (Vec3::from(bvh.nodes[0].max) - Vec3::from(bvh.nodes[0].min)).as_dvec3();
         let quantum = extent / 65535.0;
-        for (q, exact) in out.nodes[root + 1..].iter().zip(&bvh.nodes[1..]) {
-            assert_eq!((q.left_or_first, q.count), (packed(exact), exact.count));
+        // The two trees walked together: (depth-first node, device slot).
+        let mut todo = vec![(0usize, root)];
+        let mut visited = 0;
+        while let Some((i, slot)) = todo.pop() {
+            visited += 1;
+            let (exact, q) = (&bvh.nodes[i], &out.nodes[slot]);
+            assert_eq!(q.count, exact.count);
+            if exact.count == 0 {
+                let pair = (q.left_or_first >> LINK_SHIFT) as usize;
+                assert_eq!((pair % 2, q.left_or_first & 31), (0, 0), "node {i}");
+                todo.push((i + 1, pair));
+                todo.push((exact.left_or_first as usize, pair + 1));
+            } else {
+                assert_eq!(q.left_or_first, packed(exact));
+            }
+            if slot == root {
+                continue;
+            }
             let w = q.min.map(f32::to_bits);
             let unorm = |x: u32| f64::from(x & 0xffff) / 65535.0;
             let qmin = [unorm(w[0]), unorm(w[0] >> 16), unorm(w[1])];
@@ -808,6 +854,9 @@ mod tests {
                 assert!(b >= eb + margin || b >= root_max, "axis {axis}: {b} vs {eb}");
             }
         }
+        assert_eq!(visited, bvh.nodes.len());
+        // The nodes and the one slot that aligns the pairs after the root.
+        assert_eq!(out.nodes.len(), bvh.nodes.len() + 1);
     }
 
     /// Octahedral words decode within 5e-5 rad of the direction they

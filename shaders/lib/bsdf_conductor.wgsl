@@ -32,16 +32,16 @@ fn conductor_f(b: Bsdf, cos_i: f32) -> vec3<f32> {
 fn conductor_albedo(b: Bsdf, mu: f32) -> f32 {
     let x = clamp(mu, 0.0, 1.0) * f32(CONDUCTOR_TABLE_SIZE - 1u);
     let i = min(u32(x), CONDUCTOR_TABLE_SIZE - 2u);
-    return mix(tables[b.table + i], tables[b.table + i + 1u], x - f32(i));
+    return mix(table_at(b.table + i), table_at(b.table + i + 1u), x - f32(i));
 }
 
 // The multiple-scattering lobe's f·cos for cosines mu_i, mu_o.
 fn conductor_ms(b: Bsdf, mu_i: f32, mu_o: f32) -> vec3<f32> {
-    let e_avg = tables[b.table + CONDUCTOR_TABLE_SIZE];
+    let e_avg = table_at(b.table + CONDUCTOR_TABLE_SIZE);
     let f_ms = vec3<f32>(
-        tables[b.table + CONDUCTOR_TABLE_SIZE + 1u],
-        tables[b.table + CONDUCTOR_TABLE_SIZE + 2u],
-        tables[b.table + CONDUCTOR_TABLE_SIZE + 3u],
+        table_at(b.table + CONDUCTOR_TABLE_SIZE + 1u),
+        table_at(b.table + CONDUCTOR_TABLE_SIZE + 2u),
+        table_at(b.table + CONDUCTOR_TABLE_SIZE + 3u),
     );
     let lobe = (1.0 - conductor_albedo(b, mu_i)) * (1.0 - conductor_albedo(b, mu_o)) / (PI * (1.0 - e_avg));
     return b.albedo * f_ms * (lobe * mu_o);

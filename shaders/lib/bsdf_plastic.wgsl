@@ -26,7 +26,7 @@ fn plastic_transmittance(b: Bsdf, cos_t: f32) -> f32 {
         let x = clamp(cos_t, 0.0, 1.0) * f32(PLASTIC_TABLE_SIZE - 1u);
         let i = min(u32(x), PLASTIC_TABLE_SIZE - 2u);
         let a = x - f32(i);
-        return mix(tables[b.table + i], tables[b.table + i + 1u], a);
+        return mix(table_at(b.table + i), table_at(b.table + i + 1u), a);
     }
 #endif
     return 1.0 - fresnel_dielectric(cos_t, b.ior);

@@ -198,10 +198,11 @@ fn traverse_tree(
             if (link & LINK_COUNT_MASK) != 0u {
                 break;
             }
-            let left = index + 1u;
-            let right = link >> LINK_SHIFT;
-            // A child's box and its own link share its first texel: the
-            // link of the child visited next comes with its box.
+            // The children side by side (one cache line, flatten's
+            // append_nodes); a child's box and its own link share its first
+            // texel, so the link of the child visited next comes with it.
+            let left = link >> LINK_SHIFT;
+            let right = left + 1u;
             let l = node_at(left);
             let r = node_at(right);
             let t_left = qslab(l.min, a, b, (*hit).t);
@@ -312,8 +313,8 @@ fn traverse_instances(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool 
                 }
             }
         } else {
-            let left = index + 1u;
-            let right = link >> LINK_SHIFT;
+            let left = link >> LINK_SHIFT;
+            let right = left + 1u;
             let t_left = qslab(node_at(left).min, a, b, (*hit).t);
             let t_right = qslab(node_at(right).min, a, b, (*hit).t);
             if t_left != T_INFINITY && t_right != T_INFINITY {

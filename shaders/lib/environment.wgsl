@@ -48,7 +48,7 @@ fn env_texel_coords(v: vec3<f32>) -> vec2<f32> {
 }
 
 fn env_texel(x: u32, y: u32) -> vec3<f32> {
-    return env_texels[y * environment.width + x].xyz;
+    return env_texel_at(y * environment.width + x).xyz;
 }
 
 // The radiance arriving from world direction d (unit).
@@ -75,7 +75,7 @@ fn env_pdf(d: vec3<f32>) -> f32 {
     let c = env_texel_coords(v);
     let x = min(u32(c.x), environment.width - 1u);
     let y = min(u32(c.y), environment.height - 2u);
-    let cell = env_cells[y * environment.width + x];
+    let cell = env_cell_at(y * environment.width + x);
     // sin θ from x and z: exact near the poles, where 1 − y² is not.
     return env_pdf_of_cell(cell.pmf, length(v.xz));
 }
@@ -85,7 +85,7 @@ fn env_pdf(d: vec3<f32>) -> f32 {
 fn env_sample(u: vec2<f32>, v: vec2<f32>) -> EnvSample {
     let n = environment.width * (environment.height - 1u);
     let entry = min(u32(u.x * f32(n)), n - 1u);
-    let cell = env_cells[entry];
+    let cell = env_cell_at(entry);
     var index = entry;
     var pmf = cell.pmf;
     if u.y >= cell.threshold {

@@ -13,11 +13,11 @@ fn texel(t: Texture, x: i32, y: i32) -> vec3<f32> {
     let h = i32(t.height);
     let xi = ((x % w) + w) % w;
     let yi = ((y % h) + h) % h;
-    return srgb_to_linear(unpack4x8unorm(texels[t.offset + u32(yi * w + xi)]).rgb);
+    return srgb_to_linear(unpack4x8unorm(image_texel_at(t.offset + u32(yi * w + xi))).rgb);
 }
 
 fn texture_sample(index: u32, uv: vec2<f32>) -> vec3<f32> {
-    let t = textures[index];
+    let t = texture_at(index);
     // fract first: huge coordinates must not overflow the integer texel index.
     let st = vec2<f32>(fract(uv.x), 1.0 - fract(uv.y)) * vec2<f32>(f32(t.width), f32(t.height)) - 0.5;
     let f = floor(st);

@@ -115,10 +115,12 @@ struct TriangleShading {
     flags: u32,
 }
 
-// Interior (count == 0): left child is the next node, right child at
-// left_or_first. Leaf: primitives left_or_first .. left_or_first + count.
-// On the device `left_or_first` packs both, (left_or_first << LINK_SHIFT)
-// | count, so a traversal step reads one word (bvh.wgsl reads no `count`).
+// Interior (count == 0): on the host the left child is the next node and
+// the right child at left_or_first; on the device the two children sit side
+// by side at left_or_first (flatten's append_nodes). Leaf: primitives
+// left_or_first .. left_or_first + count. On the device `left_or_first`
+// packs both, (left_or_first << LINK_SHIFT) | count, so a traversal step
+// reads one word (bvh.wgsl reads no `count`).
 // Below each BVH's root, `min` holds the box quantised against the root's
 // (bvh.wgsl's qslab) and `max` is unused.
 struct BvhNode {

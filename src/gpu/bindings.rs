@@ -74,7 +74,7 @@ pub struct Binding {
     /// The WGSL variable (and the buffer's label).
     pub name: &'static str,
     /// Its WGSL type; for [`Access::Texels`], the record type its texels
-    /// hold.
+    /// hold (a struct, `vec4<f32>`, or `u32`/`f32` four to a texel).
     pub ty: &'static str,
     pub access: Access,
     /// The kernels that declare it, each with the features it needs there
@@ -211,16 +211,16 @@ pub const SHADING: Binding = Binding {
 pub const TEXTURES: Binding = Binding {
     number: 9,
     name: "textures",
-    ty: "array<Texture>",
-    access: Access::Read,
+    ty: "Texture",
+    access: Access::Texels,
     used_by: &[(TRACE, "TEXTURES"), (SAMPLING, "TEXTURES")],
 };
 /// RGBA8 sRGB texels of every texture.
 pub const TEXELS: Binding = Binding {
     number: 10,
     name: "texels",
-    ty: "array<u32>",
-    access: Access::Read,
+    ty: "u32",
+    access: Access::Texels,
     used_by: &[(TRACE, "TEXTURES"), (SAMPLING, "TEXTURES")],
 };
 pub const PROBE_RAYS: Binding = Binding {
@@ -285,8 +285,8 @@ pub const SAMPLE_OUT: Binding = Binding {
 pub const TABLES: Binding = Binding {
     number: 18,
     name: "tables",
-    ty: "array<f32>",
-    access: Access::Read,
+    ty: "f32",
+    access: Access::Texels,
     used_by: &[(TRACE, "MICROFACET"), (SAMPLING, "MICROFACET")],
 };
 /// The environment map's header (`Environment`).
@@ -301,16 +301,16 @@ pub const ENVIRONMENT: Binding = Binding {
 pub const ENV_TEXELS: Binding = Binding {
     number: 20,
     name: "env_texels",
-    ty: "array<vec4<f32>>",
-    access: Access::Read,
+    ty: "vec4<f32>",
+    access: Access::Texels,
     used_by: &[(TRACE, "ENVIRONMENT"), (SAMPLING, "ENVIRONMENT")],
 };
 /// Its cells' alias table (`EnvCell`).
 pub const ENV_CELLS: Binding = Binding {
     number: 21,
     name: "env_cells",
-    ty: "array<EnvCell>",
-    access: Access::Read,
+    ty: "EnvCell",
+    access: Access::Texels,
     used_by: &[(TRACE, "ENVIRONMENT"), (SAMPLING, "ENVIRONMENT")],
 };
 /// Instancing: the placements of shared meshes (`Instance`), the leaves of

@@ -180,7 +180,9 @@ pub struct GpuTriangleShading {
 /// Mirror of WGSL `BvhNode`: an interior node (`count == 0`) has its left
 /// child next in the array and its right child at `left_or_first`; a leaf
 /// holds primitives `left_or_first .. left_or_first + count`. In the
-/// flattened scene (what the device reads) `left_or_first` packs both,
+/// flattened scene (what the device reads) an interior node's children sit
+/// side by side at `left_or_first` (flatten's `append_nodes`) and it packs
+/// both,
 /// `(left_or_first << LINK_SHIFT) | count` (src/gpu/constants.rs), so a
 /// traversal step reads one word for them, and `count` stays for the host.
 /// Below the root of each BVH (spheres, triangles, the top level over

@@ -16,9 +16,10 @@
 use super::bindings::{self, Binding};
 use super::constants::TEXEL_ROW;
 
-/// Windows per array: with the five record arrays ([`RECORDS`]) a scene
-/// binds at most 17 textures (lavapipe and desktop GPUs allow thousands per
-/// stage; Vulkan's least, 16, is checked when the textures are made).
+/// Windows per array: with the record arrays ([`RECORDS`]) a scene binds
+/// at most 22 textures, most scenes a handful (lavapipe and desktop GPUs
+/// allow thousands per stage; Vulkan's least, 16, is checked when the
+/// textures are made).
 pub const MAX_WINDOWS: u32 = 4;
 
 /// The most records one window holds: 2^25, so node indices (packed with
@@ -76,15 +77,16 @@ pub struct SplitArray {
 }
 
 /// A record array held in one texture ([`bindings::Access::Texels`]) that
-/// is never split (a window holds 2^25 records, far more than a scene has
-/// materials, spheres, lights, emitters or placements), and its accessor.
+/// is never split (a texture holds 2^26 texels, far more than a scene has
+/// materials, spheres, lights, emitters, placements, image texels or table
+/// entries), and its accessor.
 pub struct RecordArray {
     pub binding: Binding,
     pub accessor: &'static str,
 }
 
 /// The single-texture record arrays.
-pub const RECORDS: [RecordArray; 5] = [
+pub const RECORDS: [RecordArray; 10] = [
     RecordArray {
         binding: bindings::MATERIALS,
         accessor: "material_at",
@@ -104,6 +106,27 @@ pub const RECORDS: [RecordArray; 5] = [
     RecordArray {
         binding: bindings::INSTANCES,
         accessor: "instance_at",
+    },
+    RecordArray {
+        binding: bindings::TEXTURES,
+        accessor: "texture_at",
+    },
+    RecordArray {
+        binding: bindings::ENV_TEXELS,
+        accessor: "env_texel_at",
+    },
+    RecordArray {
+        binding: bindings::ENV_CELLS,
+        accessor: "env_cell_at",
+    },
+    // Words, four to a texel.
+    RecordArray {
+        binding: bindings::TEXELS,
+        accessor: "image_texel_at",
+    },
+    RecordArray {
+        binding: bindings::TABLES,
+        accessor: "table_at",
     },
 ];
 
@@ -141,8 +164,11 @@ fn members(record: &str) -> Vec<(u32, naga::TypeInner)> {
     reflect(record).1
 }
 
-/// Texels (16 bytes each) per record of `record`.
+/// Texels (16 bytes each) per record of `record` (a struct or `vec4<f32>`).
 pub fn texels_of(record: &str) -> u32 {
+    if record == "vec4<f32>" {
+        return 1;
+    }
     let (span, _) = reflect(record);
     assert!(span % 16 == 0, "{record}: {span} bytes is not whole texels");
     span / 16
@@ -151,6 +177,9 @@ pub fn texels_of(record: &str) -> u32 {
 /// The WGSL expression building a `record` from its texels `t0`, `t1`, ...:
 /// each member from the words at its offset, bitcast to its type.
 pub fn decoder(record: &str) -> String {
+    if record == "vec4<f32>" {
+        return "bitcast<vec4<f32>>(t0)".into();
+    }
     let word = |k: u32| format!("t{}.{}", k / 4, ["x", "y", "z", "w"][(k % 4) as usize]);
     let fields: Vec<String> = members(record)
         .into_iter()
@@ -206,6 +235,16 @@ impl RecordArray {
             return None;
         }
         let (name, record) = (self.accessor, self.binding.ty);
+        if record == "u32" || record == "f32" {
+            // Word i: component i mod 4 of texel i / 4.
+            let word = format!("texel_at({}, i >> 2u)[i & 3u]", self.binding.name);
+            let value = if record == "u32" {
+                word
+            } else {
+                format!("bitcast<f32>({word})")
+            };
+            return Some(format!("fn {name}(i: u32) -> {record} {{\n    return {value};\n}}\n"));
+        }
         Some(format!(
             "{}fn {name}(i: u32) -> {record} {{\n    return {name}_in({}, i);\n}}\n",
             fetch_function(name, record),
@@ -328,11 +367,15 @@ mod tests {
             ("PointLight", std::mem::size_of::<GpuPointLight>()),
             ("Emitter", std::mem::size_of::<GpuEmitter>()),
             ("Instance", std::mem::size_of::<GpuInstance>()),
+            ("Texture", std::mem::size_of::<GpuTexture>()),
+            ("vec4<f32>", 16),
+            ("EnvCell", std::mem::size_of::<GpuEnvCell>()),
         ];
         let arrays: Vec<&str> = ARRAYS
             .iter()
             .map(|a| a.first.ty)
             .chain(RECORDS.iter().map(|r| r.binding.ty))
+            .filter(|ty| *ty != "u32" && *ty != "f32")
             .collect();
         assert_eq!(arrays.len(), sizes.len());
         for (record, bytes) in sizes {
