@@ -129,8 +129,9 @@ fn too_many_windows_is_a_clear_error() {
 }
 
 /// The four-dragon scene (scenes/four-dragons.toml: four different
-/// 871k-triangle meshes, 3.49M triangles, 167 MB of triangles and 279 MB of
-/// shading records, past lavapipe's 128 MiB bindings) on the device against
+/// 871k-triangle meshes, 3.49M triangles, 167 MB of triangles and 56 MB of
+/// shading records, past lavapipe's 128 MiB storage bindings, in one
+/// texture each) on the device against
 /// the CPU twin of the BVH traversal over the same triangles, on a 64x64
 /// grid of camera rays: the same triangle at the same distance (1e-5
 /// relative), or at a tie on a shared edge another hit at that distance.
@@ -153,8 +154,8 @@ fn four_dragons_match_the_cpu_twin() {
     let triangle_windows = Windows::of(
         flat.triangles.len() as u64,
         48,
-        limits.max_storage_buffer_binding_size,
-        256,
+        caustica::gpu::split::texture_bytes(limits.max_texture_dimension_2d),
+        1,
     );
     eprintln!(
         "{} triangles, {} nodes, {} shading records; triangles in {} windows",
