@@ -16,6 +16,7 @@ const SHADER: &str = r#"
 @group(0) @binding(1) var texels: texture_2d<u32>;
 @group(0) @binding(2) var<storage, read_write> sink: array<u32>;
 @group(0) @binding(3) var<uniform> block: array<vec4<u32>, 4096>;
+@group(0) @binding(4) var image: texture_storage_2d<rgba32uint, read>;
 
 override MODE: u32 = 0u;
 override STEPS: u32 = 64u;
@@ -33,6 +34,9 @@ fn fetch(i: u32) -> vec4<u32> {
     }
     if MODE == 4u {
         return block[i & 4095u];
+    }
+    if MODE == 5u {
+        return textureLoad(image, vec2<u32>(i & ((1u << WIDTH_SHIFT) - 1u), i >> WIDTH_SHIFT));
     }
     // One word of the record.
     return vec4<u32>(words[i].x, 0u, 0u, 0u);
@@ -65,8 +69,12 @@ fn main() {
     let (device, queue, info) = caustica::device::create_device().expect("a Vulkan adapter");
     let limits = device.limits();
     println!(
-        "{} ({:?}): 2D textures up to {} texels a side, {} sampled textures per stage",
-        info.name, info.device_type, limits.max_texture_dimension_2d, limits.max_sampled_textures_per_shader_stage
+        "{} ({:?}): 2D textures up to {} texels a side, {} sampled and {} storage textures per stage",
+        info.name,
+        info.device_type,
+        limits.max_texture_dimension_2d,
+        limits.max_sampled_textures_per_shader_stage,
+        limits.max_storage_textures_per_shader_stage
     );
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("loads"),
@@ -130,7 +138,9 @@ fn main() {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format: wgpu::TextureFormat::Rgba32Uint,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::STORAGE_BINDING
+                | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
         queue.write_texture(
@@ -152,6 +162,7 @@ fn main() {
             (2, "storage u32", 1),
             (3, "private store+load", 2),
             (4, "uniform vec4 (64 KiB)", 4),
+            (5, "storage texture read", 4),
         ] {
             let constants = [
                 ("MODE", f64::from(mode)),
@@ -188,6 +199,10 @@ fn main() {
                     wgpu::BindGroupEntry {
                         binding: 3,
                         resource: uniform.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: wgpu::BindingResource::TextureView(&view),
                     },
                 ],
             });

@@ -943,11 +943,11 @@ impl SceneBuffers {
             });
             buffers.push((binding.number, buffer));
         }
-        if textures.len() as u32 > limits.max_sampled_textures_per_shader_stage {
+        if textures.len() as u32 > limits.max_storage_textures_per_shader_stage {
             return Err(Error::DeviceLimit(format!(
-                "the scene's arrays need {} textures, more than this device binds in one shader stage ({})",
+                "the scene's arrays need {} storage textures, more than this device binds in one shader stage ({})",
                 textures.len(),
-                limits.max_sampled_textures_per_shader_stage
+                limits.max_storage_textures_per_shader_stage
             )));
         }
         Ok(SceneBuffers {
@@ -1026,7 +1026,7 @@ fn texel_texture(device: &wgpu::Device, queue: &wgpu::Queue, label: &str, bytes:
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
         format: wgpu::TextureFormat::Rgba32Uint,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_DST,
         view_formats: &[],
     });
     // The full rows in one copy, then the rest of the last.

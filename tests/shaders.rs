@@ -83,12 +83,12 @@ fn every_specialisation_translates_to_spirv() {
 /// Code and bindings that exist only for a feature: gone from an empty
 /// scene's shader, present with every feature on.
 const FEATURE_ONLY: &[&str] = &[
-    "var spheres: texture_2d<u32>",
-    "var lights: texture_2d<u32>",
+    "var spheres: texture_storage_2d<rgba32uint, read>",
+    "var lights: texture_storage_2d<rgba32uint, read>",
     "fn glass_sample",
     "fn mirror_sample",
     "fn diffuse_sample",
-    "var emitters: texture_2d<u32>",
+    "var emitters: texture_storage_2d<rgba32uint, read>",
     "fn sample_area_lights",
     "APERTURE * sample_concentric_disk",
 ];
@@ -115,9 +115,9 @@ fn compiled_in_records_leave_their_bindings_out() {
         ..Features::all()
     };
     let declarations = [
-        "var spheres: texture_2d<u32>",
-        "var materials: texture_2d<u32>",
-        "var lights: texture_2d<u32>",
+        "var spheres: texture_storage_2d<rgba32uint, read>",
+        "var materials: texture_storage_2d<rgba32uint, read>",
+        "var lights: texture_storage_2d<rgba32uint, read>",
     ];
     for kernel in [Kernel::Trace, Kernel::Probe] {
         let with = compose_kernel(kernel, &inlined, &code(&inlined)).unwrap();

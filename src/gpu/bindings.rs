@@ -59,11 +59,14 @@ pub enum Access {
     Read,
     ReadWrite,
     /// An `rgba32uint` 2D texture of 16-byte texels holding records of the
-    /// struct its `ty` names, read by `textureLoad` (the split arrays,
-    /// [`crate::gpu::split`]): on lavapipe a texel fetch whose address
-    /// varies per lane is an unrolled gather, where a storage load inside a
-    /// loop is a per-lane loop per 32-bit word, about ten times the cost
-    /// for data in cache (`cargo run --release --example loads`).
+    /// struct its `ty` names, bound as a read-only storage texture and read
+    /// by `textureLoad` (the texel arrays, [`crate::gpu::split`]): on
+    /// lavapipe a texel load whose address varies per lane is an unrolled
+    /// gather, where a storage-buffer load inside a loop is a per-lane loop
+    /// per 32-bit word, about ten times the cost for data in cache; a
+    /// storage texture skips the sampled texture's per-lane mip-level
+    /// arithmetic, 20-40% faster again (`cargo run --release --example
+    /// loads`).
     Texels,
 }
 
@@ -107,7 +110,7 @@ impl Binding {
             Access::ReadWrite => "storage, read_write",
             Access::Texels => {
                 return format!(
-                    "@group(0) @binding({}) var {}: texture_2d<u32>;\n",
+                    "@group(0) @binding({}) var {}: texture_storage_2d<rgba32uint, read>;\n",
                     self.number, self.name
                 )
             }
@@ -437,10 +440,10 @@ pub fn layout<'a>(
             binding: b.number,
             visibility: kernel.stages(),
             ty: match b.access {
-                Access::Texels => wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Uint,
+                Access::Texels => wgpu::BindingType::StorageTexture {
+                    access: wgpu::StorageTextureAccess::ReadOnly,
+                    format: wgpu::TextureFormat::Rgba32Uint,
                     view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
                 },
                 access => wgpu::BindingType::Buffer {
                     ty: match access {

@@ -1,6 +1,6 @@
 //! The arrays that grow with a scene: the triangles, their shading records
 //! and the BVH nodes. Each is held in `rgba32uint` 2D textures of 16-byte
-//! texels, not storage buffers: on lavapipe a storage load whose index
+//! texels (bound as read-only storage textures), not storage buffers: on lavapipe a storage load whose index
 //! varies per lane inside a loop is a per-lane loop per 32-bit word, where
 //! a texel fetch is an unrolled gather of whole texels, about ten times
 //! cheaper for data in cache and two to three times for data past it
@@ -17,9 +17,9 @@ use super::bindings::{self, Binding};
 use super::constants::TEXEL_ROW;
 
 /// Windows per array: with the record arrays ([`RECORDS`]) a scene binds
-/// at most 22 textures, most scenes a handful (lavapipe and desktop GPUs
-/// allow thousands per stage; Vulkan's least, 16, is checked when the
-/// textures are made).
+/// at most 22 storage textures, most scenes a handful (lavapipe allows 36
+/// per stage, desktop GPUs far more; the device's limit is checked when
+/// the textures are made).
 pub const MAX_WINDOWS: u32 = 4;
 
 /// The most records one window holds: 2^25, so node indices (packed with
@@ -218,7 +218,7 @@ pub fn decoder(record: &str) -> String {
 /// `fn NAME_in(t, j)`: record j of `record` from texture `t`.
 fn fetch_function(name: &str, record: &str) -> String {
     let texels = texels_of(record);
-    let mut f = format!("fn {name}_in(t: texture_2d<u32>, j: u32) -> {record} {{\n");
+    let mut f = format!("fn {name}_in(t: texture_storage_2d<rgba32uint, read>, j: u32) -> {record} {{\n");
     f.push_str(&format!("    let k = {texels}u * j;\n"));
     for c in 0..texels {
         f.push_str(&format!("    let t{c} = texel_at(t, k + {c}u);\n"));
@@ -324,8 +324,8 @@ pub fn accessors(bindings: &[&Binding]) -> String {
     if !functions.is_empty() {
         out.push_str(
             "// Texel k of a split array's texture: rows of TEXEL_ROW texels.\n\
-             fn texel_at(t: texture_2d<u32>, k: u32) -> vec4<u32> {\n    \
-             return textureLoad(t, vec2<u32>(k & (TEXEL_ROW - 1u), k >> TEXEL_ROW_SHIFT), 0);\n}\n",
+             fn texel_at(t: texture_storage_2d<rgba32uint, read>, k: u32) -> vec4<u32> {\n    \
+             return textureLoad(t, vec2<u32>(k & (TEXEL_ROW - 1u), k >> TEXEL_ROW_SHIFT));\n}\n",
         );
     }
     for f in functions {
