@@ -164,7 +164,7 @@ pub const GPU_DISPATCH_CAP: u32 = 4096;
 impl Renderer {
     /// Specialises the shader for `scene`, uploads its buffers and zeroes the
     /// accumulation. Fails with [`Error::DeviceLimit`] when a buffer exceeds
-    /// the device's storage binding size.
+    /// the device's storage binding size or the scene's arrays its textures.
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) -> Result<Self> {
         Self::with_flattened(device, queue, scene, &flatten::flatten(scene))
     }

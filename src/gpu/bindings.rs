@@ -325,9 +325,9 @@ pub const INSTANCES: Binding = Binding {
     access: Access::Texels,
     used_by: &[(TRACE, "INSTANCES"), (PROBE, "INSTANCES")],
 };
-/// The windows past the first of the arrays that may exceed one storage
-/// binding (see [`crate::gpu::split`]): a scene with `TRIANGLES_2` binds a
-/// second window of the triangles, and so on up to four.
+/// The windows past the first of the arrays that may exceed one texture
+/// (see [`crate::gpu::split`]): a scene with `TRIANGLES_2` binds a second
+/// window of the triangles, and so on up to four.
 const fn window(
     number: u32,
     name: &'static str,
