@@ -110,8 +110,10 @@ impl Binding {
             Access::ReadWrite => "storage, read_write",
             Access::Texels => {
                 return format!(
-                    "@group(0) @binding({}) var {}: texture_storage_2d<rgba32uint, read>;\n",
-                    self.number, self.name
+                    "@group(0) @binding({}) var {}: {};\n",
+                    self.number,
+                    self.name,
+                    crate::gpu::split::TEXEL_TEXTURE
                 )
             }
         };

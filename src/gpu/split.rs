@@ -26,6 +26,9 @@ pub const MAX_WINDOWS: u32 = 4;
 /// a count under `LINK_SHIFT`) stay below 2^27 over four windows.
 pub const MAX_WINDOW_RECORDS: u64 = 1 << 25;
 
+/// The WGSL type every texel array is bound as.
+pub const TEXEL_TEXTURE: &str = "texture_storage_2d<rgba32uint, read>";
+
 /// The bytes one texture of a split array holds on a device whose 2D
 /// textures are at most `max_dimension` texels high.
 pub fn texture_bytes(max_dimension: u32) -> u64 {
@@ -160,10 +163,6 @@ fn reflect(record: &str) -> (u32, Vec<(u32, naga::TypeInner)>) {
     (span, members)
 }
 
-fn members(record: &str) -> Vec<(u32, naga::TypeInner)> {
-    reflect(record).1
-}
-
 /// Texels (16 bytes each) per record of `record` (a struct or `vec4<f32>`).
 pub fn texels_of(record: &str) -> u32 {
     if record == "vec4<f32>" {
@@ -181,7 +180,8 @@ pub fn decoder(record: &str) -> String {
         return "bitcast<vec4<f32>>(t0)".into();
     }
     let word = |k: u32| format!("t{}.{}", k / 4, ["x", "y", "z", "w"][(k % 4) as usize]);
-    let fields: Vec<String> = members(record)
+    let fields: Vec<String> = reflect(record)
+        .1
         .into_iter()
         .map(|(offset, inner)| {
             let k = offset / 4;
@@ -218,7 +218,7 @@ pub fn decoder(record: &str) -> String {
 /// `fn NAME_in(t, j)`: record j of `record` from texture `t`.
 fn fetch_function(name: &str, record: &str) -> String {
     let texels = texels_of(record);
-    let mut f = format!("fn {name}_in(t: texture_storage_2d<rgba32uint, read>, j: u32) -> {record} {{\n");
+    let mut f = format!("fn {name}_in(t: {TEXEL_TEXTURE}, j: u32) -> {record} {{\n");
     f.push_str(&format!("    let k = {texels}u * j;\n"));
     for c in 0..texels {
         f.push_str(&format!("    let t{c} = texel_at(t, k + {c}u);\n"));
@@ -322,11 +322,11 @@ pub fn accessors(bindings: &[&Binding]) -> String {
         .chain(RECORDS.iter().filter_map(|r| r.accessor(bindings)))
         .collect();
     if !functions.is_empty() {
-        out.push_str(
-            "// Texel k of a split array's texture: rows of TEXEL_ROW texels.\n\
-             fn texel_at(t: texture_storage_2d<rgba32uint, read>, k: u32) -> vec4<u32> {\n    \
-             return textureLoad(t, vec2<u32>(k & (TEXEL_ROW - 1u), k >> TEXEL_ROW_SHIFT));\n}\n",
-        );
+        out.push_str(&format!(
+            "// Texel k of a texel array's texture: rows of TEXEL_ROW texels.\n\
+             fn texel_at(t: {TEXEL_TEXTURE}, k: u32) -> vec4<u32> {{\n    \
+             return textureLoad(t, vec2<u32>(k & (TEXEL_ROW - 1u), k >> TEXEL_ROW_SHIFT));\n}}\n"
+        ));
     }
     for f in functions {
         out.push_str(&f);
