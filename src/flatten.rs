@@ -488,12 +488,21 @@ fn append_bvh(meshes: &[&Mesh], out: &mut Flattened) -> (u32, Aabb) {
                 .collect()
         })
         .collect();
-    out.shading.par_extend(shaded.par_iter().flat_map_iter(|&(m, t)| {
+    let record = |&(m, t): &(u32, u32)| {
         let mesh = meshes[m as usize];
         shading_records(mesh, &words[m as usize], mesh.triangles[t as usize])
-            .into_iter()
-            .take(records(m) as usize)
-    }));
+    };
+    if (0..meshes.len() as u32).all(|m| records(m) <= 1) {
+        // One record each (normals, no uvs): an indexed pass writes them in
+        // place, where a flattening one gathers pieces and copies them.
+        out.shading.par_extend(shaded.par_iter().map(|k| record(k)[0]));
+    } else {
+        out.shading.par_extend(
+            shaded
+                .par_iter()
+                .flat_map_iter(|k| record(k).into_iter().take(records(k.0) as usize)),
+        );
+    }
     let root = &bvh.nodes[0];
     let bounds = Aabb {
         min: Vec3::from(root.min),
@@ -560,35 +569,41 @@ pub fn octahedral(n: Vec3) -> u32 {
     };
     let snorm = |v: f32| v.clamp(-1.0, 1.0) * 32767.0;
     let (fx, fy) = (snorm(x), snorm(y));
-    // Compared in f64 by the sine of the angle: near 1 an f32 cosine cannot
-    // tell the candidates apart.
-    let unit = n.as_dvec3().normalize();
+    // Compared in f64 by the squared sine of the angle, |v × n|² / (|v|² |n|²)
+    // for a candidate's unnormalised direction v: near 1 an f32 cosine
+    // cannot tell the candidates apart (|n|² is common to all, left out).
+    let unit = n.as_dvec3();
     let mut best = (f64::INFINITY, 0u32);
     for qx in [fx.floor(), fx.ceil()] {
         for qy in [fy.floor(), fy.ceil()] {
             let word = (qx as i16 as u16 as u32) | (qy as i16 as u16 as u32) << 16;
-            let sin = octahedral_decode(word).as_dvec3().cross(unit).length();
-            if sin < best.0 {
-                best = (sin, word);
+            let v = octahedral_direction(word).as_dvec3();
+            let sin2 = v.cross(unit).length_squared() / v.length_squared();
+            if sin2 < best.0 {
+                best = (sin2, word);
             }
         }
     }
     best.1
 }
 
-/// The unit direction of an [`octahedral`] word, as the shader decodes it
-/// (`corner_normal` in shaders/lib/surface.wgsl).
-pub fn octahedral_decode(word: u32) -> Vec3 {
+/// The direction of an [`octahedral`] word before normalisation.
+fn octahedral_direction(word: u32) -> Vec3 {
     let unpack = |h: u32| ((h as u16 as i16) as f32 / 32767.0).max(-1.0);
     let (x, y) = (unpack(word & 0xffff), unpack(word >> 16));
     let z = 1.0 - x.abs() - y.abs();
     let sign = |v: f32| if v >= 0.0 { 1.0 } else { -1.0 };
-    let v = if z < 0.0 {
+    if z < 0.0 {
         Vec3::new((1.0 - y.abs()) * sign(x), (1.0 - x.abs()) * sign(y), z)
     } else {
         Vec3::new(x, y, z)
-    };
-    v.normalize()
+    }
+}
+
+/// The unit direction of an [`octahedral`] word, as the shader decodes it
+/// (`corner_normal` in shaders/lib/surface.wgsl).
+pub fn octahedral_decode(word: u32) -> Vec3 {
+    octahedral_direction(word).normalize()
 }
 
 fn flatten_spheres(scene: &Scene, out: &mut Flattened) {

@@ -411,3 +411,27 @@ fn scene_code_renders_equal_buffered_renders() {
         assert!(a.pixels.iter().any(|p| p[0] > 0.01), "{name}: a black image");
     }
 }
+
+/// The SAH cost of two trees worked by hand: two unit cubes 2 apart along
+/// x (root box 4 x 1 x 1, area 18; each cube's area 6). As one leaf: 2
+/// tests over the root's whole area, 2. Split (leaves of one): a visit of
+/// the root, TRAVERSAL_COST, and one test each over 6/18 of the area.
+#[test]
+fn sah_cost_of_two_boxes_is_known() {
+    let cube = |x: f32| Aabb {
+        min: Vec3::new(x, 0.0, 0.0),
+        max: Vec3::new(x + 1.0, 1.0, 1.0),
+    };
+    let bounds = [cube(0.0), cube(3.0)];
+    let leaf = Bvh::build(&bounds, bvh::MAX_LEAF);
+    assert_eq!(leaf.nodes.len(), 1, "two primitives stay one leaf");
+    assert!((leaf.sah_cost() - 2.0).abs() < 1e-12, "{}", leaf.sah_cost());
+    let split = Bvh::build(&bounds, 1);
+    assert_eq!(split.nodes.len(), 3);
+    let want = f64::from(bvh::TRAVERSAL_COST) + 2.0 * 6.0 / 18.0;
+    assert!(
+        (split.sah_cost() - want).abs() < 1e-12,
+        "{} against {want}",
+        split.sah_cost()
+    );
+}

@@ -62,7 +62,7 @@ const BINS: usize = 16;
 /// visit (two child boxes, stack traffic, divergence) costs about two
 /// watertight triangle tests: 2.0 renders the bunny and the 871k dragon 2%
 /// faster than 1.0 with 40% fewer nodes, 0.5 is 5-8% slower (measured).
-const TRAVERSAL_COST: f32 = 2.0;
+pub const TRAVERSAL_COST: f32 = 2.0;
 
 /// A built hierarchy over primitives `0..n`.
 #[derive(Clone, Debug, PartialEq)]
@@ -201,6 +201,31 @@ impl Bvh {
             }],
             order: (0..bounds.len() as u32).collect(),
         }
+    }
+
+    /// The tree's SAH cost (Goldsmith & Salmon 1987; MacDonald & Booth
+    /// 1990) in units of one primitive test: per node its area over the
+    /// root's, times [`TRAVERSAL_COST`] for an interior node or its
+    /// primitive count for a leaf. What the builder minimises greedily, so
+    /// a deterministic measure of a build's quality, beside ray rates.
+    pub fn sah_cost(&self) -> f64 {
+        let area = |n: &GpuBvhNode| {
+            let d = (Vec3::from(n.max) - Vec3::from(n.min)).max(Vec3::ZERO).as_dvec3();
+            2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
+        };
+        let total: f64 = self
+            .nodes
+            .iter()
+            .map(|n| {
+                let weight = if n.count == 0 {
+                    f64::from(TRAVERSAL_COST)
+                } else {
+                    f64::from(n.count)
+                };
+                weight * area(n)
+            })
+            .sum();
+        total / area(&self.nodes[0]).max(f64::MIN_POSITIVE)
     }
 
     /// Deepest leaf (the root is depth 0).
