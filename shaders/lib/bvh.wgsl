@@ -189,48 +189,45 @@ fn traverse_tree(
     any_hit: bool,
 ) -> bool {
     var sp = 0u;
-    var index = root;
+    // The stack holds the deferred nodes' links (from the texels their
+    // boxes came in), not their indices: a pop needs no fetch.
+    var link = node_at(root).left_or_first;
     var found = false;
     loop {
         // Interior nodes, until a leaf (or nothing is left to visit).
-        var link = node_at(index).left_or_first;
+        var done = false;
         loop {
             if (link & LINK_COUNT_MASK) != 0u {
                 break;
             }
             // The children side by side (one cache line, flatten's
-            // append_nodes); a child's box and its own link share its first
-            // texel, so the link of the child visited next comes with it.
+            // append_nodes); a child's box and its own link share its
+            // first texel.
             let left = link >> LINK_SHIFT;
-            let right = left + 1u;
             let l = node_at(left);
-            let r = node_at(right);
+            let r = node_at(left + 1u);
             let t_left = qslab(l.min, a, b, (*hit).t);
             let t_right = qslab(r.min, a, b, (*hit).t);
             if t_left != T_INFINITY && t_right != T_INFINITY {
                 // Both: visit the nearer first, defer the other.
                 let near_left = t_left <= t_right;
-                index = select(right, left, near_left);
                 link = select(r.left_or_first, l.left_or_first, near_left);
-                bvh_stack[sp] = select(left, right, near_left);
+                bvh_stack[sp] = select(l.left_or_first, r.left_or_first, near_left);
                 sp = min(sp + 1u, BVH_STACK - 1u);
             } else if t_left != T_INFINITY {
-                index = left;
                 link = l.left_or_first;
             } else if t_right != T_INFINITY {
-                index = right;
                 link = r.left_or_first;
             } else {
                 if sp == 0u {
-                    index = NONE;
+                    done = true;
                     break;
                 }
                 sp -= 1u;
-                index = bvh_stack[sp];
-                link = node_at(index).left_or_first;
+                link = bvh_stack[sp];
             }
         }
-        if index == NONE {
+        if done {
             break;
         }
         if test_leaf(ray, frame, link >> LINK_SHIFT, link & LINK_COUNT_MASK, kind, hit, any_hit) {
@@ -243,7 +240,7 @@ fn traverse_tree(
             break;
         }
         sp -= 1u;
-        index = bvh_stack[sp];
+        link = bvh_stack[sp];
     }
     return found;
 }
@@ -301,10 +298,10 @@ fn traverse_instances(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool 
     let a = (root_node.min - ray.origin) * inv_dir;
     let b = (root_node.max - root_node.min) * inv_dir / 65535.0;
     var sp = 0u;
-    var index = INSTANCE_ROOT;
+    // Deferred nodes' links on the stack, as in traverse_tree.
+    var link = root_link;
     var found = false;
     loop {
-        let link = node_at(index).left_or_first;
         if (link & LINK_COUNT_MASK) != 0u {
             if test_instances(ray, link >> LINK_SHIFT, link & LINK_COUNT_MASK, hit, any_hit) {
                 found = true;
@@ -314,19 +311,21 @@ fn traverse_instances(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool 
             }
         } else {
             let left = link >> LINK_SHIFT;
-            let right = left + 1u;
-            let t_left = qslab(node_at(left).min, a, b, (*hit).t);
-            let t_right = qslab(node_at(right).min, a, b, (*hit).t);
+            let l = node_at(left);
+            let r = node_at(left + 1u);
+            let t_left = qslab(l.min, a, b, (*hit).t);
+            let t_right = qslab(r.min, a, b, (*hit).t);
             if t_left != T_INFINITY && t_right != T_INFINITY {
-                index = select(right, left, t_left <= t_right);
-                instance_stack[sp] = select(left, right, t_left <= t_right);
+                let near_left = t_left <= t_right;
+                link = select(r.left_or_first, l.left_or_first, near_left);
+                instance_stack[sp] = select(l.left_or_first, r.left_or_first, near_left);
                 sp = min(sp + 1u, BVH_STACK - 1u);
                 continue;
             } else if t_left != T_INFINITY {
-                index = left;
+                link = l.left_or_first;
                 continue;
             } else if t_right != T_INFINITY {
-                index = right;
+                link = r.left_or_first;
                 continue;
             }
         }
@@ -334,7 +333,7 @@ fn traverse_instances(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool 
             break;
         }
         sp -= 1u;
-        index = instance_stack[sp];
+        link = instance_stack[sp];
     }
     return found;
 }
