@@ -338,10 +338,10 @@ fn flatten_triangles(scene: &Scene, out: &mut Flattened) {
 /// quantised to 16 bits per coordinate relative to the root's box (rounded
 /// outward by one more step, so the dequantised box contains the exact
 /// one), packed into its `min` fields (three words: min x|y, min z|max x,
-/// max y|max z, low half first): a child's box test reads three words.
-fn append_quantised(nodes: &[GpuBvhNode], out: &mut Flattened, first: u32) -> u32 {
-    let base = append_nodes(nodes, out, first) as usize;
-    let root = out.nodes[base];
+/// max y|max z, low half first): a child's box test and its link take one
+/// 16-byte texel.
+fn append_quantised(nodes: &[bvh::Node], out: &mut Flattened, first: u32) -> u32 {
+    let root = nodes[0];
     let lo = Vec3::from(root.min);
     let extent = Vec3::from(root.max) - lo;
     let q = |v: f32, axis: usize, up: bool| -> u32 {
@@ -353,32 +353,35 @@ fn append_quantised(nodes: &[GpuBvhNode], out: &mut Flattened, first: u32) -> u3
         k.clamp(0.0, 65535.0) as u32
     };
     use rayon::prelude::*;
-    // Every node after the root (and the zeroed slot before the pairs).
-    out.nodes[base + 1..].par_iter_mut().for_each(|n| {
-        let (mn, mx) = (n.min, n.max);
-        let w0 = q(mn[0], 0, false) | q(mn[1], 1, false) << 16;
-        let w1 = q(mn[2], 2, false) | q(mx[0], 0, true) << 16;
-        let w2 = q(mx[1], 1, true) | q(mx[2], 2, true) << 16;
-        n.min = [f32::from_bits(w0), f32::from_bits(w1), f32::from_bits(w2)];
-    });
-    base as u32
+    let boxes: Vec<[f32; 3]> = nodes
+        .par_iter()
+        .map(|n| {
+            let (mn, mx) = (n.min, n.max);
+            let w0 = q(mn[0], 0, false) | q(mn[1], 1, false) << 16;
+            let w1 = q(mn[2], 2, false) | q(mx[0], 0, true) << 16;
+            let w2 = q(mx[1], 1, true) | q(mx[2], 2, true) << 16;
+            [f32::from_bits(w0), f32::from_bits(w1), f32::from_bits(w2)]
+        })
+        .collect();
+    append_nodes(nodes, &boxes, out, first)
 }
 
 /// Appends `nodes` (a depth-first BVH whose root is its node 0: an interior
 /// node's left child next, its right at `left_or_first`) to `out.nodes` in
-/// the device's layout: the root first, then every interior node's two
-/// children side by side as a pair at an even index (a 64-byte cache line:
-/// one line holds both boxes a traversal step tests), pairs in depth-first
-/// order of their parents; an interior node links to its pair, a leaf to
-/// its first primitive shifted by `first`, each packed with its count (see
-/// [`GpuBvhNode`]). A slot left to align the first pair stays zeroed.
-/// Returns the root's index.
-fn append_nodes(nodes: &[GpuBvhNode], out: &mut Flattened, first: u32) -> u32 {
+/// the device's layout ([`GpuBvhNode`]): the root first in two slots (its
+/// exact corners), then every interior node's two children side by side as
+/// a pair at an even index (32 bytes: half a cache line holds both boxes a
+/// traversal step tests), pairs in depth-first order of their parents,
+/// each node with its `boxes` entry; an interior node links to its pair, a
+/// leaf to its first primitive shifted by `first`, each packed with its
+/// count. A slot left to align the first pair stays zeroed. Returns the
+/// root's index.
+fn append_nodes(nodes: &[bvh::Node], boxes: &[[f32; 3]], out: &mut Flattened, first: u32) -> u32 {
     let base = out.nodes.len();
-    // The first pair at the even index after the root.
-    let pairs = (base + 2) & !1;
+    // The first pair at the even index after the root's two slots.
+    let pairs = (base + 3) & !1;
     let len = if nodes.len() == 1 {
-        base + 1
+        base + 2
     } else {
         pairs + nodes.len() - 1
     };
@@ -404,11 +407,13 @@ fn append_nodes(nodes: &[GpuBvhNode], out: &mut Flattened, first: u32) -> u32 {
         } else {
             pack(n.left_or_first + first, n.count)
         };
+        let min = if i == 0 { n.min } else { boxes[i] };
         out.nodes[slot] = GpuBvhNode {
+            min,
             left_or_first: link,
-            ..n
         };
     }
+    out.nodes[base + 1].min = nodes[0].max;
     debug_assert!(nodes.len() == 1 || next == out.nodes.len());
     base as u32
 }
@@ -796,7 +801,7 @@ pub fn frame(scene: &Scene, basis: &CameraBasis, sample_offset: u32, samples_per
 #[cfg(test)]
 mod tests {
     use super::alias_table;
-    use super::{append_quantised, Aabb, Bvh, Flattened, GpuBvhNode, LINK_SHIFT};
+    use super::{append_quantised, bvh, Aabb, Bvh, Flattened, LINK_COUNT_MASK, LINK_SHIFT};
     use glam::Vec3;
 
     /// Every quantised box (16-bit fractions of the root's, as the shader
@@ -821,11 +826,12 @@ mod tests {
         let bvh = Bvh::build(&boxes, 4);
         let mut out = Flattened::default();
         let root = append_quantised(&bvh.nodes, &mut out, 0) as usize;
-        // The root keeps its exact box; leaves' links are packed, interior
-        // nodes' lead to their children side by side at an even index.
-        let packed = |n: &GpuBvhNode| n.left_or_first << LINK_SHIFT | n.count;
+        // The root keeps its exact box (in two slots); leaves' links are
+        // packed, interior nodes' lead to their children side by side at an
+        // even index.
+        let packed = |n: &bvh::Node| n.left_or_first << LINK_SHIFT | n.count;
         assert_eq!(
-            (out.nodes[root].min, out.nodes[root].max),
+            (out.nodes[root].min, out.nodes[root + 1].min),
             (bvh.nodes[0].min, bvh.nodes[0].max)
         );
         let lo = Vec3::from(bvh.nodes[0].min).as_dvec3();
@@ -837,7 +843,7 @@ mod tests {
         while let Some((i, slot)) = todo.pop() {
             visited += 1;
             let (exact, q) = (&bvh.nodes[i], &out.nodes[slot]);
-            assert_eq!(q.count, exact.count);
+            assert_eq!(q.left_or_first & LINK_COUNT_MASK, exact.count);
             if exact.count == 0 {
                 let pair = (q.left_or_first >> LINK_SHIFT) as usize;
                 assert_eq!((pair % 2, q.left_or_first & 31), (0, 0), "node {i}");
@@ -870,7 +876,8 @@ mod tests {
             }
         }
         assert_eq!(visited, bvh.nodes.len());
-        // The nodes and the one slot that aligns the pairs after the root.
+        // The nodes and the root's second slot (at index 0 the pairs after
+        // it need no aligning one).
         assert_eq!(out.nodes.len(), bvh.nodes.len() + 1);
     }
 

@@ -108,7 +108,8 @@ pub fn ray_sets(scene: &Scene, flat: &Flattened, n: usize) -> Result<Vec<RaySet>
         },
         RaySet {
             name: "random",
-            rays: random_rays(root.min, root.max, n),
+            // The root's exact corners: its two slots.
+            rays: random_rays(root.min, flat.nodes[1].min, n),
         },
     ])
 }

@@ -41,10 +41,10 @@ fn safe_inverse(d: vec3<f32>) -> vec3<f32> {
     return 1.0 / select(d, tiny, abs(d) < vec3<f32>(1e-30));
 }
 
-// Entry distance of the ray into the node's box within [0, t_max), or
+// Entry distance of the ray into the box [lo, hi] within [0, t_max), or
 // T_INFINITY when it misses.
-fn slab(node: BvhNode, origin: vec3<f32>, inv_dir: vec3<f32>, t_max: f32) -> f32 {
-    return slab_entry((node.min - origin) * inv_dir, (node.max - origin) * inv_dir, BOX_PAD, t_max);
+fn slab(lo: vec3<f32>, hi: vec3<f32>, origin: vec3<f32>, inv_dir: vec3<f32>, t_max: f32) -> f32 {
+    return slab_entry((lo - origin) * inv_dir, (hi - origin) * inv_dir, BOX_PAD, t_max);
 }
 
 // The slab test's end: a box's per-axis distances t0, t1 to its two planes
@@ -155,20 +155,22 @@ fn traverse(ray: Ray, root: u32, kind: u32, hit: ptr<function, Hit>, any_hit: bo
 #else
     let frame = RayFrame();
 #endif
+    // The root's two slots: its exact corners (and its link).
     let root_node = node_at(root);
+    let root_max = node_at(root + 1u).min;
     let root_link = root_node.left_or_first;
     // A root leaf (a handful of spheres): test them, no box, no stack.
     if (root_link & LINK_COUNT_MASK) != 0u {
         return test_leaf(ray, frame, root_link >> LINK_SHIFT, root_link & LINK_COUNT_MASK, kind, hit, any_hit);
     }
     let inv_dir = safe_inverse(ray.dir);
-    if slab(root_node, ray.origin, inv_dir, (*hit).t) == T_INFINITY {
+    if slab(root_node.min, root_max, ray.origin, inv_dir, (*hit).t) == T_INFINITY {
         return false;
     }
     // The other nodes' boxes are 16-bit fractions of the root's: in ray
     // distances, t = a + u·b per axis for a 16-bit coordinate u.
     let a = (root_node.min - ray.origin) * inv_dir;
-    let b = (root_node.max - root_node.min) * inv_dir / 65535.0;
+    let b = (root_max - root_node.min) * inv_dir / 65535.0;
     return traverse_tree(ray, a, b, frame, root, kind, hit, any_hit);
 }
 
@@ -200,9 +202,9 @@ fn traverse_tree(
             if (link & LINK_COUNT_MASK) != 0u {
                 break;
             }
-            // The children side by side (one cache line, flatten's
+            // The children side by side (32 bytes, flatten's
             // append_nodes); a child's box and its own link share its
-            // first texel.
+            // texel.
             let left = link >> LINK_SHIFT;
             let l = node_at(left);
             let r = node_at(left + 1u);
@@ -285,18 +287,20 @@ fn test_instances(ray: Ray, first: u32, count: u32, hit: ptr<function, Hit>, any
 // The triangles of every placement: the top-level BVH walked near child
 // first, each leaf's instances tested as above.
 fn traverse_instances(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool {
+    // The root's two slots: its exact corners (and its link).
     let root_node = node_at(INSTANCE_ROOT);
+    let root_max = node_at(INSTANCE_ROOT + 1u).min;
     let root_link = root_node.left_or_first;
     if (root_link & LINK_COUNT_MASK) != 0u {
         return test_instances(ray, root_link >> LINK_SHIFT, root_link & LINK_COUNT_MASK, hit, any_hit);
     }
     let inv_dir = safe_inverse(ray.dir);
-    if slab(root_node, ray.origin, inv_dir, (*hit).t) == T_INFINITY {
+    if slab(root_node.min, root_max, ray.origin, inv_dir, (*hit).t) == T_INFINITY {
         return false;
     }
     // Quantised boxes below the root, as in traverse.
     let a = (root_node.min - ray.origin) * inv_dir;
-    let b = (root_node.max - root_node.min) * inv_dir / 65535.0;
+    let b = (root_max - root_node.min) * inv_dir / 65535.0;
     var sp = 0u;
     // Deferred nodes' links on the stack, as in traverse_tree.
     var link = root_link;

@@ -115,19 +115,15 @@ struct TriangleShading {
     flags: u32,
 }
 
-// Interior (count == 0): on the host the left child is the next node and
-// the right child at left_or_first; on the device the two children sit side
-// by side at left_or_first (flatten's append_nodes). Leaf: primitives
-// left_or_first .. left_or_first + count. On the device `left_or_first`
-// packs both, (left_or_first << LINK_SHIFT) | count, so a traversal step
-// reads one word (bvh.wgsl reads no `count`).
-// Below each BVH's root, `min` holds the box quantised against the root's
-// (bvh.wgsl's qslab) and `max` is unused.
+// A node of a flattened BVH (src/gpu/layout.rs, GpuBvhNode): one texel.
+// `left_or_first` packs a link, (index << LINK_SHIFT) | count: an interior
+// node (count 0) has its two children side by side at index, a leaf holds
+// primitives index .. index + count. Below each BVH's root, `min` holds the
+// node's box quantised against the root's (bvh.wgsl's qslab); the root
+// takes two slots, its min corner with its link, then its max corner.
 struct BvhNode {
     min: vec3<f32>,
     left_or_first: u32,
-    max: vec3<f32>,
-    count: u32,
 }
 
 // One placement of a shared mesh (or the identity placement of the

@@ -1,13 +1,25 @@
 //! Bounding volume hierarchy: built on the host with binned SAH (Wald, "On
 //! fast Construction of SAH-based Bounding Volume Hierarchies", IEEE RT 2007;
 //! small nodes by an exact sweep, MacDonald & Booth 1990),
-//! flattened depth-first into 32-byte nodes (a node's left child follows it;
-//! its right child index is stored), and a CPU twin of the shader's traversal
-//! used by tests to check the GPU against brute force.
+//! held depth first in 32-byte host nodes (a node's left child follows it;
+//! its right child index is stored; flatten lays them out for the device),
+//! and a CPU twin of the shader's traversal used by tests to check the GPU
+//! against brute force.
 
 use glam::{Vec3, Vec4};
 
-use crate::gpu::GpuBvhNode;
+/// A node of the host's tree, depth first: an interior node (`count == 0`)
+/// has its left child next and its right child at `left_or_first`; a leaf
+/// holds primitives `left_or_first .. left_or_first + count` of the tree's
+/// `order`. (The device's layout, 16 bytes a node with children side by
+/// side, is flatten's: [`crate::gpu::GpuBvhNode`].)
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Node {
+    pub min: [f32; 3],
+    pub left_or_first: u32,
+    pub max: [f32; 3],
+    pub count: u32,
+}
 
 /// Axis-aligned box.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -68,7 +80,7 @@ pub const TRAVERSAL_COST: f32 = 2.0;
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bvh {
     /// Depth-first nodes; node 0 is the root.
-    pub nodes: Vec<GpuBvhNode>,
+    pub nodes: Vec<Node>,
     /// Primitive indices in leaf order: leaf `first..first + count` refers to
     /// `order[first..first + count]`. Flattening reorders primitives by it.
     pub order: Vec<u32>,
@@ -193,7 +205,7 @@ impl Bvh {
         assert!(!bounds.is_empty(), "a BVH needs at least one primitive");
         let b = bounds.iter().fold(Aabb::EMPTY, |acc, &b| acc.union(b));
         Bvh {
-            nodes: vec![GpuBvhNode {
+            nodes: vec![Node {
                 min: b.min.to_array(),
                 left_or_first: 0,
                 max: b.max.to_array(),
@@ -209,7 +221,7 @@ impl Bvh {
     /// primitive count for a leaf. What the builder minimises greedily, so
     /// a deterministic measure of a build's quality, beside ray rates.
     pub fn sah_cost(&self) -> f64 {
-        let area = |n: &GpuBvhNode| {
+        let area = |n: &Node| {
             let d = (Vec3::from(n.max) - Vec3::from(n.min)).max(Vec3::ZERO).as_dvec3();
             2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
         };
@@ -230,7 +242,7 @@ impl Bvh {
 
     /// Deepest leaf (the root is depth 0).
     pub fn depth(&self) -> usize {
-        fn go(nodes: &[GpuBvhNode], i: usize) -> usize {
+        fn go(nodes: &[Node], i: usize) -> usize {
             let n = &nodes[i];
             if n.count > 0 {
                 0
@@ -252,11 +264,11 @@ fn build_node(
     centroids: Aabb,
     depth: usize,
     max_leaf: usize,
-    out: &mut Vec<GpuBvhNode>,
+    out: &mut Vec<Node>,
 ) {
     let index = out.len();
     let n = prims.len();
-    out.push(GpuBvhNode {
+    out.push(Node {
         min: bounds.min.to_array(),
         left_or_first: offset as u32,
         max: bounds.max.to_array(),
@@ -287,10 +299,10 @@ fn build_node(
         }
     };
     let (left, right) = prims.split_at_mut(mid);
-    let mut build_left = move |out: &mut Vec<GpuBvhNode>| {
+    let mut build_left = move |out: &mut Vec<Node>| {
         build_node(left, offset, split.left, centroids_left, depth + 1, max_leaf, out);
     };
-    let mut build_right = move |out: &mut Vec<GpuBvhNode>| {
+    let mut build_right = move |out: &mut Vec<Node>| {
         let right_offset = offset + mid;
         build_node(
             right,
@@ -328,9 +340,9 @@ fn build_node(
 
 /// Appends a subtree built on its own: its interior nodes' child indices
 /// move by where it lands (leaves index primitives, which do not move).
-fn append_shifted(out: &mut Vec<GpuBvhNode>, sub: &[GpuBvhNode]) {
+fn append_shifted(out: &mut Vec<Node>, sub: &[Node]) {
     let base = out.len() as u32;
-    out.extend(sub.iter().map(|n| GpuBvhNode {
+    out.extend(sub.iter().map(|n| Node {
         left_or_first: if n.count == 0 {
             n.left_or_first + base
         } else {
@@ -541,7 +553,7 @@ pub fn safe_inverse(d: Vec3) -> Vec3 {
 /// Slab test; `t_far` is padded by 1 + 2γ₃ (Ize, "Robust BVH Ray
 /// Traversal", JCGT 2(2), 2013) so rounding never culls a box the watertight
 /// triangle test would hit. Returns the entry distance or `None`.
-pub fn slab(node: &GpuBvhNode, origin: Vec3, inv_dir: Vec3, t_max: f32) -> Option<f32> {
+pub fn slab(node: &Node, origin: Vec3, inv_dir: Vec3, t_max: f32) -> Option<f32> {
     let t0 = (Vec3::from(node.min) - origin) * inv_dir;
     let t1 = (Vec3::from(node.max) - origin) * inv_dir;
     let near = t0.min(t1).max_element().max(0.0);

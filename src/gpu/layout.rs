@@ -177,24 +177,21 @@ pub struct GpuTriangleShading {
     pub flags: u32,
 }
 
-/// Mirror of WGSL `BvhNode`: an interior node (`count == 0`) has its left
-/// child next in the array and its right child at `left_or_first`; a leaf
-/// holds primitives `left_or_first .. left_or_first + count`. In the
-/// flattened scene (what the device reads) an interior node's children sit
-/// side by side at `left_or_first` (flatten's `append_nodes`) and it packs
-/// both,
-/// `(left_or_first << LINK_SHIFT) | count` (src/gpu/constants.rs), so a
-/// traversal step reads one word for them, and `count` stays for the host.
-/// Below the root of each BVH (spheres, triangles, the top level over
-/// instances), `min` holds the node's box quantised against the root's
-/// (flatten's `append_quantised`) and `max` is unused.
+/// Mirror of WGSL `BvhNode`: one node of a flattened BVH, one texel (the
+/// host's tree is [`crate::accel::bvh::Node`]). `left_or_first` packs a
+/// link, `(index << LINK_SHIFT) | count` (src/gpu/constants.rs): an
+/// interior node (count 0) has its two children side by side at `index`
+/// (flatten's `append_nodes`), a leaf holds primitives `index .. index +
+/// count`. Below the root of each BVH (spheres, triangles, the top level
+/// over instances) `min` holds the node's box quantised against the
+/// root's (flatten's `append_quantised`), so a child's box test and its
+/// link take one 16-byte fetch; the root takes two slots, its exact min
+/// corner with its link, then its max corner (`left_or_first` 0).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuBvhNode {
     pub min: [f32; 3],
     pub left_or_first: u32,
-    pub max: [f32; 3],
-    pub count: u32,
 }
 
 /// Mirror of WGSL `Instance`: one placement of a shared mesh (or the
@@ -391,7 +388,7 @@ pub fn host_layouts() -> Vec<HostLayout> {
         ),
         host_layout!(GpuTriangle, "Triangle", [v0, material, v1, shading, v2, emitter]),
         host_layout!(GpuTriangleShading, "TriangleShading", [n0, n1, n2, flags]),
-        host_layout!(GpuBvhNode, "BvhNode", [min, left_or_first, max, count]),
+        host_layout!(GpuBvhNode, "BvhNode", [min, left_or_first]),
         host_layout!(
             GpuInstance,
             "Instance",

@@ -481,7 +481,7 @@ pub fn overrides(scene: &Scene, flat: &Flattened) -> Vec<(&'static str, f64)> {
 pub fn geometry_overrides(flat: &Flattened) -> Vec<(&'static str, f64)> {
     let root = flat.nodes.get(flat.sphere_root as usize);
     let leaf_count = match root {
-        Some(n) if !flat.spheres.is_empty() && n.count > 0 => n.count,
+        Some(n) if !flat.spheres.is_empty() => n.left_or_first & crate::gpu::constants::LINK_COUNT_MASK,
         _ => 0,
     };
     vec![
