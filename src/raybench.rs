@@ -217,4 +217,38 @@ mod tests {
         // The same seed gives the same rays.
         assert_eq!(rays[..10], random_rays([-1.0, 0.0, 2.0], [1.0, 0.5, 3.0], 10)[..]);
     }
+
+    /// The random set fills the triangles' box, read from the root's two
+    /// device slots: every origin inside the box of all the corners, and
+    /// on each axis the origins reach within 2% of its ends (1000 uniform
+    /// origins miss an end's 2% with probability 0.98^1000 ≈ 2e-9).
+    #[test]
+    fn random_rays_fill_the_triangles_box() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/fig10.toml");
+        let mut scene = crate::scene::file::load(&path).unwrap();
+        scene.spheres.clear();
+        let flat = crate::flatten::flatten(&scene);
+        let corners = flat.triangles.iter().flat_map(|t| [t.v0, t.v1, t.v2]);
+        let (lo, hi) = corners.fold(([f32::MAX; 3], [f32::MIN; 3]), |(lo, hi), c| {
+            (
+                std::array::from_fn(|a| lo[a].min(c[a])),
+                std::array::from_fn(|a| hi[a].max(c[a])),
+            )
+        });
+        let sets = ray_sets(&scene, &flat, 1000).unwrap();
+        let random = sets.iter().find(|s| s.name == "random").unwrap();
+        for a in 0..3 {
+            let (mut least, mut most) = (f32::MAX, f32::MIN);
+            for r in &random.rays {
+                assert!(r.origin[a] >= lo[a] && r.origin[a] <= hi[a], "axis {a}: {r:?}");
+                least = least.min(r.origin[a]);
+                most = most.max(r.origin[a]);
+            }
+            let margin = 0.02 * (hi[a] - lo[a]);
+            assert!(
+                least <= lo[a] + margin && most >= hi[a] - margin,
+                "axis {a}: {least}..{most} in {lo:?}..{hi:?}"
+            );
+        }
+    }
 }
