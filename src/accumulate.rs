@@ -918,15 +918,7 @@ impl SceneBuffers {
                         bytes.len()
                     )));
                 }
-                // Word arrays end on a whole texel.
-                let padded: std::borrow::Cow<[u8]> = if bytes.len() % 16 == 0 {
-                    bytes.into()
-                } else {
-                    let mut v = bytes.to_vec();
-                    v.resize(bytes.len().next_multiple_of(16), 0);
-                    v.into()
-                };
-                textures.push((binding.number, texel_texture(device, queue, what, &padded)));
+                textures.push((binding.number, texel_texture(device, queue, what, bytes)));
                 counts.push((binding.number, count as u32));
                 continue;
             }
@@ -1010,10 +1002,11 @@ impl SceneBuffers {
     }
 }
 
-/// An `rgba32uint` texture holding `bytes` (whole 16-byte texels) in rows
-/// of [`TEXEL_ROW`] texels, the last row partly filled.
+/// An `rgba32uint` texture holding `bytes` in rows of [`TEXEL_ROW`]
+/// 16-byte texels, the last row partly filled; a word array that ends
+/// inside a texel has that texel's rest zeroed.
 fn texel_texture(device: &wgpu::Device, queue: &wgpu::Queue, label: &str, bytes: &[u8]) -> wgpu::TextureView {
-    let texels = (bytes.len() / 16) as u32;
+    let texels = bytes.len().div_ceil(16) as u32;
     let rows = texels.div_ceil(TEXEL_ROW);
     let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
@@ -1057,7 +1050,10 @@ fn texel_texture(device: &wgpu::Device, queue: &wgpu::Queue, label: &str, bytes:
         write(0, TEXEL_ROW, full, &bytes[..full as usize * row_bytes]);
     }
     if !texels.is_multiple_of(TEXEL_ROW) {
-        write(full, texels % TEXEL_ROW, 1, &bytes[full as usize * row_bytes..]);
+        // The last row, its final texel padded when the bytes end inside it.
+        let mut last = bytes[full as usize * row_bytes..].to_vec();
+        last.resize(last.len().next_multiple_of(16), 0);
+        write(full, texels % TEXEL_ROW, 1, &last);
     }
     texture.create_view(&wgpu::TextureViewDescriptor::default())
 }
