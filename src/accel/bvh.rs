@@ -222,8 +222,13 @@ impl Bvh {
     /// a deterministic measure of a build's quality, beside ray rates.
     pub fn sah_cost(&self) -> f64 {
         let area = |n: &Node| {
-            let d = (Vec3::from(n.max) - Vec3::from(n.min)).max(Vec3::ZERO).as_dvec3();
-            2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
+            f64::from(
+                Aabb {
+                    min: Vec3::from(n.min),
+                    max: Vec3::from(n.max),
+                }
+                .area(),
+            )
         };
         let total: f64 = self
             .nodes
