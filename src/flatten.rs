@@ -126,6 +126,13 @@ impl Flattened {
             + std::mem::size_of_val(&self.nodes[..])
             + std::mem::size_of_val(&self.instances[..])
     }
+
+    /// The exact corners of the BVH rooted at node `root`, from the root's
+    /// two slots ([`GpuBvhNode`], `append_nodes`); `None` past the nodes.
+    pub fn root_bounds(&self, root: u32) -> Option<([f32; 3], [f32; 3])> {
+        let r = root as usize;
+        Some((self.nodes.get(r)?.min, self.nodes.get(r + 1)?.min))
+    }
 }
 
 /// One material's GPU record; a rough plastic's or a compensated

@@ -96,9 +96,9 @@ fn ray(origin: [f32; 3], dir: [f32; 3]) -> GpuProbeRay {
 
 /// The two ray sets for a flattened scene with triangles.
 pub fn ray_sets(scene: &Scene, flat: &Flattened, n: usize) -> Result<Vec<RaySet>> {
-    let root = flat
-        .nodes
-        .first()
+    // The world triangles' BVH is the first, rooted at node 0.
+    let (lo, hi) = flat
+        .root_bounds(0)
         .filter(|_| !flat.triangles.is_empty())
         .ok_or_else(|| Error::invalid("command line", "bench-rays", "the scene has no triangles to trace"))?;
     Ok(vec![
@@ -108,8 +108,7 @@ pub fn ray_sets(scene: &Scene, flat: &Flattened, n: usize) -> Result<Vec<RaySet>
         },
         RaySet {
             name: "random",
-            // The root's exact corners: its two slots.
-            rays: random_rays(root.min, flat.nodes[1].min, n),
+            rays: random_rays(lo, hi, n),
         },
     ])
 }
