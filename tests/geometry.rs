@@ -416,6 +416,8 @@ fn scene_code_renders_equal_buffered_renders() {
 /// x (root box 4 x 1 x 1, area 18; each cube's area 6). As one leaf: 2
 /// tests over the root's whole area, 2. Split (leaves of one): a visit of
 /// the root, TRAVERSAL_COST, and one test each over 6/18 of the area.
+/// The areas are exact in f32, so 1e-12 bounds only the f64 division's and
+/// sum's rounding.
 #[test]
 fn sah_cost_of_two_boxes_is_known() {
     let cube = |x: f32| Aabb {
