@@ -255,8 +255,9 @@ fn gpu_hits_match_cpu() {
 /// primitives read from their buffers through a BVH and a list: the same
 /// arithmetic on the same values, so the same t to the bit, primitive,
 /// kind and occlusion answer, on camera rays and on random rays from inside
-/// the Cornell box (30 triangles, three spheres, one of them cut by a
-/// wall), the any-hit query at a random t_max.
+/// the Cornell box (30 triangles, 28 of them tested as coplanar pairs;
+/// three spheres, one of them cut by a wall), the any-hit query at a
+/// random t_max.
 #[test]
 fn scene_code_hits_equal_buffer_hits() {
     let Some((device, queue)) = common::gpu() else { return };
@@ -290,6 +291,10 @@ fn scene_code_hits_equal_buffer_hits() {
     let features = caustica::specialise::Features::of(&scene);
     assert!(features.inline_triangles && features.inline_spheres, "{features:?}");
     let flat = caustica::flatten::flatten(&scene);
+    // 14 of the box's 15 quads are flat, so scene code tests them as
+    // pairs (intersect_pair): these rays check that path too.
+    let paired = caustica::specialise::scene_code::coplanar_pairs(&flat.triangles[..flat.world_triangles]);
+    assert_eq!(paired.iter().filter(|p| p.is_some()).count(), 28, "{paired:?}");
     let origin = scene.origin.as_vec3();
     let mut rng = Rand(0x9e37_79b9_7f4a_7c15);
     let mut rays = Vec::new();

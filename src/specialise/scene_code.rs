@@ -20,6 +20,7 @@
 //! Scenes with index-matched glass (whose shadow rays look materials up per
 //! crossing) and instanced meshes keep the traversal.
 
+use std::collections::HashMap;
 use std::fmt::Write;
 
 use super::Features;
@@ -93,7 +94,12 @@ fn vec3(v: [f32; 3]) -> String {
 
 /// `inline_triangles(ray, hit)`: every triangle tested in index order, the
 /// nearest hit below hit.t kept (as `test_leaf` does, so ties go the same
-/// way); true when something was hit.
+/// way); true when something was hit. Two coplanar triangles sharing an
+/// edge (a mesh's quad, [`coplanar_pairs`]) are tested as one pair, at
+/// the first one's place: `intersect_pair` finishes only the one the ray
+/// can be in (one depth, range test and division for two), and the hit
+/// is updated once (the Cornell box's 30 triangles are 14 pairs and 2
+/// triangles, and it renders 14% faster: BENCHMARKS.md, session 13).
 fn triangles(out: &mut String, triangles: &[GpuTriangle]) {
     out.push_str(
         "\nfn inline_triangles(ray: Ray, hit: ptr<function, Hit>) -> bool {
@@ -102,19 +108,83 @@ fn triangles(out: &mut String, triangles: &[GpuTriangle]) {
     let self_index = select(NONE, ray.source >> 2u, ray.source != NONE && (ray.source & 1u) != 0u);
     let t_start = (*hit).t;
     var r: vec3<f32>;
+    var q: vec4<f32>;
 ",
     );
+    let partner = coplanar_pairs(triangles);
     for (i, t) in triangles.iter().enumerate() {
-        let _ = writeln!(
-            out,
-            "    r = intersect_triangle(frame, {}, {}, {}, (*hit).t, false);\n    \
-             if r.x < (*hit).t && self_index != {i}u {{ *hit = Hit(r.x, {i}u, PRIM_TRIANGLE, r.yz, NONE); }}",
-            vec3(t.v0),
-            vec3(t.v1),
-            vec3(t.v2),
-        );
+        match partner[i] {
+            // Tested with its partner, earlier in the order.
+            Some(j) if j < i => {}
+            Some(j) => {
+                let u = &triangles[j];
+                let _ = writeln!(
+                    out,
+                    "    q = intersect_pair(frame, {}, {}, {}, {}, {}, {}, (*hit).t);\n    \
+                     if q.x < (*hit).t && self_index != select({i}u, {j}u, q.w != 0.0) {{ \
+                     *hit = Hit(q.x, select({i}u, {j}u, q.w != 0.0), PRIM_TRIANGLE, q.yz, NONE); }}",
+                    vec3(t.v0),
+                    vec3(t.v1),
+                    vec3(t.v2),
+                    vec3(u.v0),
+                    vec3(u.v1),
+                    vec3(u.v2),
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    out,
+                    "    r = intersect_triangle(frame, {}, {}, {}, (*hit).t, false);\n    \
+                     if r.x < (*hit).t && self_index != {i}u {{ *hit = Hit(r.x, {i}u, PRIM_TRIANGLE, r.yz, NONE); }}",
+                    vec3(t.v0),
+                    vec3(t.v1),
+                    vec3(t.v2),
+                );
+            }
+        }
     }
     out.push_str("    return (*hit).t < t_start;\n}\n");
+}
+
+/// Each triangle's partner for `intersect_pair`, if any: another triangle
+/// that shares one of its edges (the same two corners, bit for bit, run
+/// the other way, as in a consistently wound mesh) and lies in the same
+/// plane on the other side of it (normals within 1e-6 rad and facing the
+/// same way). Then a ray's projection (an affine map of that plane) can
+/// fall in only one of the two, so testing the one it is not outside of
+/// is testing both; paired greedily in index order.
+pub fn coplanar_pairs(triangles: &[GpuTriangle]) -> Vec<Option<usize>> {
+    let corners = |t: &GpuTriangle| [t.v0, t.v1, t.v2].map(|v| v.map(f32::to_bits));
+    let normal = |t: &GpuTriangle| {
+        let [a, b, c] = [t.v0, t.v1, t.v2].map(|v| glam::DVec3::from(v.map(f64::from)));
+        (b - a).cross(c - a)
+    };
+    // Directed edges (from, to) of the triangles not yet paired.
+    let mut edges: HashMap<([u32; 3], [u32; 3]), usize> = HashMap::new();
+    let mut partner = vec![None; triangles.len()];
+    for (i, t) in triangles.iter().enumerate() {
+        let c = corners(t);
+        let n = normal(t);
+        let found = (0..3).find_map(|k| {
+            let (from, to) = (c[k], c[(k + 1) % 3]);
+            let &j = edges.get(&(to, from))?;
+            let m = normal(&triangles[j]);
+            let coplanar = n.cross(m).length() <= 1e-6 * n.length() * m.length() && n.dot(m) > 0.0;
+            (partner[j].is_none() && coplanar).then_some(j)
+        });
+        match found {
+            Some(j) => {
+                partner[i] = Some(j);
+                partner[j] = Some(i);
+            }
+            None => {
+                for k in 0..3 {
+                    edges.insert((c[k], c[(k + 1) % 3]), i);
+                }
+            }
+        }
+    }
+    partner
 }
 
 /// `inline_spheres(ray, hit)`: the same for spheres, with the sphere's own
@@ -217,6 +287,37 @@ fn pick(out: &mut String, name: &str, ty: &str, records: impl Iterator<Item = St
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn triangle(v0: [f32; 3], v1: [f32; 3], v2: [f32; 3]) -> GpuTriangle {
+        GpuTriangle {
+            v0,
+            v1,
+            v2,
+            ..Default::default()
+        }
+    }
+
+    /// A square as two triangles wound alike is a pair, whichever corner
+    /// each starts at; lifting one corner by 1e-3 (a bend of ~1e-3 rad),
+    /// winding one the other way (the two would overlap in every
+    /// projection), or sharing only a corner is not; a third triangle on
+    /// an edge already paired stays single.
+    #[test]
+    fn coplanar_pairs_are_flat_quads_only() {
+        let (a, b, c, d) = ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]);
+        let square = [triangle(a, b, c), triangle(c, d, a)];
+        assert_eq!(coplanar_pairs(&square), [Some(1), Some(0)]);
+        let rotated = [triangle(a, b, c), triangle(d, a, c)];
+        assert_eq!(coplanar_pairs(&rotated), [Some(1), Some(0)]);
+        let bent = [triangle(a, b, c), triangle(c, [0.0, 1.0, 1e-3], a)];
+        assert_eq!(coplanar_pairs(&bent), [None, None]);
+        let folded = [triangle(a, b, c), triangle(a, c, [2.0, 0.5, 0.0])];
+        assert_eq!(coplanar_pairs(&folded), [None, None]);
+        let corner = [triangle(a, b, c), triangle(c, [2.0, 1.0, 0.0], [2.0, 2.0, 0.0])];
+        assert_eq!(coplanar_pairs(&corner), [None, None]);
+        let third = [triangle(a, b, c), triangle(c, d, a), triangle(a, c, [0.5, -1.0, 0.0])];
+        assert_eq!(coplanar_pairs(&third), [Some(1), Some(0), None]);
+    }
 
     /// Every literal parses back (through naga, as wgpu will) to the bits
     /// it was written from: both zeros, subnormals, the extremes, and 400
