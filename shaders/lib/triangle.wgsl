@@ -107,9 +107,11 @@ fn hit_from_edges(u: f32, v: f32, w: f32, z: vec3<f32>, t_max: f32, early_exits:
 // (scene code pairs them, src/specialise/scene_code.rs: a quad): the
 // ray's projection falls in at most one of them, so the one it is not
 // outside of is finished alone, one depth, division and range test for
-// two triangles. (t, b1, b2, which): `which` is 0 for the first, 1 for
-// the second; each is the arithmetic intersect_triangle does on it, in
-// its own corner order, so the answer is the same to the bit.
+// two triangles (on the shared edge itself, in both, the first is taken:
+// the same point up to rounding). (t, b1, b2, which): `which` is 0 for
+// the first, 1 for the second; each is the arithmetic intersect_triangle
+// does on it, in its own corner order, so the answer is the same to the
+// bit.
 fn intersect_pair(r: RayFrame, a0: vec3<f32>, a1: vec3<f32>, a2: vec3<f32>, b0: vec3<f32>, b1: vec3<f32>, b2: vec3<f32>, t_max: f32) -> vec4<f32> {
     let p0 = project_vertex(r, a0);
     let p1 = project_vertex(r, a1);

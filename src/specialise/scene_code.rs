@@ -152,7 +152,10 @@ fn triangles(out: &mut String, triangles: &[GpuTriangle]) {
 /// plane on the other side of it (normals within 1e-6 rad and facing the
 /// same way). Then a ray's projection (an affine map of that plane) can
 /// fall in only one of the two, so testing the one it is not outside of
-/// is testing both; paired greedily in index order.
+/// is testing both; paired greedily in index order. The tolerance admits
+/// quads that rounding bent (a rotated mesh's f32 corners), whose planes
+/// part by a millionth of their size, and no more: a ray within that
+/// angle of grazing such a quad may be given its farther triangle.
 pub fn coplanar_pairs(triangles: &[GpuTriangle]) -> Vec<Option<usize>> {
     let corners = |t: &GpuTriangle| [t.v0, t.v1, t.v2].map(|v| v.map(f32::to_bits));
     let normal = |t: &GpuTriangle| {
