@@ -515,11 +515,7 @@ fn append_bvh(meshes: &[&Mesh], out: &mut Flattened) -> (u32, Aabb) {
                 .flat_map_iter(|k| record(k).into_iter().take(records(k.0) as usize)),
         );
     }
-    let root = &bvh.nodes[0];
-    let bounds = Aabb {
-        min: Vec3::from(root.min),
-        max: Vec3::from(root.max),
-    };
+    let bounds = bvh.nodes[0].bounds();
     out.triangle_order.extend_from_slice(&bvh.order);
     (append_quantised(&bvh.nodes, out, first), bounds)
 }
@@ -853,7 +849,7 @@ mod tests {
             assert_eq!(q.left_or_first & LINK_COUNT_MASK, exact.count);
             if exact.count == 0 {
                 let pair = (q.left_or_first >> LINK_SHIFT) as usize;
-                assert_eq!((pair % 2, q.left_or_first & 31), (0, 0), "node {i}");
+                assert_eq!((pair % 2, q.left_or_first & LINK_COUNT_MASK), (0, 0), "node {i}");
                 todo.push((i + 1, pair));
                 todo.push((exact.left_or_first as usize, pair + 1));
             } else {

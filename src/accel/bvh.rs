@@ -21,6 +21,16 @@ pub struct Node {
     pub count: u32,
 }
 
+impl Node {
+    /// The node's box.
+    pub fn bounds(&self) -> Aabb {
+        Aabb {
+            min: Vec3::from(self.min),
+            max: Vec3::from(self.max),
+        }
+    }
+}
+
 /// Axis-aligned box.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Aabb {
@@ -221,15 +231,7 @@ impl Bvh {
     /// primitive count for a leaf. What the builder minimises greedily, so
     /// a deterministic measure of a build's quality, beside ray rates.
     pub fn sah_cost(&self) -> f64 {
-        let area = |n: &Node| {
-            f64::from(
-                Aabb {
-                    min: Vec3::from(n.min),
-                    max: Vec3::from(n.max),
-                }
-                .area(),
-            )
-        };
+        let area = |n: &Node| f64::from(n.bounds().area());
         let total: f64 = self
             .nodes
             .iter()
