@@ -98,25 +98,35 @@ pub struct Bvh {
 
 /// One primitive as the builder moves it: its box and index in one
 /// contiguous 32-byte record (the index in the min corner's unused fourth
-/// lane, its bits as an f32), partitioned in place: no indirection through
-/// an index array while binning, and half the bytes of a record that also
-/// stores its centroid (recomputed from the corners where needed).
+/// lane, as the bits of an f32: see [`INDEX_BIAS`]), partitioned in place:
+/// no indirection through an index array while binning, and half the bytes
+/// of a record that also stores its centroid (recomputed from the corners
+/// where needed).
 #[derive(Clone, Copy, Debug)]
 struct Prim {
     min: Vec4,
     max: Vec4,
 }
 
+/// What a primitive's index is XORed with before its bits ride in a float
+/// lane. The builder's vector arithmetic (centroids, bin coordinates) runs
+/// over all four lanes, and an index's own bits below 2^23 make a denormal
+/// float, which costs this CPU a slow path per operation: setting the
+/// exponent's top bit makes every index below 2^30 a normal number (or an
+/// infinity or NaN, both fast). Measured on the 871k dragon, one thread:
+/// the tree 625 -> 480 ms, the same nodes.
+const INDEX_BIAS: u32 = 0x4000_0000;
+
 impl Prim {
     fn new(b: &Aabb, index: u32) -> Prim {
         Prim {
-            min: b.min.extend(f32::from_bits(index)),
+            min: b.min.extend(f32::from_bits(index ^ INDEX_BIAS)),
             max: b.max.extend(0.0),
         }
     }
 
     fn index(&self) -> u32 {
-        self.min.w.to_bits()
+        self.min.w.to_bits() ^ INDEX_BIAS
     }
 
     /// Twice the centroid (the factor cancels in every use: bins and
