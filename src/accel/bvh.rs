@@ -386,37 +386,34 @@ fn sweep_split(prims: &mut [Prim], bounds: Aabb, max_leaf: usize) -> Option<Spli
     if n as f32 <= TRAVERSAL_COST && n <= max_leaf {
         return None;
     }
-    let mut best: Option<(f32, usize, usize, [u8; SWEEP_MAX])> = None;
+    let mut best: Option<(f32, usize, usize)> = None;
     let mut left_area = [0.0f32; SWEEP_MAX];
-    for axis in 0..3 {
-        // The primitives' order along the axis, as (centroid, position)
-        // keys; ties go by position, so the order is the same every run.
-        let mut keys = [(0.0f32, 0u8); SWEEP_MAX];
+    // Per axis, the primitives' order along it as sort keys: the centroid
+    // coordinate's bits made to order as unsigned integers, then the
+    // position (ties go by position, so the order is the same every run).
+    let mut keys = [[0u64; SWEEP_MAX]; 3];
+    for (axis, keys) in keys.iter_mut().enumerate() {
         for (k, p) in prims.iter().enumerate() {
-            keys[k] = (p.centroid2()[axis], k as u8);
+            keys[k] = u64::from(ordered_bits(p.centroid2()[axis])) << 8 | k as u64;
         }
         let keys = &mut keys[..n];
-        keys.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        keys.sort_unstable();
         let mut acc = EMPTY_BIN;
-        for (k, &(_, i)) in keys.iter().enumerate().take(n - 1) {
-            acc.add(&prims[i as usize]);
+        for (k, &key) in keys.iter().enumerate().take(n - 1) {
+            acc.add(&prims[(key & 0xff) as usize]);
             left_area[k] = acc.bounds().area();
         }
         let mut right = EMPTY_BIN;
         for k in (1..n).rev() {
-            right.add(&prims[keys[k].1 as usize]);
+            right.add(&prims[(keys[k] & 0xff) as usize]);
             // k primitives on the left, n - k on the right.
             let cost = left_area[k - 1] * k as f32 + right.bounds().area() * (n - k) as f32;
-            if best.as_ref().is_none_or(|b| cost < b.0) {
-                let mut order = [0u8; SWEEP_MAX];
-                for (o, key) in order.iter_mut().zip(keys.iter()) {
-                    *o = key.1;
-                }
-                best = Some((cost, axis, k, order));
+            if best.is_none_or(|b| cost < b.0) {
+                best = Some((cost, axis, k));
             }
         }
     }
-    let (cost, axis, mid, order) = best?;
+    let (cost, axis, mid) = best?;
     let split_cost = TRAVERSAL_COST + cost / bounds.area().max(f32::MIN_POSITIVE);
     if split_cost >= n as f32 && n <= max_leaf {
         return None;
@@ -426,8 +423,8 @@ fn sweep_split(prims: &mut [Prim], bounds: Aabb, max_leaf: usize) -> Option<Spli
         min: Vec4::ZERO,
         max: Vec4::ZERO,
     }; SWEEP_MAX];
-    for (s, &i) in sorted.iter_mut().zip(&order[..n]) {
-        *s = prims[i as usize];
+    for (s, &key) in sorted.iter_mut().zip(&keys[axis][..n]) {
+        *s = prims[(key & 0xff) as usize];
     }
     prims.copy_from_slice(&sorted[..n]);
     let side = |ps: &[Prim]| {
@@ -444,6 +441,17 @@ fn sweep_split(prims: &mut [Prim], bounds: Aabb, max_leaf: usize) -> Option<Spli
         left: side(&prims[..mid]),
         right: side(&prims[mid..]),
     })
+}
+
+/// A float's bits, mapped so that unsigned order is the float's order
+/// (`total_cmp`'s: negatives flipped whole, positives above them).
+fn ordered_bits(x: f32) -> u32 {
+    let b = x.to_bits();
+    if b >> 31 == 1 {
+        !b
+    } else {
+        b | 0x8000_0000
+    }
 }
 
 /// The bin of a centroid coordinate `c` on an axis starting at `min`.
