@@ -80,6 +80,13 @@ pub const MAX_DEPTH: usize = 64;
 pub const MAX_LEAF: usize = 8;
 /// SAH bins per axis (Wald 2007 finds 16 within a few percent of a full sweep).
 const BINS: usize = 16;
+/// Nodes over fewer primitives than this bin them in [`SMALL_BINS`]: a
+/// small node's binning is mostly the bins' fixed cost (clearing, sweeping
+/// three axes), and halving them built the 871k dragon's tree 5-8% faster
+/// for an SAH cost 0.06% higher (89.95 -> 90.00); below 128 it cost more
+/// (90.13) for no further gain (measured).
+const SMALL_BINNED: usize = 64;
+const SMALL_BINS: usize = 8;
 /// SAH cost of one node visit relative to one primitive test. On lavapipe a
 /// visit (two child boxes, stack traffic, divergence) costs about two
 /// watertight triangle tests: 2.0 renders the bunny and the 871k dragon 2%
@@ -297,7 +304,11 @@ fn build_node(
     let found = if n <= SWEEP_MAX {
         sweep_split(prims, bounds, max_leaf)
     } else {
-        find_split(prims, bounds, centroids, max_leaf)
+        if n < SMALL_BINNED {
+            find_split::<SMALL_BINS>(prims, bounds, centroids, max_leaf)
+        } else {
+            find_split::<BINS>(prims, bounds, centroids, max_leaf)
+        }
     };
     let Some(split) = found else {
         return;
@@ -309,10 +320,14 @@ fn build_node(
         // `bin` of them go left; below SWEEP_MAX no child bins centroids.
         _ if n <= SWEEP_MAX => (split.bin, centroids, centroids),
         axis => {
-            let scale = BINS as f32 / (centroids.max[axis] - centroids.min[axis]);
-            partition(prims, |p| {
-                bin_of(p.centroid2()[axis], centroids.min[axis], scale) < split.bin
-            })
+            let (min, bin) = (centroids.min[axis], split.bin);
+            let bins = if n < SMALL_BINNED { SMALL_BINS } else { BINS };
+            let scale = bins as f32 / (centroids.max[axis] - min);
+            match axis {
+                0 => partition(prims, |c| bin_of(c.x, min, scale, bins) < bin),
+                1 => partition(prims, |c| bin_of(c.y, min, scale, bins) < bin),
+                _ => partition(prims, |c| bin_of(c.z, min, scale, bins) < bin),
+            }
         }
     };
     let (left, right) = prims.split_at_mut(mid);
@@ -454,25 +469,26 @@ fn ordered_bits(x: f32) -> u32 {
     }
 }
 
-/// The bin of a centroid coordinate `c` on an axis starting at `min`.
-fn bin_of(c: f32, min: f32, scale: f32) -> usize {
-    (((c - min) * scale) as usize).min(BINS - 1)
+/// The bin of a centroid coordinate `c` on an axis starting at `min`, of
+/// `bins` bins `1 / scale` wide.
+fn bin_of(c: f32, min: f32, scale: f32, bins: usize) -> usize {
+    (((c - min) * scale) as usize).min(bins - 1)
 }
 
-/// The cheapest binned-SAH split of `prims` over all three axes, from one
+/// The cheapest binned-SAH split of `prims` (`B` bins per axis) over all three axes, from one
 /// pass; `None` when a leaf is cheaper (and small enough). When every
 /// centroid coincides, a median split (axis `usize::MAX`) of a set too big
 /// for a leaf.
-fn find_split(prims: &[Prim], bounds: Aabb, centroids: Aabb, max_leaf: usize) -> Option<Split> {
+fn find_split<const B: usize>(prims: &[Prim], bounds: Aabb, centroids: Aabb, max_leaf: usize) -> Option<Split> {
     let n = prims.len();
     let extent = centroids.max - centroids.min;
-    let scale = Vec3::splat(BINS as f32) / extent;
+    let scale = Vec3::splat(B as f32) / extent;
     let bin_all = |chunk: &[Prim]| {
-        let mut bins = [[EMPTY_BIN; BINS]; 3];
+        let mut bins = [[EMPTY_BIN; B]; 3];
         for p in chunk {
             let k = ((p.centroid2() - centroids.min.extend(0.0)) * scale.extend(0.0)).as_uvec4();
             for axis in 0..3 {
-                bins[axis][(k[axis] as usize).min(BINS - 1)].add(p);
+                bins[axis][(k[axis] as usize).min(B - 1)].add(p);
             }
         }
         bins
@@ -480,7 +496,7 @@ fn find_split(prims: &[Prim], bounds: Aabb, centroids: Aabb, max_leaf: usize) ->
     let bins = if n >= PARALLEL_BINNING_MIN {
         use rayon::prelude::*;
         prims.par_chunks(PARALLEL_BINNING_MIN / 4).map(bin_all).reduce(
-            || [[EMPTY_BIN; BINS]; 3],
+            || [[EMPTY_BIN; B]; 3],
             |a, b| std::array::from_fn(|axis| std::array::from_fn(|k| a[axis][k].merge(b[axis][k]))),
         )
     } else {
@@ -492,14 +508,14 @@ fn find_split(prims: &[Prim], bounds: Aabb, centroids: Aabb, max_leaf: usize) ->
             continue;
         }
         // Sweep: each prefix's box and count, then each suffix's.
-        let mut prefix = [EMPTY_BIN; BINS];
+        let mut prefix = [EMPTY_BIN; B];
         let mut acc = EMPTY_BIN;
-        for k in 0..BINS {
+        for k in 0..B {
             acc = acc.merge(bins[k]);
             prefix[k] = acc;
         }
         let mut acc = EMPTY_BIN;
-        for k in (1..BINS).rev() {
+        for k in (1..B).rev() {
             acc = acc.merge(bins[k]);
             let left = prefix[k - 1];
             if left.count == 0 || acc.count == 0 {
@@ -535,30 +551,53 @@ fn find_split(prims: &[Prim], bounds: Aabb, centroids: Aabb, max_leaf: usize) ->
     }
 }
 
-/// Partitions `prims` in place, those where `left` holds first; returns
-/// their count and both sides' centroid boxes (gathered on the way, so no
-/// child needs a pass of its own to bound its centroids).
-fn partition(prims: &mut [Prim], left: impl Fn(&Prim) -> bool) -> (usize, Aabb, Aabb) {
-    let mut k = 0;
+/// Partitions `prims` in place, those whose (doubled) centroid `left`
+/// accepts first; returns their count and both sides' centroid boxes
+/// (gathered on the way, so no child needs a pass of its own to bound its
+/// centroids). Hoare's scheme: each primitive is tested once and only
+/// misplaced pairs move (one swap per pair, where Lomuto's swaps every
+/// left primitive); `left` is one closure per axis at the call, so the
+/// coordinate is a fixed lane.
+fn partition(prims: &mut [Prim], left: impl Fn(Vec4) -> bool) -> (usize, Aabb, Aabb) {
     let (mut cl, mut cr) = (
         (Vec4::INFINITY, Vec4::NEG_INFINITY),
         (Vec4::INFINITY, Vec4::NEG_INFINITY),
     );
-    for i in 0..prims.len() {
-        let c = prims[i].centroid2();
-        if left(&prims[i]) {
-            prims.swap(i, k);
-            k += 1;
+    // Hoare's scheme: from both ends, swapping only misplaced pairs.
+    let (mut i, mut j) = (0, prims.len());
+    loop {
+        while i < j {
+            let c = prims[i].centroid2();
+            if !left(c) {
+                break;
+            }
             cl = (cl.0.min(c), cl.1.max(c));
-        } else {
-            cr = (cr.0.min(c), cr.1.max(c));
+            i += 1;
         }
+        while i < j {
+            let c = prims[j - 1].centroid2();
+            if left(c) {
+                break;
+            }
+            cr = (cr.0.min(c), cr.1.max(c));
+            j -= 1;
+        }
+        if i >= j {
+            break;
+        }
+        // prims[i] goes right, prims[j - 1] left.
+        prims.swap(i, j - 1);
+        let (a, b) = (prims[i].centroid2(), prims[j - 1].centroid2());
+        cl = (cl.0.min(a), cl.1.max(a));
+        cr = (cr.0.min(b), cr.1.max(b));
+        i += 1;
+        j -= 1;
     }
     let aabb = |(min, max): (Vec4, Vec4)| Aabb {
         min: min.truncate(),
         max: max.truncate(),
     };
-    (k, aabb(cl), aabb(cr))
+    (i, aabb(cl), aabb(cr))
 }
 
 /// A ray for the CPU twin.
