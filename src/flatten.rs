@@ -351,13 +351,21 @@ fn append_quantised(nodes: &[bvh::Node], out: &mut Flattened, first: u32) -> u32
     let root = nodes[0];
     let lo = Vec3::from(root.min);
     let extent = Vec3::from(root.max) - lo;
+    // Steps per unit on each axis (0 on a flat one: its words are all 0).
+    let scale = extent
+        .to_array()
+        .map(|e| if e > 0.0 { 65535.0 / f64::from(e) } else { 0.0 });
     let q = |v: f32, axis: usize, up: bool| -> u32 {
-        if extent[axis] <= 0.0 {
-            return 0;
+        // v >= lo (the root's box holds every node's), so x >= 0 and
+        // truncation floors it: no call to libm's floor, which x86-64's
+        // baseline instruction set leaves to software.
+        let x = f64::from(v - lo[axis]) * scale[axis];
+        let down = x as u32;
+        if up {
+            (down + u32::from(f64::from(down) < x) + 1).min(65535)
+        } else {
+            down.saturating_sub(1)
         }
-        let x = f64::from(v - lo[axis]) / f64::from(extent[axis]) * 65535.0;
-        let k = if up { x.ceil() + 1.0 } else { x.floor() - 1.0 };
-        k.clamp(0.0, 65535.0) as u32
     };
     use rayon::prelude::*;
     let boxes: Vec<[f32; 3]> = nodes
