@@ -351,7 +351,8 @@ fn append_quantised(nodes: &[bvh::Node], out: &mut Flattened, first: u32) -> u32
     let root = nodes[0];
     let lo = Vec3::from(root.min);
     let extent = Vec3::from(root.max) - lo;
-    // Steps per unit on each axis (0 on a flat one: its words are all 0).
+    // Steps per unit on each axis (0 on a flat one, where every word
+    // dequantises to the root's coordinate: its step is 0).
     let scale = extent
         .to_array()
         .map(|e| if e > 0.0 { 65535.0 / f64::from(e) } else { 0.0 });
