@@ -451,11 +451,29 @@ fn append_bvh(meshes: &[&Mesh], out: &mut Flattened) -> (u32, Aabb) {
         mesh.triangles[t as usize].map(|i| mesh.positions[i as usize])
     };
     let bounds: Vec<Aabb> = all.par_iter().map(|&k| Aabb::of_points(&corners(k))).collect();
-    let bvh = if bounds.len() <= TRIANGLE_LIST_MAX {
-        Bvh::single_leaf(&bounds)
-    } else {
-        Bvh::build(&bounds, bvh::MAX_LEAF)
-    };
+    // The tree, and beside it (in the build's less parallel moments: its
+    // top levels) each vertex normal encoded once (a vertex is shared by
+    // ~6 triangles).
+    let (bvh, words) = rayon::join(
+        || {
+            if bounds.len() <= TRIANGLE_LIST_MAX {
+                Bvh::single_leaf(&bounds)
+            } else {
+                Bvh::build(&bounds, bvh::MAX_LEAF)
+            }
+        },
+        || -> Vec<Vec<Option<u32>>> {
+            meshes
+                .iter()
+                .map(|mesh| {
+                    mesh.normals
+                        .par_iter()
+                        .map(|&n| (n != Vec3::ZERO).then(|| octahedral(n)))
+                        .collect()
+                })
+                .collect()
+        },
+    );
     // Shading records, in leaf order, for the triangles of meshes that have
     // normals or uvs: one each, two more with uvs; a triangle's index is
     // the number of records before it. The list of those triangles makes
@@ -499,16 +517,6 @@ fn append_bvh(meshes: &[&Mesh], out: &mut Flattened) -> (u32, Aabb) {
                 emitter: NONE,
             }
         }));
-    // Each vertex normal encoded once (a vertex is shared by ~6 triangles).
-    let words: Vec<Vec<Option<u32>>> = meshes
-        .iter()
-        .map(|mesh| {
-            mesh.normals
-                .par_iter()
-                .map(|&n| (n != Vec3::ZERO).then(|| octahedral(n)))
-                .collect()
-        })
-        .collect();
     let record = |&(m, t): &(u32, u32)| {
         let mesh = meshes[m as usize];
         shading_records(mesh, &words[m as usize], mesh.triangles[t as usize])
