@@ -348,19 +348,16 @@ fn build_node(
     };
     out[index].count = 0;
     if n >= PARALLEL_MIN {
-        let (l, r) = rayon::join(
-            || {
-                let mut l = Vec::new();
-                build_left(&mut l);
-                l
-            },
+        // The left subtree goes straight into `out`, where it lands anyway;
+        // only the right one, built beside it, is copied after it.
+        let ((), r) = rayon::join(
+            || build_left(out),
             || {
                 let mut r = Vec::new();
                 build_right(&mut r);
                 r
             },
         );
-        append_shifted(out, &l);
         out[index].left_or_first = out.len() as u32;
         append_shifted(out, &r);
     } else {
