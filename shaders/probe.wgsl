@@ -49,7 +49,7 @@ fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     var any = 0u;
     if PROBE_QUERY != PROBE_CLOSEST {
-        any = u32(occluded(ray, r.t_max));
+        any = u32(occluded(ray, r.t_max, false));
     }
     probe_hits[i] = ProbeHit(hit.t, hit.prim, hit.kind, hit.instance, any | select(0u, 2u, loop_limit_reached()));
 }

@@ -48,8 +48,10 @@ fn closest_hit(ray: Ray) -> Hit {
 }
 
 // True when anything (but index-matched glass) lies on the ray strictly
-// before t_max.
-fn occluded(ray: Ray, t_max: f32) -> bool {
+// before t_max. `toward_light`: the ray runs from a surface to a point or
+// area light, so compiled-in triangles that cannot lie between the two
+// (scene_code.rs, light_occluders: a room's walls) are left out.
+fn occluded(ray: Ray, t_max: f32, toward_light: bool) -> bool {
     var hit = no_hit(t_max);
 #ifdef TRIANGLES
 #ifdef INSTANCES
@@ -58,7 +60,11 @@ fn occluded(ray: Ray, t_max: f32) -> bool {
     }
 #else
 #ifdef INLINE_TRIANGLES
-    if inline_triangles(ray, &hit) {
+    if toward_light {
+        if inline_light_occluders(ray, &hit) {
+            return true;
+        }
+    } else if inline_triangles(ray, &hit) {
         return true;
     }
 #else
@@ -78,12 +84,12 @@ fn occluded(ray: Ray, t_max: f32) -> bool {
 
 // The fraction of light that arrives along the ray from t_max: 0 when an
 // opaque or refracting surface lies before it, else the tint of the
-// index-matched glass crossed (1 when none).
-fn transmittance(ray: Ray, t_max: f32) -> vec3<f32> {
+// index-matched glass crossed (1 when none). `toward_light` as in occluded.
+fn transmittance(ray: Ray, t_max: f32, toward_light: bool) -> vec3<f32> {
 #ifdef INDEX_MATCHED
     shadow_tint = vec3<f32>(1.0);
 #endif
-    if occluded(ray, t_max) {
+    if occluded(ray, t_max, toward_light) {
         return vec3<f32>(0.0);
     }
 #ifdef INDEX_MATCHED

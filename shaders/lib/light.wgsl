@@ -91,7 +91,7 @@ fn point_lights(b: Bsdf, f: BsdfFrame, o: ShadowOrigin) -> vec3<f32> {
             // does not shadow it, while a wall 1e-5 in front of a light still
             // does (a fixed 1e-5 of the distance let light leak through it).
             let sr = shadow_ray_to(o, light.position);
-            let tr = transmittance(sr.ray, sr.dist * SHADOW_END);
+            let tr = transmittance(sr.ray, sr.dist * SHADOW_END, true);
             if all(tr == vec3<f32>(0.0)) {
                 continue;
             }
@@ -135,7 +135,7 @@ fn sample_area_lights(b: Bsdf, f: BsdfFrame, o: ShadowOrigin, u: vec2<f32>, v: v
         weight = power_heuristic(ls.pdf, e.pdf);
     }
     let sr = shadow_ray_to(o, ls.point);
-    let tr = transmittance(sr.ray, sr.dist * AREA_SHADOW_END);
+    let tr = transmittance(sr.ray, sr.dist * AREA_SHADOW_END, true);
     return fcos * le * tr * (weight / ls.pdf);
 }
 #endif
@@ -157,7 +157,7 @@ fn sample_environment_light(b: Bsdf, f: BsdfFrame, o: ShadowOrigin, u: vec2<f32>
     if LIGHT_SAMPLING == LIGHT_SAMPLING_MIS {
         weight = power_heuristic(es.pdf, e.pdf);
     }
-    let tr = transmittance(shadow_ray_along(o, es.dir), T_INFINITY);
+    let tr = transmittance(shadow_ray_along(o, es.dir), T_INFINITY, false);
     return e.fcos * es.radiance * tr * (weight / es.pdf);
 }
 #endif
