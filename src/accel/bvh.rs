@@ -303,12 +303,10 @@ fn build_node(
     }
     let found = if n <= SWEEP_MAX {
         sweep_split(prims, bounds, max_leaf)
+    } else if n < SMALL_BINNED {
+        find_split::<SMALL_BINS>(prims, bounds, centroids, max_leaf)
     } else {
-        if n < SMALL_BINNED {
-            find_split::<SMALL_BINS>(prims, bounds, centroids, max_leaf)
-        } else {
-            find_split::<BINS>(prims, bounds, centroids, max_leaf)
-        }
+        find_split::<BINS>(prims, bounds, centroids, max_leaf)
     };
     let Some(split) = found else {
         return;
@@ -472,10 +470,10 @@ fn bin_of(c: f32, min: f32, scale: f32, bins: usize) -> usize {
     (((c - min) * scale) as usize).min(bins - 1)
 }
 
-/// The cheapest binned-SAH split of `prims` (`B` bins per axis) over all three axes, from one
-/// pass; `None` when a leaf is cheaper (and small enough). When every
-/// centroid coincides, a median split (axis `usize::MAX`) of a set too big
-/// for a leaf.
+/// The cheapest binned-SAH split of `prims` (`B` bins per axis) over all
+/// three axes, from one pass; `None` when a leaf is cheaper (and small
+/// enough). When every centroid coincides, a median split (axis
+/// `usize::MAX`) of a set too big for a leaf.
 fn find_split<const B: usize>(prims: &[Prim], bounds: Aabb, centroids: Aabb, max_leaf: usize) -> Option<Split> {
     let n = prims.len();
     let extent = centroids.max - centroids.min;
@@ -560,7 +558,7 @@ fn partition(prims: &mut [Prim], left: impl Fn(Vec4) -> bool) -> (usize, Aabb, A
         (Vec4::INFINITY, Vec4::NEG_INFINITY),
         (Vec4::INFINITY, Vec4::NEG_INFINITY),
     );
-    // Hoare's scheme: from both ends, swapping only misplaced pairs.
+    // From both ends inwards.
     let (mut i, mut j) = (0, prims.len());
     loop {
         while i < j {

@@ -174,17 +174,12 @@ pub fn light_occluders(triangles: &[GpuTriangle], flat: &Flattened) -> Vec<bool>
     use glam::DVec3;
     let point = |p: [f32; 3]| DVec3::from(p.map(f64::from));
     let corners = |t: &GpuTriangle| [t.v0, t.v1, t.v2].map(point);
+    // A sphere's box corners: every point of the sphere lies in their hull.
     let sphere_box = |s: &GpuSphere| {
         let (c, r) = (point(s.center), f64::from(s.radius));
-        (0..8).map(move |k| c + DVec3::new(r, r, r) * DVec3::new(sign(k & 1), sign(k & 2), sign(k & 4)))
+        let sign = move |bit: usize| if bit == 0 { -r } else { r };
+        (0..8).map(move |k| c + DVec3::new(sign(k & 1), sign(k & 2), sign(k & 4)))
     };
-    fn sign(bit: usize) -> f64 {
-        if bit == 0 {
-            -1.0
-        } else {
-            1.0
-        }
-    }
     let mut points: Vec<DVec3> = flat.lights.iter().map(|l| point(l.position)).collect();
     for e in &flat.emitters {
         let prim = e.prim as usize;
