@@ -301,9 +301,11 @@ fn build_node(
     if n == 1 || depth + 1 >= MAX_DEPTH {
         return;
     }
+    // The binning's grid, which the partition below must share.
+    let bins = if n < SMALL_BINNED { SMALL_BINS } else { BINS };
     let found = if n <= SWEEP_MAX {
         sweep_split(prims, bounds, max_leaf)
-    } else if n < SMALL_BINNED {
+    } else if bins == SMALL_BINS {
         find_split::<SMALL_BINS>(prims, bounds, centroids, max_leaf)
     } else {
         find_split::<BINS>(prims, bounds, centroids, max_leaf)
@@ -319,7 +321,6 @@ fn build_node(
         _ if n <= SWEEP_MAX => (split.bin, centroids, centroids),
         axis => {
             let (min, bin) = (centroids.min[axis], split.bin);
-            let bins = if n < SMALL_BINNED { SMALL_BINS } else { BINS };
             let scale = bins as f32 / (centroids.max[axis] - min);
             match axis {
                 0 => partition(prims, |c| bin_of(c.x, min, scale, bins) < bin),
