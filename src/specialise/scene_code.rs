@@ -27,6 +27,8 @@
 use std::collections::HashMap;
 use std::fmt::Write;
 
+use glam::DVec3;
+
 use super::Features;
 use crate::flatten::Flattened;
 use crate::gpu::{GpuMaterial, GpuPointLight, GpuSphere, GpuTriangle};
@@ -62,7 +64,16 @@ impl SceneCode {
             let world = &flat.triangles[..flat.world_triangles.min(flat.triangles.len())];
             let all = vec![true; world.len()];
             triangles(&mut out, "inline_triangles", world, &all);
-            triangles(&mut out, "inline_light_occluders", world, &light_occluders(world, flat));
+            let keep = light_occluders(world, flat);
+            if keep.iter().all(|&k| k) {
+                // Nothing left out: the same tests, not compiled twice.
+                out.push_str(
+                    "\nfn inline_light_occluders(ray: Ray, hit: ptr<function, Hit>) -> bool {\n    \
+                     return inline_triangles(ray, hit);\n}\n",
+                );
+            } else {
+                triangles(&mut out, "inline_light_occluders", world, &keep);
+            }
         }
         if features.inline_spheres {
             spheres(&mut out, &flat.spheres);
@@ -155,6 +166,22 @@ fn triangles(out: &mut String, name: &str, triangles: &[GpuTriangle], keep: &[bo
     out.push_str("    return (*hit).t < t_start;\n}\n");
 }
 
+/// A point in f64.
+fn point(p: [f32; 3]) -> DVec3 {
+    DVec3::from(p.map(f64::from))
+}
+
+/// A triangle's corners in f64.
+fn corners(t: &GpuTriangle) -> [DVec3; 3] {
+    [t.v0, t.v1, t.v2].map(point)
+}
+
+/// A triangle's (unnormalised) normal in f64, (v1 − v0) × (v2 − v0).
+fn normal(t: &GpuTriangle) -> DVec3 {
+    let [a, b, c] = corners(t);
+    (b - a).cross(c - a)
+}
+
 /// Which of the world's `triangles` may lie between a surface and a light
 /// (scene code's `inline_light_occluders`, which shadow rays towards point
 /// and spot lights and area lights test instead of every triangle). A
@@ -171,9 +198,6 @@ fn triangles(out: &mut String, name: &str, triangles: &[GpuTriangle], keep: &[bo
 /// (towards infinity) keep every triangle.
 pub fn light_occluders(triangles: &[GpuTriangle], flat: &Flattened) -> Vec<bool> {
     use crate::gpu::constants::PRIM_TRIANGLE;
-    use glam::DVec3;
-    let point = |p: [f32; 3]| DVec3::from(p.map(f64::from));
-    let corners = |t: &GpuTriangle| [t.v0, t.v1, t.v2].map(point);
     // A sphere's box corners: every point of the sphere lies in their hull.
     let sphere_box = |s: &GpuSphere| {
         let (c, r) = (point(s.center), f64::from(s.radius));
@@ -198,17 +222,19 @@ pub fn light_occluders(triangles: &[GpuTriangle], flat: &Flattened) -> Vec<bool>
     triangles
         .iter()
         .map(|t| {
-            let [v0, v1, v2] = corners(t);
-            let n = (v1 - v0).cross(v2 - v0);
-            if n.length() == 0.0 {
+            let (v0, n) = (corners(t)[0], normal(t));
+            let length = n.length();
+            if length == 0.0 {
                 return true;
             }
-            // Which sides points lie on, beyond the rounding of the f64
-            // products (points closer count as on the plane).
+            // Which sides points lie on. The f64 products round by a few
+            // 1e-16 of |n|·|p − v0|; 1e-12 of it is far above that and far
+            // below the offset of any f32 point off the plane (6e-8 of its
+            // coordinates), so only points on the plane count as on it.
             let (mut front, mut back) = (false, false);
             for &p in &points {
                 let side = n.dot(p - v0);
-                let tolerance = 1e-12 * n.length() * (p - v0).length();
+                let tolerance = 1e-12 * length * (p - v0).length();
                 front |= side > tolerance;
                 back |= side < -tolerance;
             }
@@ -228,21 +254,18 @@ pub fn light_occluders(triangles: &[GpuTriangle], flat: &Flattened) -> Vec<bool>
 /// part by a millionth of their size, and no more: a ray within that
 /// angle of grazing such a quad may be given its farther triangle.
 pub fn coplanar_pairs(triangles: &[GpuTriangle]) -> Vec<Option<usize>> {
-    let corners = |t: &GpuTriangle| [t.v0, t.v1, t.v2].map(|v| v.map(f32::to_bits));
-    let normal = |t: &GpuTriangle| {
-        let [a, b, c] = [t.v0, t.v1, t.v2].map(|v| glam::DVec3::from(v.map(f64::from)));
-        (b - a).cross(c - a)
-    };
+    let bits = |t: &GpuTriangle| [t.v0, t.v1, t.v2].map(|v| v.map(f32::to_bits));
+    let normals: Vec<DVec3> = triangles.iter().map(normal).collect();
     // Directed edges (from, to) of the triangles not yet paired.
     let mut edges: HashMap<([u32; 3], [u32; 3]), usize> = HashMap::new();
     let mut partner = vec![None; triangles.len()];
     for (i, t) in triangles.iter().enumerate() {
-        let c = corners(t);
-        let n = normal(t);
+        let c = bits(t);
+        let n = normals[i];
         let found = (0..3).find_map(|k| {
             let (from, to) = (c[k], c[(k + 1) % 3]);
             let &j = edges.get(&(to, from))?;
-            let m = normal(&triangles[j]);
+            let m = normals[j];
             let coplanar = n.cross(m).length() <= 1e-6 * n.length() * m.length() && n.dot(m) > 0.0;
             (partner[j].is_none() && coplanar).then_some(j)
         });
