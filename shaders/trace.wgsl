@@ -31,16 +31,25 @@
 // progress stays at it, so a later dispatch renders it again from its own
 // random stream: the image is the same as if nothing had been cut.
 @compute @workgroup_size(WORKGROUP_X, WORKGROUP_Y, 1)
-fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
+fn trace(
+    @builtin(workgroup_id) group: vec3<u32>,
+    @builtin(local_invocation_id) local: vec3<u32>,
+    @builtin(num_workgroups) groups: vec3<u32>,
+) {
     frame = frame_buffer;
-    // This dispatch renders rows from frame.row_start on; `accum` and
+    // This dispatch renders rows from frame.row_start on, its workgroup
+    // rows strided over them (Frame.tile_row_stride); `accum` and
     // `progress` are bound from row frame.binding_row_start on, so `pixel`
     // counts from that.
-    let image_pixel = vec2<u32>(gid.x, gid.y + frame.row_start);
-    if gid.x >= frame.width || image_pixel.y >= frame.height {
+    let tile_row = (group.y * frame.tile_row_stride) % groups.y;
+    let image_pixel = vec2<u32>(
+        group.x * WORKGROUP_X + local.x,
+        frame.row_start + tile_row * WORKGROUP_Y + local.y,
+    );
+    if image_pixel.x >= frame.width || image_pixel.y >= frame.height {
         return;
     }
-    let pixel = (image_pixel.y - frame.binding_row_start) * frame.width + gid.x;
+    let pixel = (image_pixel.y - frame.binding_row_start) * frame.width + image_pixel.x;
     let start = progress[pixel];
     let end = frame.sample_offset + frame.samples_per_dispatch;
     let n = min(end - start, frame.pixel_budget);

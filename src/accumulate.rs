@@ -517,6 +517,7 @@ impl Renderer {
                 let rows = slice_rows.min(band_end - row);
                 let mut frame = flatten::frame(&self.scene, &self.basis, self.next, k);
                 (frame.row_start, frame.binding_row_start) = (row, band.row_start);
+                frame.tile_row_stride = row_stride(rows.div_ceil(WORKGROUP_Y));
                 let start = Instant::now();
                 let first = self.dispatch_slice(&mut frame, band, rows, &mut report, &mut totals)?;
                 // The next slice's rows: as many as the rate of this one's
@@ -652,6 +653,25 @@ impl Renderer {
             skipped: self.totals.skipped,
         })
     }
+}
+
+/// A stride prime to `rows` near 0.618 of it (the golden ratio's Weyl
+/// sequence, whose every run of consecutive multiples spreads evenly over
+/// 0..rows): the dispatch's workgroup rows are taken in that order (see
+/// `tile_row_stride` in shaders/lib/types.wgsl).
+fn row_stride(rows: u32) -> u32 {
+    fn gcd(a: u32, b: u32) -> u32 {
+        if b == 0 {
+            a
+        } else {
+            gcd(b, a % b)
+        }
+    }
+    let mut stride = ((f64::from(rows) * 0.618_034) as u32).max(1);
+    while gcd(stride, rows) != 1 {
+        stride += 1;
+    }
+    stride
 }
 
 /// The Frame with what varies between renders of one image zeroed: the

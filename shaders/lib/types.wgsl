@@ -47,7 +47,13 @@ struct Frame {
     // pacer's target (a GPU watchdog's bound).
     row_start: u32,
     binding_row_start: u32,
-    _pad0: u32,
+    // The dispatch's workgroup row y renders its tile row (y · stride) mod
+    // rows (a stride prime to the rows, near 0.618 of them): lavapipe hands
+    // each thread one contiguous run of workgroups, so rows in order would
+    // give one thread the image's top and another its bottom, however
+    // unequal their cost (a lit floor, a mesh, adaptive sampling's busy
+    // tiles); strided, every run spans the whole image.
+    tile_row_stride: u32,
     _pad1: u32,
     _pad2: u32,
 }

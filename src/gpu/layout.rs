@@ -27,7 +27,9 @@ pub struct GpuFrame {
     pub row_start: u32,
     /// The image row at which the bound slice of the film starts.
     pub binding_row_start: u32,
-    pub _pad0: u32,
+    /// Workgroup row y of the dispatch renders tile row y·stride mod rows
+    /// (see trace.wgsl).
+    pub tile_row_stride: u32,
     pub _pad1: u32,
     pub _pad2: u32,
 }
@@ -348,7 +350,7 @@ pub fn host_layouts() -> Vec<HostLayout> {
                 skip_stalled,
                 row_start,
                 binding_row_start,
-                _pad0,
+                tile_row_stride,
                 _pad1,
                 _pad2
             ]
