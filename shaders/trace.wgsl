@@ -51,8 +51,17 @@ fn trace(
     }
     let pixel = (image_pixel.y - frame.binding_row_start) * frame.width + image_pixel.x;
     let start = progress[pixel];
+#ifdef ADAPTIVE
+    // Adaptive sampling (src/adaptive.rs): the pixel's 8x8 tile (a
+    // workgroup's, so the lanes of a SIMD group share their count) ends at
+    // its rate times the film's mean count plus its offset.
+    let tile = (image_pixel.y / WORKGROUP_Y) * ((frame.width + WORKGROUP_X - 1u) / WORKGROUP_X) + group.x;
+    let schedule = tile_rates[tile];
+    let end = u32(max(f32(frame.sample_offset + frame.samples_per_dispatch) * schedule.x + schedule.y, 0.0));
+#else
     let end = frame.sample_offset + frame.samples_per_dispatch;
-    let n = min(end - start, frame.pixel_budget);
+#endif
+    let n = select(0u, min(end - start, frame.pixel_budget), end > start);
     // This dispatch's running means and counts of the even and odd half
     // streams.
     var mean_even = vec3<f32>(0.0);

@@ -20,6 +20,10 @@ use crate::scene::{CameraBasis, Scene};
 use crate::specialise::{self, Features, SceneCode};
 use crate::state::{SampleRange, State};
 
+/// Why an adaptive render neither resumes nor renders a range of its own.
+const ADAPTIVE_ONE_RANGE: &str =
+    "adaptive sampling renders each tile a count of its own: its renders neither resume a state nor render ranges to merge";
+
 /// Bytes per pixel of the accumulation buffer: two `AccumRecord`s (even-
 /// and odd-indexed samples).
 const ACCUM_TEXEL: u64 = 2 * std::mem::size_of::<GpuAccumRecord>() as u64;
@@ -56,6 +60,19 @@ pub struct Renderer {
     /// from the last dispatch's rate so none runs past `dispatch_limit`.
     slice_rows: u32,
     dispatch_limit: Duration,
+    /// Adaptive sampling's tile rates (src/adaptive.rs), when the scene
+    /// asks for it.
+    adaptive: Option<AdaptiveRates>,
+}
+
+/// The tiles' schedule, on the host and the device, and when it is next
+/// set.
+struct AdaptiveRates {
+    buffer: wgpu::Buffer,
+    schedule: crate::adaptive::Schedule,
+    /// The samples per pixel (the film's mean) at which the next round
+    /// starts.
+    update_at: u32,
 }
 
 /// How a render is split over bindings and buffers: the film in bands of
@@ -228,6 +245,19 @@ impl Renderer {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        // Adaptive sampling: every tile at rate 1 until the first update.
+        let adaptive = features.adaptive.then(|| {
+            let schedule = crate::adaptive::Schedule::uniform(width, height);
+            AdaptiveRates {
+                buffer: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(bindings::TILE_RATES.name),
+                    contents: bytemuck::cast_slice(&schedule.tiles),
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                }),
+                schedule,
+                update_at: crate::adaptive::FIRST_UPDATE,
+            }
+        });
         let mut film = Vec::new();
         let mut row_start = 0;
         while row_start < height {
@@ -274,6 +304,7 @@ impl Renderer {
                 n if n == bindings::ACCUM.number => Some(slice(&part.accum, first * ACCUM_TEXEL, count * ACCUM_TEXEL)),
                 n if n == bindings::STATS.number => Some(stats_buffer.as_entire_binding()),
                 n if n == bindings::PROGRESS.number => Some(slice(&part.progress, first * 4, count * 4)),
+                n if n == bindings::TILE_RATES.number => adaptive.as_ref().map(|a| a.buffer.as_entire_binding()),
                 _ => buffers.get(b),
             })?;
             bands.push(Band {
@@ -322,6 +353,7 @@ impl Renderer {
             },
             slice_rows: first_slice_rows(width),
             dispatch_limit: crate::DISPATCH_TARGET,
+            adaptive,
         })
     }
 
@@ -348,6 +380,11 @@ impl Renderer {
         self.first = 0;
         self.next = 0;
         self.totals = Totals::default();
+        if let Some(a) = &mut self.adaptive {
+            a.schedule = crate::adaptive::Schedule::uniform(self.scene.film.width, self.scene.film.height);
+            a.update_at = crate::adaptive::FIRST_UPDATE;
+            write_in_chunks(&self.queue, &a.buffer, bytemuck::cast_slice(&a.schedule.tiles));
+        }
         Ok(())
     }
 
@@ -357,6 +394,9 @@ impl Renderer {
     pub fn start_at(&mut self, first: u32) -> Result<()> {
         if self.samples() > 0 {
             return Err(Error::Gpu("start_at after samples were accumulated".into()));
+        }
+        if self.adaptive.is_some() && first > 0 {
+            return Err(Error::Gpu(ADAPTIVE_ONE_RANGE.into()));
         }
         let width = self.scene.film.width as usize;
         for part in &self.film {
@@ -421,6 +461,9 @@ impl Renderer {
     /// messages (the caller names the file) otherwise.
     pub fn resume(&mut self, state: &State) -> std::result::Result<(), String> {
         let acc = &state.acc;
+        if self.adaptive.is_some() {
+            return Err(ADAPTIVE_ONE_RANGE.into());
+        }
         if state.fingerprint != self.fingerprint() {
             return Err(
                 "was rendered from another scene or with other image options (size, camera, sampler, bounces, caustica version)"
@@ -507,6 +550,12 @@ impl Renderer {
             .next
             .checked_add(k)
             .ok_or_else(|| Error::Gpu("sample index would overflow u32".into()))?;
+        self.update_tile_rates()?;
+        // With adaptive sampling a tile adds up to its rate times k.
+        let pixel_budget = match &self.adaptive {
+            Some(a) => (f64::from(k) * f64::from(a.schedule.max_rate()) + 1.0).min(f64::from(u32::MAX)) as u32,
+            None => k,
+        };
         let width = self.scene.film.width;
         let mut slice_rows = self.slice_rows;
         let mut totals = self.totals;
@@ -517,6 +566,7 @@ impl Renderer {
                 let rows = slice_rows.min(band_end - row);
                 let mut frame = flatten::frame(&self.scene, &self.basis, self.next, k);
                 (frame.row_start, frame.binding_row_start) = (row, band.row_start);
+                frame.pixel_budget = pixel_budget;
                 frame.tile_row_stride = row_stride(rows.div_ceil(WORKGROUP_Y));
                 let start = Instant::now();
                 let first = self.dispatch_slice(&mut frame, band, rows, &mut report, &mut totals)?;
@@ -538,6 +588,32 @@ impl Renderer {
         }
         self.next = total;
         Ok(report)
+    }
+
+    /// With adaptive sampling, how many samples per pixel the next dispatch
+    /// may add before the tile rates are next set (the pacer stops there,
+    /// so the rates change at the doublings); `None` without.
+    pub fn samples_before_update(&self) -> Option<u32> {
+        self.adaptive
+            .as_ref()
+            .map(|a| a.update_at.saturating_sub(self.next).max(1))
+    }
+
+    /// Sets the tile rates from the film when its samples per pixel have
+    /// reached the next update (src/adaptive.rs).
+    fn update_tile_rates(&mut self) -> Result<()> {
+        match &self.adaptive {
+            Some(a) if self.next >= a.update_at => {}
+            _ => return Ok(()),
+        }
+        let shares = crate::adaptive::tile_shares(&self.read_back()?);
+        let a = self.adaptive.as_mut().expect("checked above");
+        while a.update_at <= self.next {
+            a.update_at = a.update_at.saturating_mul(2);
+        }
+        a.schedule = a.schedule.next_round(&shares, self.next, a.update_at);
+        write_in_chunks(&self.queue, &a.buffer, bytemuck::cast_slice(&a.schedule.tiles));
+        Ok(())
     }
 
     /// Renders `rows` rows from `frame.row_start` of `band` to the end of

@@ -18,6 +18,7 @@
 
 pub mod accel;
 pub mod accumulate;
+pub mod adaptive;
 pub mod device;
 pub mod display;
 pub mod error;
@@ -95,7 +96,12 @@ impl Pacer {
 
     /// One dispatch of at most `max` samples per pixel; returns how many.
     pub fn step(&mut self, renderer: &mut Renderer, max: u32) -> Result<u32> {
-        let step = self.k.min(max).min(renderer.max_samples_per_dispatch()).max(1);
+        let step = self
+            .k
+            .min(max)
+            .min(renderer.max_samples_per_dispatch())
+            .min(renderer.samples_before_update().unwrap_or(u32::MAX))
+            .max(1);
         // No single dispatch past the target either: a film whose one
         // sample per pixel takes longer is dispatched in slices of rows.
         renderer.set_dispatch_limit(self.target);
@@ -103,7 +109,15 @@ impl Pacer {
         renderer.accumulate(step)?;
         let took = start.elapsed();
         self.busy += took;
-        self.k = next_dispatch_size(step, took, self.target, renderer.max_samples_per_dispatch());
+        let next = next_dispatch_size(step, took, self.target, renderer.max_samples_per_dispatch());
+        // A step cut short only to stop at adaptive sampling's next round
+        // says nothing against the size it was cut from.
+        let cut = step < self.k && step < max && renderer.samples_before_update().is_some();
+        self.k = if cut {
+            next.max(self.k.min(renderer.max_samples_per_dispatch()))
+        } else {
+            next
+        };
         Ok(step)
     }
 }
@@ -208,6 +222,8 @@ pub struct Overrides {
     pub seed: Option<u32>,
     pub max_bounces: Option<u32>,
     pub sampler: Option<scene::SamplerKind>,
+    /// Adaptive sampling on (`--adaptive`); `None` keeps the scene's.
+    pub adaptive: Option<bool>,
 }
 
 impl Overrides {
@@ -234,6 +250,9 @@ impl Overrides {
         }
         if let Some(sampler) = self.sampler {
             scene.render.sampler = sampler;
+        }
+        if let Some(adaptive) = self.adaptive {
+            scene.render.adaptive = adaptive;
         }
         Ok(())
     }

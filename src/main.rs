@@ -227,6 +227,10 @@ struct OverrideArgs {
     /// Sample generator (default: the scene's, else sobol).
     #[arg(long, value_enum)]
     sampler: Option<caustica::scene::SamplerKind>,
+    /// Adaptive sampling: each 8x8 tile renders at its own rate, from its
+    /// estimated error; --spp is then the mean over the image.
+    #[arg(long)]
+    adaptive: bool,
 }
 
 impl OverrideArgs {
@@ -238,6 +242,7 @@ impl OverrideArgs {
             seed: self.seed,
             max_bounces: self.max_bounces,
             sampler: self.sampler,
+            adaptive: self.adaptive.then_some(true),
         }
     }
 }
@@ -453,6 +458,15 @@ fn render(
             "command line",
             "--samples",
             "gives the samples to render: not with --spp or --resume",
+        ));
+    }
+    if scene.render.adaptive
+        && (range.is_some() || long.resume.is_some() || long.checkpoint.is_some() || long.state_out.is_some())
+    {
+        return Err(Error::invalid(
+            "command line",
+            "--adaptive (or render.adaptive)",
+            "renders each tile a count of its own: not with --samples, --resume, --checkpoint or --state-out",
         ));
     }
     let resumed = long.resume.as_deref().map(State::read).transpose()?;

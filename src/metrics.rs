@@ -84,21 +84,33 @@ pub fn display_rmse(x: &Image, reference: &Image, exposure: f32, gamma: f32) -> 
 /// The reference-free relMSE estimate from the two half streams; `None`
 /// below 2 samples per pixel (one half would be empty).
 pub fn estimated_rel_mse(acc: &Accumulation) -> Option<f64> {
+    let errors = pixel_rel_errors(acc)?;
+    Some(errors.iter().sum::<f64>() / errors.len() as f64)
+}
+
+/// Each pixel's term of [`estimated_rel_mse`] (the mean over its three
+/// channels), row-major: its estimated squared relative error; `None`
+/// below 2 samples per pixel. Adaptive sampling sums them per tile
+/// (src/adaptive.rs).
+pub fn pixel_rel_errors(acc: &Accumulation) -> Option<Vec<f64>> {
     if acc.samples < 2 {
         return None;
     }
     let (a, b) = acc.half_images();
-    let n = (a.pixels.len() * 3) as f64;
     let eps = epsilon(0.5 * (mean(&a) + mean(&b)));
     let (box_a, box_b) = (box3(&a), box3(&b));
-    let mut sum = 0.0;
-    for i in 0..a.pixels.len() {
-        for c in 0..3 {
-            let (x, y) = (f64::from(a.pixels[i][c]), f64::from(b.pixels[i][c]));
-            sum += 0.25 * (x - y).powi(2) / ((box_a[i][c] * box_b[i][c]).max(0.0) + eps);
-        }
-    }
-    Some(sum / n)
+    let errors = (0..a.pixels.len())
+        .map(|i| {
+            (0..3)
+                .map(|c| {
+                    let (x, y) = (f64::from(a.pixels[i][c]), f64::from(b.pixels[i][c]));
+                    0.25 * (x - y).powi(2) / ((box_a[i][c] * box_b[i][c]).max(0.0) + eps)
+                })
+                .sum::<f64>()
+                / 3.0
+        })
+        .collect();
+    Some(errors)
 }
 
 /// Each pixel's mean over its 3x3 neighbourhood, edges clamped.

@@ -593,3 +593,29 @@ fn a_mesh_larger_than_the_memory_fails_early() {
     assert!(stderr.contains("huge.obj") && stderr.contains("memory"), "{stderr}");
     assert!(case.outputs_left().is_empty(), "left {:?}", case.outputs_left());
 }
+
+/// Adaptive sampling renders each tile a count of its own, so it neither
+/// writes states to merge or resume nor renders a sample range: refused
+/// by the flag and by the scene key alike, before any output.
+#[test]
+fn adaptive_with_states_or_ranges() {
+    for (name, scene, extra) in [
+        (
+            "adaptive-state-out",
+            GOOD.to_string(),
+            vec!["--adaptive", "--state-out", "part.state"],
+        ),
+        (
+            "adaptive-samples",
+            GOOD.to_string(),
+            vec!["--adaptive", "--samples", "0..8"],
+        ),
+        (
+            "adaptive-key-checkpoint",
+            GOOD.replace("[[material]]", "[render]\nadaptive = true\n\n[[material]]"),
+            vec!["--checkpoint", "c.state"],
+        ),
+    ] {
+        expect_error(name, Some(&scene), &extra, &["--adaptive", "not with"]);
+    }
+}

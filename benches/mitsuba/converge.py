@@ -40,6 +40,9 @@ ap.add_argument("--time", type=float, default=20.0)
 ap.add_argument("--ref-spp", type=int, default=4096)
 ap.add_argument("--out", default=os.path.join(ROOT, "docs"))
 ap.add_argument("--variants", nargs="*", default=["scalar_rgb", "llvm_ad_rgb"])
+# Also caustica with adaptive sampling (`--adaptive`, src/adaptive.rs), as a
+# renderer of its own in the tables; caustica's own rows stay uniform.
+ap.add_argument("--adaptive", action="store_true")
 a = ap.parse_args()
 
 import mitsuba as mi  # noqa: E402
@@ -67,7 +70,7 @@ def time_to(points, target):
 
 
 caustica = os.path.join(ROOT, "target", "release", "caustica")
-rows, curves = [], {}
+rows, curves, adaptive_rows = [], {}, {}
 tmp = tempfile.mkdtemp(prefix="caustica-converge-")
 for name in a.scenes:
     path = os.path.join(ROOT, "scenes", f"{name}.toml")
@@ -106,16 +109,21 @@ for name in a.scenes:
         subprocess.run([sys.executable, "-c", code], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         startup[variant] = time.perf_counter() - start
 
-    csv_path = os.path.join(tmp, f"{name}-caustica.csv")
-    subprocess.run(
-        [caustica, "converge", path, "--width", str(a.size), "--height", str(a.size),
-         "--reference", ref_path, "--time", str(a.time), "--csv", csv_path],
-        check=True, stderr=subprocess.DEVNULL,
-    )
-    c_points = []
-    for row in csv.DictReader(open(csv_path)):
-        est = float(row["est_relmse"]) if row["est_relmse"] else float("nan")
-        c_points.append((float(row["wall_s"]), max(float(row["true_relmse"]) - ref_noise, 1e-12), int(row["spp"]), est))
+    def caustica_points(extra):
+        csv_path = os.path.join(tmp, f"{name}-caustica.csv")
+        subprocess.run(
+            [caustica, "converge", path, "--width", str(a.size), "--height", str(a.size),
+             "--reference", ref_path, "--time", str(a.time), "--csv", csv_path] + extra,
+            check=True, stderr=subprocess.DEVNULL,
+        )
+        points = []
+        for row in csv.DictReader(open(csv_path)):
+            est = float(row["est_relmse"]) if row["est_relmse"] else float("nan")
+            points.append((float(row["wall_s"]), max(float(row["true_relmse"]) - ref_noise, 1e-12), int(row["spp"]), est))
+        return points
+
+    c_points = caustica_points([])
+    a_points = caustica_points(["--adaptive"]) if a.adaptive else None
     m_curves = {}
     for variant in a.variants:
         mi.set_variant(variant)
@@ -128,8 +136,13 @@ for name in a.scenes:
             m_points.append((took, max(rel_mse(img, ref) - ref_noise, 1e-12), spp))
             spp *= 2
         m_curves[variant] = m_points
-    curves[name] = (c_points, m_curves)
+    curves[name] = (c_points, m_curves, a_points)
     tc = [time_to([(p[0], p[1]) for p in c_points], x) for x in (1e-2, 1e-3)]
+    if a_points:
+        # Adaptive sampling, shown as one more renderer beside Mitsuba's
+        # (ratios: its time over caustica's uniform one's).
+        m_curves_t = [time_to([(p[0], p[1]) for p in a_points], x) for x in (1e-2, 1e-3)]
+        adaptive_rows[name] = (m_curves_t, a_points[-1])
     tm = {v: [time_to([(t, e) for t, e, _ in p], x) for x in (1e-2, 1e-3)] for v, p in m_curves.items()}
     rows.append((name, tc, tm, c_points[-1], ref_noise, startup))
     if name == "fig6":
@@ -150,6 +163,17 @@ for whole in (False, True):
             cells = " | ".join(f"{fmt(ms[v])} | {ratio(c, ms[v])}" for v in a.variants)
             print(f"| {name} | {fmt(c)} | {cells} |")
         print()
+        if adaptive_rows:
+            # caustica --adaptive against the same Mitsuba times.
+            print(f"| scene ({a.size}x{a.size}), {what}, time to relMSE {target:g} | caustica --adaptive | " + " | ".join(f"{v} / caustica --adaptive" for v in a.variants) + " | uniform / adaptive |")
+            print("|---|---|" + "---|" * len(a.variants) + "---|")
+            for name, tc, tm, _, _, st in rows:
+                t = adaptive_rows[name][0][k]
+                c = plus(t, st["caustica"]) if whole else t
+                u = plus(tc[k], st["caustica"]) if whole else tc[k]
+                ms = {v: (plus(tm[v][k], st[v]) if whole else tm[v][k]) for v in a.variants}
+                print(f"| {name} | {fmt(c)} | " + " | ".join(ratio(c, ms[v]) for v in a.variants) + f" | {ratio(c, u)} |")
+            print()
 print("| scene | start-up: caustica | " + " | ".join(a.variants) + " |")
 print("|---|---|" + "---|" * len(a.variants))
 for name, _, _, _, _, st in rows:
@@ -162,6 +186,9 @@ print("| scene | caustica's last checkpoint | relMSE vs Mitsuba reference (its n
 print("|---|---|---|---|---|---|")
 for name, _, _, last, noise, _ in rows:
     print(f"| {name} | {last[2]} spp, {last[0]:.1f} s | {last[1]:.2e} | {last[3]:.2e} | {last[1] / last[3]:.2f} | {noise:.2e} |")
+    if name in adaptive_rows:
+        last = adaptive_rows[name][1]
+        print(f"| {name}, adaptive | {last[2]} spp, {last[0]:.1f} s | {last[1]:.2e} | {last[3]:.2e} | {last[1] / last[3]:.2f} | {noise:.2e} |")
 
 try:
     import matplotlib
@@ -170,9 +197,12 @@ try:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(curves), figsize=(4.2 * len(curves), 4), squeeze=False)
-    for ax, (name, (c, m)) in zip(axes[0], curves.items()):
+    for ax, (name, (c, m, ad)) in zip(axes[0], curves.items()):
         ax.loglog([p[0] for p in c], [p[1] for p in c], "o-", label="caustica (lavapipe)")
         everything = list(c)
+        if ad:
+            ax.loglog([p[0] for p in ad], [p[1] for p in ad], "^-", label="caustica --adaptive")
+            everything += ad
         for v, m in m.items():
             ax.loglog([p[0] for p in m], [p[1] for p in m], "s-", label=f"Mitsuba 3 {v}")
             everything += m

@@ -380,6 +380,16 @@ pub const NODES_3: Binding = window(28, "nodes_3", "BvhNode", &[(TRACE, "NODES_4
 pub const SHADING_1: Binding = window(29, "shading_1", "TriangleShading", &[(TRACE, "SHADING_2")]);
 pub const SHADING_2: Binding = window(30, "shading_2", "TriangleShading", &[(TRACE, "SHADING_3")]);
 pub const SHADING_3: Binding = window(31, "shading_3", "TriangleShading", &[(TRACE, "SHADING_4")]);
+/// Adaptive sampling: per 8x8 tile of the film (rows of ceil(width / 8)
+/// tiles) its rate and offset, its samples ending at rate·clock + offset
+/// for the film's mean count `clock` (src/adaptive.rs).
+pub const TILE_RATES: Binding = Binding {
+    number: 32,
+    name: "tile_rates",
+    ty: "array<vec2<f32>>",
+    access: Access::Read,
+    used_by: &[(TRACE, "ADAPTIVE")],
+};
 /// Every binding, by number.
 pub const ALL: &[Binding] = &[
     FRAME,
@@ -414,6 +424,7 @@ pub const ALL: &[Binding] = &[
     SHADING_1,
     SHADING_2,
     SHADING_3,
+    TILE_RATES,
 ];
 
 /// The bindings `kernel` declares in a scene that `has` the features named.

@@ -152,6 +152,7 @@ struct RenderDef {
     shadows: Option<bool>,
     sampler: Option<SamplerName>,
     light_sampling: Option<LightSamplingName>,
+    adaptive: Option<bool>,
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -694,6 +695,7 @@ impl Validator<'_> {
                 Some(LightSamplingName::Bsdf) => LightSampling::Bsdf,
                 Some(LightSamplingName::Mis) | None => LightSampling::Mis,
             },
+            adaptive: d.adaptive.unwrap_or(false),
         })
     }
 

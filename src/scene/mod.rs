@@ -90,6 +90,11 @@ pub struct RenderSettings {
     pub sampler: SamplerKind,
     /// How paths find area lights.
     pub light_sampling: LightSampling,
+    /// Adaptive sampling (`[render] adaptive`, `--adaptive`): each 8x8
+    /// tile of the film renders at a rate of its own, set from its
+    /// estimated error (src/adaptive.rs); `spp` is then the mean over the
+    /// film.
+    pub adaptive: bool,
 }
 
 /// How paths find area lights (`[render] light_sampling`). All three

@@ -113,6 +113,9 @@ pub struct Features {
     /// records each take (0 or 1: one; see src/gpu/split.rs):
     /// `TRIANGLES_2` .. `TRIANGLES_4` and the like.
     pub windows: [u8; 3],
+    /// Adaptive sampling: each tile's samples end at its own rate times the
+    /// dispatch's range (the tile rates binding, src/adaptive.rs).
+    pub adaptive: bool,
 }
 
 impl Features {
@@ -168,6 +171,7 @@ impl Features {
             inline_materials: (1..=INLINE_MATERIALS_MAX).contains(&scene.materials.len()),
             inline_lights: (1..=INLINE_LIGHTS_MAX).contains(&scene.lights.len()),
             windows: [1; 3],
+            adaptive: scene.render.adaptive,
         }
     }
 
@@ -196,6 +200,7 @@ impl Features {
             inline_materials: false,
             inline_lights: false,
             windows: [4; 3],
+            adaptive: true,
         }
     }
 
@@ -236,6 +241,7 @@ impl Features {
                 2 => [1, 1, 4],
                 _ => [1; 3],
             },
+            adaptive: bits % 9 == 2,
         };
         let mixed = (0u32..2048).map(move |bits| make(bits, (bits.wrapping_mul(0x9e37_79b9) >> 26) & 63));
         let late = (0u32..64).flat_map(move |late| [make(0, late), make(2047, late)]);
@@ -299,6 +305,7 @@ impl Features {
             "BECKMANN" => self.beckmann,
             "ENVIRONMENT" => self.environment,
             "INSTANCES" => self.instances,
+            "ADAPTIVE" => self.adaptive,
             _ => return self.window_feature(name),
         })
     }
