@@ -93,3 +93,48 @@ fn adaptive_sampling_lowers_the_error_without_bias() {
         "relMSE of the mean {of_mean} against one render's {adaptive}"
     );
 }
+
+/// A film split into bands and buffers (lavapipe's binding limit) renders
+/// the same adaptive image as a whole one: tiles are counted in image rows,
+/// whatever band renders them, and both read the same film back for their
+/// rates (the rounds at 8 and 16 spp fall inside these 24).
+#[test]
+fn adaptive_bands_render_the_whole_films_image() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let mut scene = common::repo_scene("fig7");
+    // 48 wide: bands of 64 rows (98 KiB) in parts of two, as in
+    // tests/big_images.rs; the last tile column is whole, the last tile
+    // row half (200 rows).
+    (scene.film.width, scene.film.height) = (48, 200);
+    scene.render.adaptive = true;
+    let flat = caustica::flatten::flatten(&scene);
+    let whole_film = caustica::accumulate::Split {
+        band_bytes: u64::MAX,
+        part_bytes: u64::MAX,
+        scene_binding_bytes: u64::MAX,
+        scene_code: true,
+    };
+    let small = caustica::accumulate::Split {
+        band_bytes: 48 * 64 * 32,
+        part_bytes: 2 * 48 * 64 * 32,
+        ..whole_film
+    };
+    let renderer = |split| caustica::Renderer::with_split(&device, &queue, &scene, &flat, split).unwrap();
+    let (mut whole, mut split) = (renderer(whole_film), renderer(small));
+    assert_eq!(split.bands(), (4, 2));
+    for _ in 0..6 {
+        whole.accumulate(4).unwrap();
+        split.accumulate(4).unwrap();
+    }
+    let (a, b) = (whole.read_back().unwrap(), split.read_back().unwrap());
+    let counts =
+        |acc: &Accumulation| -> Vec<u32> { acc.even.iter().zip(&acc.odd).map(|(e, o)| e.count + o.count).collect() };
+    assert_eq!(counts(&a), counts(&b));
+    let (lo, hi) = (
+        counts(&a).into_iter().min().unwrap(),
+        counts(&a).into_iter().max().unwrap(),
+    );
+    assert!(hi > lo, "the rounds changed no tile's count: {lo}..{hi}");
+    let worst = common::max_relative_difference(&a.image(), &b.image());
+    assert!(worst <= 1e-6, "split vs whole: relative difference {worst}");
+}
