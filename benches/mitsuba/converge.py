@@ -99,6 +99,18 @@ for name in a.scenes:
         check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )
     startup = {"caustica": time.perf_counter() - start}
+    if a.adaptive:
+        # Its own kernel: its own start-up, which also leaves its compiled
+        # shader in Mesa's disk cache, as the line above does for the
+        # uniform one, so neither series' render time holds the JIT (as
+        # Mitsuba's warm-up render keeps it out of its own).
+        start = time.perf_counter()
+        subprocess.run(
+            [caustica, "render", path, "--width", str(a.size), "--height", str(a.size), "--spp", "1",
+             "--adaptive", "-o", os.path.join(tmp, "startup.exr")],
+            check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )
+        startup["caustica --adaptive"] = time.perf_counter() - start
     for variant in a.variants:
         code = (
             "import sys, mitsuba as mi; sys.path.insert(0, %r); from caustica_to_mitsuba import load; "
@@ -169,15 +181,16 @@ for whole in (False, True):
             print("|---|---|" + "---|" * len(a.variants) + "---|")
             for name, tc, tm, _, _, st in rows:
                 t = adaptive_rows[name][0][k]
-                c = plus(t, st["caustica"]) if whole else t
+                c = plus(t, st["caustica --adaptive"]) if whole else t
                 u = plus(tc[k], st["caustica"]) if whole else tc[k]
                 ms = {v: (plus(tm[v][k], st[v]) if whole else tm[v][k]) for v in a.variants}
                 print(f"| {name} | {fmt(c)} | " + " | ".join(ratio(c, ms[v]) for v in a.variants) + f" | {ratio(c, u)} |")
             print()
-print("| scene | start-up: caustica | " + " | ".join(a.variants) + " |")
-print("|---|---|" + "---|" * len(a.variants))
+starters = ["caustica"] + (["caustica --adaptive"] if a.adaptive else []) + a.variants
+print("| scene | start-up: " + " | ".join(starters) + " |")
+print("|---|" + "---|" * len(starters))
 for name, _, _, _, _, st in rows:
-    print(f"| {name} | {st['caustica']:.2f} s | " + " | ".join(f"{st[v]:.2f} s" for v in a.variants) + " |")
+    print(f"| {name} | " + " | ".join(f"{st[v]:.2f} s" for v in starters) + " |")
 print()
 # Bias check: at caustica's last checkpoint, its relMSE against Mitsuba's
 # reference (reference noise taken out) should equal its own noise, which
