@@ -123,3 +123,41 @@ fn beckmann_materials_under_a_sky_match_mitsuba_reference() {
     // measured within 0.02% (seed 0) to 0.3% (seed 2); 0.5% allowed.
     check_against_mitsuba("materials-sky-beckmann", 1024, 3.6e-3, 5e-3);
 }
+
+/// Smooth shading against Mitsuba's: fig10's bunny (3,674 triangles,
+/// normals computed from the faces, as neither file gives them) in the
+/// seed's room, Mitsuba 3 llvm_ad_rgb at 65536 spp. Two conventions meet
+/// here that a flat scene never shows: how vertex normals are computed
+/// (Mitsuba weighs faces by their corner's angle) and which side of the
+/// surface the BSDF acts on where the interpolated normal turns away from
+/// the viewer (the shading normal's side, as Mitsuba and pbrt-v4 do). The
+/// relMSE is taken over the crop around the bunny (rows 16-45, columns
+/// 16-47), where those differences are.
+#[test]
+fn smooth_bunny_matches_mitsuba_reference() {
+    let Some((device, queue)) = gpu() else { return };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let reference = Image::load_exr(&root.join("tests/reference/fig10-64-mitsuba.exr")).unwrap();
+    let mut s = caustica::scene::load(&root.join("scenes/fig10.toml")).unwrap();
+    (s.film.width, s.film.height) = (64, 64);
+    s.render.spp = 4096;
+    let image = render(&device, &queue, &s).image();
+    let crop = |img: &Image| Image {
+        width: 32,
+        height: 30,
+        pixels: (16..46)
+            .flat_map(|y| (16..48).map(move |x| (y, x)))
+            .map(|(y, x)| img.pixels[y * 64 + x])
+            .collect(),
+    };
+    let err = rel_mse(&crop(&image), &crop(&reference));
+    eprintln!("fig10 crop: relMSE {err:.3e}");
+    // Measured on lavapipe, seeds 0-2: 5.9e-5 to 6.2e-5 (caustica's noise
+    // at 4096 spp ~4.3e-5 and the reference's 1.1e-5 of it; from 8192-spp
+    // renders at 128x128 averaged down, what is left between the two
+    // renderers is 2e-6). With the BSDF's side taken from the geometric
+    // normal the crop read 9.1e-5, and with area-weighted normals as well
+    // the difference alone is 1.0e-4 (1.5e-4 in all); 7.5e-5 leaves ~20%
+    // above the noise's spread and fails either.
+    assert!(err <= 7.5e-5, "fig10 crop: relMSE {err} > 7.5e-5");
+}

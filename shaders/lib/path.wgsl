@@ -148,15 +148,23 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
     }
     let p = surf.p;
     // Normals on the side the ray came from: diffuse and mirror surfaces
-    // act alike on both sides.
+    // act alike on both sides. The shading normal picks the side the BSDF
+    // acts on, the geometric one where rays leave and light can arrive:
+    // where the two disagree (an interpolated normal turned away from the
+    // viewer near a silhouette) the BSDF is the one on the shading normal's
+    // far side, as in pbrt-v4 (its BxDFs' hemisphere tests in the shading
+    // frame) and Mitsuba 3 (twosided: the back BSDF when the shading
+    // frame's cos θ of the incoming direction is negative).
     let front = dot(ray.dir, surf.ng) < 0.0;
-    // A one-sided surface seen from behind is black and opaque (Mitsuba's
-    // diffuse, conductor and plastic: no lobe below their frame).
-    if !front && (m.flags & SCATTER_ONE_SIDED) != 0u {
+    let shading_front = dot(ray.dir, surf.ns) < 0.0;
+    // A one-sided surface seen from behind its shading normal is black and
+    // opaque (Mitsuba's diffuse, conductor and plastic: no lobe below their
+    // shading frame).
+    if !shading_front && (m.flags & SCATTER_ONE_SIDED) != 0u {
         return false;
     }
     let n = select(-surf.ng, surf.ng, front);
-    let ns = select(-surf.ns, surf.ns, front);
+    let ns = select(-surf.ns, surf.ns, shading_front);
     // Glass tells inside from outside by the outward normal, the shading
     // normal on its side bending the interface.
     let ns_out = select(-surf.ns, surf.ns, dot(surf.ns, surf.ng) >= 0.0);

@@ -597,8 +597,12 @@ pub fn place(
 }
 
 /// Vertex normals for Phong-style smoothing: the file's own (transformed by
-/// the inverse transpose), or else area-weighted face normals summed over
-/// every vertex at the same position (so seams of split vertices vanish).
+/// the inverse transpose), or else unit face normals weighted by the angle
+/// of the face's corner at the vertex (Thürmer & Wüthrich, "Computing
+/// Vertex Normals from Polygonal Facets", JGT 3(1), 1998: how a polygon is
+/// split into triangles does not change the normal, as area weighting
+/// would; Mitsuba 3 computes the same), summed over every vertex at the
+/// same position (so seams of split vertices vanish).
 fn smooth_normals(file_normals: &[Vec3], positions: &[Vec3], triangles: &[[u32; 3]], linear: Mat3) -> Vec<Vec3> {
     if !file_normals.is_empty() {
         let inv_t = linear.inverse().transpose();
@@ -630,13 +634,32 @@ fn smooth_normals(file_normals: &[Vec3], positions: &[Vec3], triangles: &[[u32; 
         }
         group[i as usize] = groups;
     }
+    // Each corner's weighted normal (in parallel: three arctangents a
+    // triangle), then the sums in file order.
+    let weighted: Vec<[Vec3; 3]> = triangles
+        .par_iter()
+        .map(|t| {
+            let p = t.map(|i| positions[i as usize]);
+            let cross = (p[1] - p[0]).cross(p[2] - p[0]);
+            let twice_area = cross.length();
+            if !(twice_area > 0.0 && twice_area.is_finite()) {
+                return [Vec3::ZERO; 3];
+            }
+            let n = cross / twice_area;
+            // The corner's angle from its two edges: atan2(|e1 × e2|, e1 · e2),
+            // accurate at any angle (acos of the normalised dot is not near 0
+            // and π); |e1 × e2| is twice the area at every corner.
+            [0, 1, 2].map(|k| {
+                let e1 = p[(k + 1) % 3] - p[k];
+                let e2 = p[(k + 2) % 3] - p[k];
+                n * twice_area.atan2(e1.dot(e2))
+            })
+        })
+        .collect();
     let mut sums = vec![Vec3::ZERO; positions.len().min(groups as usize + 1)];
-    for t in triangles {
-        let [a, b, c] = t.map(|i| positions[i as usize]);
-        // The cross product's length is twice the area: area weighting.
-        let n = (b - a).cross(c - a);
-        for i in t {
-            sums[group[*i as usize] as usize] += n;
+    for (t, w) in triangles.iter().zip(&weighted) {
+        for (i, n) in t.iter().zip(w) {
+            sums[group[*i as usize] as usize] += *n;
         }
     }
     group
@@ -651,13 +674,15 @@ mod tests {
     use glam::{Mat3, Vec3};
 
     /// Computed normals weld vertices at the same position (split vertices
-    /// of a seam get one normal), weigh faces by area, and leave a vertex
-    /// no triangle uses with a zero normal.
+    /// of a seam get one normal), weigh faces by their corner's angle, and
+    /// leave a vertex no triangle uses with a zero normal.
     #[test]
-    fn computed_normals_weld_equal_positions_and_weigh_by_area() {
-        // Two faces meeting along the x axis: one in z = 0 (area 2, normal
-        // +z), one in y = 0 (area 0.5, normal +y); the shared edge's
-        // vertices are duplicated (0, 1 and 3, 4). Vertex 6 is unused.
+    fn computed_normals_weld_equal_positions_and_weigh_by_angle() {
+        // Two faces meeting along the x axis: one in z = 0 (normal +z,
+        // corners of 90° at the origin and 45° at (2, 0, 0)), one in y = 0
+        // (normal +y, 90° at the origin and atan(1/4) at (2, 0, 0)); the
+        // shared edge's vertices are duplicated (0, 1 and 3, 4). Vertex 6
+        // is unused.
         let p = [
             Vec3::ZERO,
             Vec3::X * 2.0,
@@ -669,13 +694,49 @@ mod tests {
         ];
         let t = [[0, 1, 2], [3, 5, 4]];
         let n = smooth_normals(&[], &p, &t, Mat3::IDENTITY);
-        // Cross products: 2 * area along each face's normal.
-        let shared = (Vec3::new(0.0, 0.0, 4.0) + Vec3::new(0.0, 1.0, 0.0)).normalize();
-        for i in [0, 1, 3, 4] {
-            assert!((n[i] - shared).length() < 1e-6, "vertex {i}: {:?}", n[i]);
+        let origin = Vec3::new(0.0, 1.0, 1.0).normalize();
+        let far = (Vec3::Z * std::f32::consts::FRAC_PI_4 + Vec3::Y * 0.25f32.atan()).normalize();
+        for (i, want) in [(0, origin), (3, origin), (1, far), (4, far)] {
+            assert!((n[i] - want).length() < 1e-6, "vertex {i}: {:?}, want {want:?}", n[i]);
         }
-        assert_eq!(n[2], Vec3::Z);
-        assert_eq!(n[5], Vec3::Y);
+        assert!((n[2] - Vec3::Z).length() < 1e-6);
+        assert!((n[5] - Vec3::Y).length() < 1e-6);
         assert_eq!(n[6], Vec3::ZERO);
+    }
+
+    /// The property angle weighting is chosen for: a polygon's
+    /// triangulation does not move the normals. A unit cube's eight
+    /// corners, each face split along one or the other diagonal: every
+    /// corner's normal points along its diagonal from the centre (area
+    /// weighting gives a corner that two triangles of a face meet at twice
+    /// that face's weight of a corner one triangle covers, and tilts it).
+    #[test]
+    fn computed_normals_do_not_depend_on_the_triangulation() {
+        let corner = |i: u32| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32);
+        let p: Vec<Vec3> = (0..8).map(corner).collect();
+        // Faces as corner loops, wound outward.
+        let faces = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        for split in 0..64u32 {
+            let mut t = Vec::new();
+            for (f, [a, b, c, d]) in faces.iter().enumerate() {
+                if split >> f & 1 == 0 {
+                    t.extend([[*a, *b, *c], [*a, *c, *d]]);
+                } else {
+                    t.extend([[*a, *b, *d], [*b, *c, *d]]);
+                }
+            }
+            let n = smooth_normals(&[], &p, &t, Mat3::IDENTITY);
+            for (i, n) in n.iter().enumerate() {
+                let want = (p[i] - Vec3::splat(0.5)).normalize();
+                assert!((*n - want).length() < 1e-6, "split {split:06b}, corner {i}: {n:?}");
+            }
+        }
     }
 }
