@@ -161,3 +161,40 @@ fn smooth_bunny_matches_mitsuba_reference() {
     // above the noise's spread and fails either.
     assert!(err <= 7.5e-5, "fig10 crop: relMSE {err} > 7.5e-5");
 }
+
+/// Smooth glass against Mitsuba's: fig10 with its bunny made glass (ior
+/// 1.5), Mitsuba 3 llvm_ad_rgb at 32768 spp, over the bunny's crop. Which
+/// side of a smooth-shaded interface a ray is on is read from the shading
+/// normal, and a reflection or refraction about it leaves from whichever
+/// geometric side it points to, as in Mitsuba; deciding by the geometric
+/// normal and ending the paths sent across darkened the bunny by 1-2%.
+#[test]
+fn smooth_glass_bunny_matches_mitsuba_reference() {
+    let Some((device, queue)) = gpu() else { return };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let reference = Image::load_exr(&root.join("tests/reference/fig10-glass-64-mitsuba.exr")).unwrap();
+    let text = std::fs::read_to_string(root.join("scenes/fig10.toml")).unwrap();
+    let glass = "[[material]]\nname = \"glassy\"\ntype = \"glass\"\nior = 1.5\n\n[[mesh]]\nfile = \"meshes/bunny.obj\"\nmaterial = \"glassy\"";
+    let text = text.replace("[[mesh]]\nfile = \"meshes/bunny.obj\"\nmaterial = \"white\"", glass);
+    assert!(text.contains("glassy"), "fig10's bunny entry changed");
+    let mut s = caustica::scene::parse_in(&text, "fig10 with a glass bunny", &root.join("scenes")).unwrap();
+    (s.film.width, s.film.height) = (64, 64);
+    s.render.spp = 2048;
+    let image = render(&device, &queue, &s).image();
+    let crop = |img: &Image| Image {
+        width: 32,
+        height: 30,
+        pixels: (16..46)
+            .flat_map(|y| (16..48).map(move |x| (y, x)))
+            .map(|(y, x)| img.pixels[y * 64 + x])
+            .collect(),
+    };
+    let err = rel_mse(&crop(&image), &crop(&reference));
+    eprintln!("fig10 glass crop: relMSE {err:.3e}");
+    // Measured on lavapipe, seeds 0-2: 5.2e-4 to 5.5e-4 (caustica's noise
+    // at 2048 spp ~4.7e-4, the reference's 7.4e-5; from 2 x 8192-spp
+    // renders of each renderer nothing is left between them above the
+    // noise). With the geometric normal deciding the side it read 1.41e-3;
+    // 8e-4 leaves ~45% for the spread of glass's noise and fails that.
+    assert!(err <= 8e-4, "fig10 glass crop: relMSE {err} > 8e-4");
+}

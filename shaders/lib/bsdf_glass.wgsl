@@ -20,9 +20,9 @@
 // Smooth glass: reflect with probability F, refract otherwise, so the weight
 // is the tint alone (F/F); total internal reflection when sin²θ_t >= 1.
 // Radiance crossing the interface is scaled by 1/η² (solid angle compression;
-// Veach's thesis §5.2), which cancels on leaving. The geometric normal ng_out
-// (outward) says whether the ray enters or leaves; the shading normal ns_out
-// (outward too) orients the interface.
+// Veach's thesis §5.2), which cancels on leaving. The shading normal ns_out
+// (outward) says whether the ray enters or leaves and orients the
+// interface, as in Mitsuba 3 and pbrt-v4 (both work in the shading frame).
 fn glass_sample(b: Bsdf, f: BsdfFrame, uv: vec2<f32>, u_lobe: f32) -> BsdfSample {
 #ifdef MICROFACET
     if b.alpha > 0.0 {
@@ -33,9 +33,8 @@ fn glass_sample(b: Bsdf, f: BsdfFrame, uv: vec2<f32>, u_lobe: f32) -> BsdfSample
     let dir = -f.wo;
     let ns_out = f.ns_out;
     let ng_out = f.ng_out;
-    let entering = dot(dir, ng_out) < 0.0;
+    let entering = dot(dir, ns_out) < 0.0;
     let n = select(-ns_out, ns_out, entering);
-    let side = select(-ng_out, ng_out, entering);
     let eta = select(1.0 / b.ior, b.ior, entering);
     let cos_i = clamp(-dot(dir, n), 0.0, 1.0);
     let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
@@ -51,11 +50,14 @@ fn glass_sample(b: Bsdf, f: BsdfFrame, uv: vec2<f32>, u_lobe: f32) -> BsdfSample
             reflectance = 0.0;
         }
     }
+    // The ray leaves from the geometric side its direction points to (a
+    // shading normal can send either lobe across), as Mitsuba spawns it.
     if u < reflectance {
-        return BsdfSample(normalize(dir + 2.0 * cos_i * n), b.albedo, 0.0, true, side, 1.0);
+        let r = normalize(dir + 2.0 * cos_i * n);
+        return BsdfSample(r, b.albedo, 0.0, true, select(-ng_out, ng_out, dot(r, ng_out) > 0.0), 1.0);
     }
     let t = normalize(dir / eta + (cos_i / eta - cos_t) * n);
-    return BsdfSample(t, b.albedo / (eta * eta), 0.0, true, -side, eta * eta);
+    return BsdfSample(t, b.albedo / (eta * eta), 0.0, true, select(-ng_out, ng_out, dot(t, ng_out) > 0.0), eta * eta);
 }
 
 #ifdef MICROFACET
