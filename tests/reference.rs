@@ -124,6 +124,19 @@ fn beckmann_materials_under_a_sky_match_mitsuba_reference() {
     check_against_mitsuba("materials-sky-beckmann", 1024, 3.6e-3, 5e-3);
 }
 
+/// fig10's 64x64 film around the bunny (rows 16-45, columns 16-47), where
+/// smooth shading's conventions show.
+fn bunny_crop(img: &Image) -> Image {
+    Image {
+        width: 32,
+        height: 30,
+        pixels: (16..46)
+            .flat_map(|y| (16..48).map(move |x| (y, x)))
+            .map(|(y, x)| img.pixels[y * 64 + x])
+            .collect(),
+    }
+}
+
 /// Smooth shading against Mitsuba's: fig10's bunny (3,674 triangles,
 /// normals computed from the faces, as neither file gives them) in the
 /// seed's room, Mitsuba 3 llvm_ad_rgb at 65536 spp. Two conventions meet
@@ -131,8 +144,8 @@ fn beckmann_materials_under_a_sky_match_mitsuba_reference() {
 /// (Mitsuba weighs faces by their corner's angle) and which side of the
 /// surface the BSDF acts on where the interpolated normal turns away from
 /// the viewer (the shading normal's side, as Mitsuba and pbrt-v4 do). The
-/// relMSE is taken over the crop around the bunny (rows 16-45, columns
-/// 16-47), where those differences are.
+/// relMSE is taken over the crop around the bunny, where those differences
+/// are.
 #[test]
 fn smooth_bunny_matches_mitsuba_reference() {
     let Some((device, queue)) = gpu() else { return };
@@ -142,15 +155,7 @@ fn smooth_bunny_matches_mitsuba_reference() {
     (s.film.width, s.film.height) = (64, 64);
     s.render.spp = 4096;
     let image = render(&device, &queue, &s).image();
-    let crop = |img: &Image| Image {
-        width: 32,
-        height: 30,
-        pixels: (16..46)
-            .flat_map(|y| (16..48).map(move |x| (y, x)))
-            .map(|(y, x)| img.pixels[y * 64 + x])
-            .collect(),
-    };
-    let err = rel_mse(&crop(&image), &crop(&reference));
+    let err = rel_mse(&bunny_crop(&image), &bunny_crop(&reference));
     eprintln!("fig10 crop: relMSE {err:.3e}");
     // Measured on lavapipe, seeds 0-2: 5.9e-5 to 6.2e-5 (caustica's noise
     // at 4096 spp ~4.3e-5 and the reference's 1.1e-5 of it; from 8192-spp
@@ -181,15 +186,7 @@ fn smooth_glass_bunny_matches_mitsuba_reference() {
     (s.film.width, s.film.height) = (64, 64);
     s.render.spp = 2048;
     let image = render(&device, &queue, &s).image();
-    let crop = |img: &Image| Image {
-        width: 32,
-        height: 30,
-        pixels: (16..46)
-            .flat_map(|y| (16..48).map(move |x| (y, x)))
-            .map(|(y, x)| img.pixels[y * 64 + x])
-            .collect(),
-    };
-    let err = rel_mse(&crop(&image), &crop(&reference));
+    let err = rel_mse(&bunny_crop(&image), &bunny_crop(&reference));
     eprintln!("fig10 glass crop: relMSE {err:.3e}");
     // Measured on lavapipe, seeds 0-2: 5.2e-4 to 5.5e-4 (caustica's noise
     // at 2048 spp ~4.7e-4, the reference's 7.4e-5; from 2 x 8192-spp
