@@ -61,22 +61,19 @@ pub fn tile_shares(acc: &Accumulation) -> Vec<f32> {
     let Some(errors) = crate::metrics::pixel_rel_errors(acc) else {
         return ones;
     };
-    // Per tile: summed error, summed count, pixels.
-    let mut sums = vec![(0.0f64, 0.0f64, 0u32); ones.len()];
+    // Per tile: summed error, summed count.
+    let mut sums = vec![(0.0f64, 0.0f64); ones.len()];
     for (i, e) in errors.iter().enumerate() {
         let (x, y) = (i as u32 % acc.width, i as u32 / acc.width);
         let s = &mut sums[((y / WORKGROUP_Y) * tx + x / WORKGROUP_X) as usize];
         s.0 += e;
         s.1 += f64::from(acc.even[i].count + acc.odd[i].count);
-        s.2 += 1;
     }
-    let weights: Vec<f64> = sums.iter().map(|s| f64::from(s.2)).collect();
+    let weights = tile_pixels(acc.width, acc.height);
     let raw: Vec<f64> = sums
         .iter()
-        .map(|&(e, n, p)| {
-            let p = f64::from(p);
-            ((e / p) * (n / p)).max(0.0).sqrt()
-        })
+        .zip(&weights)
+        .map(|(&(e, n), &p)| ((e / p) * (n / p)).max(0.0).sqrt())
         .collect();
     match normalise(&raw, &weights) {
         Some(rates) => rates.into_iter().map(|r| r as f32).collect(),

@@ -165,8 +165,8 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
     }
     let n = select(-surf.ng, surf.ng, front);
     let ns = select(-surf.ns, surf.ns, shading_front);
-    // Glass tells inside from outside by the outward normal, the shading
-    // normal on its side bending the interface.
+    // Glass tells inside from outside by the shading normal turned to the
+    // outward geometric side, which also bends the interface.
     let ns_out = select(-surf.ns, surf.ns, dot(surf.ns, surf.ng) >= 0.0);
     let f = BsdfFrame(-ray.dir, n, ns, surf.ng, ns_out);
     let b = bsdf_at(m, surf.uv);
