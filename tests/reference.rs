@@ -167,6 +167,22 @@ fn smooth_bunny_matches_mitsuba_reference() {
     assert!(err <= 7.5e-5, "fig10 crop: relMSE {err} > 7.5e-5");
 }
 
+/// fig10 with its bunny's material replaced by `material` (a TOML
+/// `[[material]]` body named "bunny"), at 64x64 and `spp`.
+fn fig10_with_bunny(material: &str, spp: u32) -> caustica::scene::Scene {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("scenes/fig10.toml")).unwrap();
+    let bunny = format!(
+        "[[material]]\nname = \"bunny\"\n{material}\n\n[[mesh]]\nfile = \"meshes/bunny.obj\"\nmaterial = \"bunny\""
+    );
+    let text = text.replace("[[mesh]]\nfile = \"meshes/bunny.obj\"\nmaterial = \"white\"", &bunny);
+    assert!(text.contains("name = \"bunny\""), "fig10's bunny entry changed");
+    let mut s = caustica::scene::parse_in(&text, "fig10 with another bunny", &root.join("scenes")).unwrap();
+    (s.film.width, s.film.height) = (64, 64);
+    s.render.spp = spp;
+    s
+}
+
 /// Smooth glass against Mitsuba's: fig10 with its bunny made glass (ior
 /// 1.5), Mitsuba 3 llvm_ad_rgb at 32768 spp, over the bunny's crop. Which
 /// side of a smooth-shaded interface a ray is on is read from the shading
@@ -178,13 +194,7 @@ fn smooth_glass_bunny_matches_mitsuba_reference() {
     let Some((device, queue)) = gpu() else { return };
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let reference = Image::load_exr(&root.join("tests/reference/fig10-glass-64-mitsuba.exr")).unwrap();
-    let text = std::fs::read_to_string(root.join("scenes/fig10.toml")).unwrap();
-    let glass = "[[material]]\nname = \"glassy\"\ntype = \"glass\"\nior = 1.5\n\n[[mesh]]\nfile = \"meshes/bunny.obj\"\nmaterial = \"glassy\"";
-    let text = text.replace("[[mesh]]\nfile = \"meshes/bunny.obj\"\nmaterial = \"white\"", glass);
-    assert!(text.contains("glassy"), "fig10's bunny entry changed");
-    let mut s = caustica::scene::parse_in(&text, "fig10 with a glass bunny", &root.join("scenes")).unwrap();
-    (s.film.width, s.film.height) = (64, 64);
-    s.render.spp = 2048;
+    let s = fig10_with_bunny("type = \"glass\"\nior = 1.5", 2048);
     let image = render(&device, &queue, &s).image();
     let err = rel_mse(&bunny_crop(&image), &bunny_crop(&reference));
     eprintln!("fig10 glass crop: relMSE {err:.3e}");
@@ -194,4 +204,39 @@ fn smooth_glass_bunny_matches_mitsuba_reference() {
     // noise). With the geometric normal deciding the side it read 1.41e-3;
     // 8e-4 leaves ~45% for the spread of glass's noise and fails that.
     assert!(err <= 8e-4, "fig10 glass crop: relMSE {err} > 8e-4");
+}
+
+/// Rough glass on a smooth-shaded mesh against Mitsuba's: fig10 with its
+/// bunny rough glass (ior 1.5, GGX alpha 0.2), Mitsuba 3 llvm_ad_rgb at
+/// 32768 spp, over the bunny's crop. As for smooth glass, the shading frame
+/// alone decides reflection or refraction, in sampling and in evaluation
+/// towards a light, and the ray or shadow ray leaves from whichever
+/// geometric side it points to. Checking the geometric side as well (a
+/// reflection below the geometric plane ended the path; a light seen
+/// across it was not evaluated) darkened the bunny by 1.3-1.7%.
+#[test]
+fn rough_glass_bunny_matches_mitsuba_reference() {
+    let Some((device, queue)) = gpu() else { return };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let reference = Image::load_exr(&root.join("tests/reference/fig10-roughglass-64-mitsuba.exr")).unwrap();
+    let s = fig10_with_bunny("type = \"glass\"\nior = 1.5\nalpha = 0.2", 2048);
+    let image = render(&device, &queue, &s).image();
+    let (crop, reference) = (bunny_crop(&image), bunny_crop(&reference));
+    let mean =
+        |img: &Image| img.pixels.iter().flatten().map(|&v| f64::from(v)).sum::<f64>() / (img.pixels.len() * 3) as f64;
+    let ratio = mean(&crop) / mean(&reference);
+    let err = rel_mse(&crop, &reference);
+    eprintln!("fig10 rough glass crop: mean ratio {ratio:.4}, relMSE {err:.3e}");
+    // Rough glass under a point light is too noisy per pixel at 2048 spp
+    // for its relMSE to show a bias of this size (5.5e-3 to 7.6e-3, seeds
+    // 0-3, of which the bias was 6e-4), so the crop's mean radiance is the
+    // check: measured 0.9970-0.9981 (seeds 0-3; 2 x 8192 spp read 0.9969
+    // and 1.0005), and 0.983-0.987 with the geometric checks. 0.8% fails
+    // those and leaves more than twice the noise's spread. The relMSE bound
+    // catches gross errors (a lobe missing).
+    assert!(
+        (ratio - 1.0).abs() <= 8e-3,
+        "fig10 rough glass crop: mean ratio {ratio}"
+    );
+    assert!(err <= 1.2e-2, "fig10 rough glass crop: relMSE {err} > 1.2e-2");
 }

@@ -17,6 +17,14 @@
 #endif
 #import bsdf
 
+// The outward or inward geometric normal, whichever `dir` points along: a
+// ray leaves the surface on the side its direction goes to (a shading
+// normal can send either lobe across the geometric plane), as Mitsuba 3
+// spawns it.
+fn geometric_side(f: BsdfFrame, dir: vec3<f32>) -> vec3<f32> {
+    return select(-f.ng_out, f.ng_out, dot(dir, f.ng_out) > 0.0);
+}
+
 // Smooth glass: reflect with probability F, refract otherwise, so the weight
 // is the tint alone (F/F); total internal reflection when sin²θ_t >= 1.
 // Radiance crossing the interface is scaled by 1/η² (solid angle compression;
@@ -32,7 +40,6 @@ fn glass_sample(b: Bsdf, f: BsdfFrame, uv: vec2<f32>, u_lobe: f32) -> BsdfSample
     let u = uv.x;
     let dir = -f.wo;
     let ns_out = f.ns_out;
-    let ng_out = f.ng_out;
     let entering = dot(dir, ns_out) < 0.0;
     let n = select(-ns_out, ns_out, entering);
     let eta = select(1.0 / b.ior, b.ior, entering);
@@ -50,14 +57,12 @@ fn glass_sample(b: Bsdf, f: BsdfFrame, uv: vec2<f32>, u_lobe: f32) -> BsdfSample
             reflectance = 0.0;
         }
     }
-    // The ray leaves from the geometric side its direction points to (a
-    // shading normal can send either lobe across), as Mitsuba spawns it.
     if u < reflectance {
         let r = normalize(dir + 2.0 * cos_i * n);
-        return BsdfSample(r, b.albedo, 0.0, true, select(-ng_out, ng_out, dot(r, ng_out) > 0.0), 1.0);
+        return BsdfSample(r, b.albedo, 0.0, true, geometric_side(f, r), 1.0);
     }
     let t = normalize(dir / eta + (cos_i / eta - cos_t) * n);
-    return BsdfSample(t, b.albedo / (eta * eta), 0.0, true, select(-ng_out, ng_out, dot(t, ng_out) > 0.0), eta * eta);
+    return BsdfSample(t, b.albedo / (eta * eta), 0.0, true, geometric_side(f, t), eta * eta);
 }
 
 #ifdef MICROFACET
@@ -85,15 +90,14 @@ fn rough_glass_sample(b: Bsdf, f: BsdfFrame, u: vec2<f32>, u_lobe: f32) -> BsdfS
     let eta = select(1.0 / b.ior, b.ior, wi.z > 0.0);
     let fr = fresnel_dielectric(cos_im, eta);
     let d_vis = mf_pdf(b.alpha, b.flags, wi_up, m);
-    // The side of the geometric surface wo is on: reflection stays there.
-    let side = select(-f.ng_out, f.ng_out, dot(f.wo, f.ng_out) > 0.0);
     if u_lobe < fr {
         let wo = 2.0 * dot(wi, m) * m - wi;
         if wo.z * wi.z <= 0.0 {
             return none;
         }
         let pdf = fr * d_vis / (4.0 * abs(dot(wo, m)));
-        return BsdfSample(to_world * wo, b.albedo * mf_weight(b.alpha, b.flags, wi, wo, m), pdf, false, side, 1.0);
+        let dir = to_world * wo;
+        return BsdfSample(dir, b.albedo * mf_weight(b.alpha, b.flags, wi, wo, m), pdf, false, geometric_side(f, dir), 1.0);
     }
     let cos_t = sqrt(max(0.0, 1.0 - (1.0 - cos_im * cos_im) / (eta * eta)));
     // Refracted about m (on wi_up's side), then flipped back with wi.
@@ -105,7 +109,8 @@ fn rough_glass_sample(b: Bsdf, f: BsdfFrame, u: vec2<f32>, u_lobe: f32) -> BsdfS
     let denom = dot(wi, m) + eta * dot(wo, m);
     let pdf = (1.0 - fr) * d_vis * eta * eta * abs(dot(wo, m)) / (denom * denom);
     let weight = b.albedo * (mf_weight(b.alpha, b.flags, wi, wo, m) / (eta * eta));
-    return BsdfSample(to_world * wo, weight, pdf, false, -side, eta * eta);
+    let dir = to_world * wo;
+    return BsdfSample(dir, weight, pdf, false, geometric_side(f, dir), eta * eta);
 }
 
 // f·|cos| and the pdf of rough_glass_sample for a direction: the half
@@ -121,12 +126,10 @@ fn glass_eval_pdf(b: Bsdf, f: BsdfFrame, dir: vec3<f32>) -> BsdfEval {
     if wi.z == 0.0 || wo.z == 0.0 {
         return zero;
     }
+    // Reflection or refraction as the shading frame says, whichever
+    // geometric side the light is on (its shadow ray leaves towards it), as
+    // rough_glass_sample decides and Mitsuba 3 evaluates.
     let reflect = wi.z * wo.z > 0.0;
-    // The geometric surface must agree: reflection stays on wo's side of
-    // it, refraction crosses it (shading normals could say otherwise).
-    if reflect != (dot(dir, f.ng_out) * dot(f.wo, f.ng_out) > 0.0) {
-        return zero;
-    }
     let eta = select(1.0 / b.ior, b.ior, wi.z > 0.0);
     var m = normalize(wi + wo * select(eta, 1.0, reflect));
     m *= select(-1.0, 1.0, m.z > 0.0);
