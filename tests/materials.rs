@@ -584,15 +584,21 @@ fn rough_bsdfs_are_reciprocal() {
 }
 
 /// A mesh given a textured `material` (not an MTL one) keeps its file's
-/// uvs: a quad's two halves show the two texels, ρ·1 under a white sky;
-/// with `albedo_scale` (glTF's base-colour factor) each texel times it.
+/// uvs: a quad's four quarters show the four texels, ρ·1 under a white
+/// sky, the image's top row where v = 1 (OBJ's uvs start at the image's
+/// bottom left, as Mitsuba 3 and Blender read them); with `albedo_scale`
+/// (glTF's base-colour factor) each texel times it.
 #[test]
 fn albedo_textures_map_onto_meshes_by_their_uvs() {
     let Some((device, queue)) = common::gpu() else { return };
     let dir = common::Dir::new("mesh-texture");
-    let mut img = image::RgbImage::new(2, 1);
-    img.put_pixel(0, 0, image::Rgb([200, 40, 30]));
-    img.put_pixel(1, 0, image::Rgb([20, 60, 220]));
+    let texels = [[[200u8, 40, 30], [20, 60, 220]], [[30, 180, 40], [210, 200, 20]]];
+    let mut img = image::RgbImage::new(2, 2);
+    for (y, row) in texels.iter().enumerate() {
+        for (x, &t) in row.iter().enumerate() {
+            img.put_pixel(x as u32, y as u32, image::Rgb(t));
+        }
+    }
     let texture = dir.path("albedo.png");
     img.save(&texture).unwrap();
     let quad = dir.write(
@@ -601,10 +607,11 @@ fn albedo_textures_map_onto_meshes_by_their_uvs() {
     );
     let white = write_map(&dir, "white.exr", 4, 2, |_, _| [1.0; 3]);
     for scale in [None, Some([0.5f32, 1.0, 0.25])] {
-        // Four pixels one unit wide at the quad: centres at x = -1.5 .. 1.5.
+        // 4 x 2 pixels one unit wide at the quad: centres at x = -1.5 ..
+        // 1.5, y = ±0.5, so the middle four sample the texel centres.
         let s = common::scene(&format!(
-            "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\nvfov = 11.4212\n\
-             [film]\nwidth = 4\nheight = 1\n[render]\nspp = 64\nfilter = \"point\"\n\
+            "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\nvfov = 22.6199\n\
+             [film]\nwidth = 4\nheight = 2\n[render]\nspp = 64\nfilter = \"point\"\n\
              [environment]\nfile = \"{white}\"\n\
              [[material]]\nname = \"t\"\ntype = \"diffuse\"\nalbedo = \"{}\"\n{}\
              [[mesh]]\nfile = \"{}\"\nmaterial = \"t\"\n",
@@ -615,15 +622,16 @@ fn albedo_textures_map_onto_meshes_by_their_uvs() {
         assert!(!s.meshes[0].uvs.is_empty());
         let image = common::render(&device, &queue, &s).image();
         let k = scale.unwrap_or([1.0; 3]);
-        for (x, texel) in [(1u32, [200u8, 40, 30]), (2, [20, 60, 220])] {
-            let got = image.get(x, 0);
+        for (x, y) in [(1u32, 0u32), (2, 0), (1, 1), (2, 1)] {
+            let texel = texels[y as usize][x as usize - 1];
+            let got = image.get(x, y);
             let want = texel.map(common::srgb_to_linear);
             for c in 0..3 {
                 let want = want[c] * k[c];
                 // As for the sphere: under 1% noise at 64 samples.
                 assert!(
                     (got[c] - want).abs() <= 0.03 * want,
-                    "pixel {x}, scale {scale:?}: {got:?} vs {want}"
+                    "pixel ({x}, {y}), scale {scale:?}: {got:?} vs {want}"
                 );
             }
         }
