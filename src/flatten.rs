@@ -14,9 +14,9 @@ use crate::accel::bvh::{self, Aabb, Bvh};
 use crate::gpu::bindings::{self, Binding};
 use crate::gpu::constants::{
     CONDUCTOR_COMPENSATED, CONDUCTOR_PERFECT, EMIT_TWO_SIDED, FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK,
-    LINK_COUNT_MASK, LINK_SHIFT, MATERIAL_CONDUCTOR, MATERIAL_DIFFUSE, MATERIAL_GLASS, MATERIAL_MIRROR,
-    MATERIAL_PLASTIC, MICROFACET_BECKMANN, NONE, PRIM_SPHERE, PRIM_TRIANGLE, SCATTER_ONE_SIDED, SHADING_SMOOTH,
-    SHADING_UV, SHADING_ZERO_SHIFT, SPOT_FALLOFF_ANGLE, SPOT_FALLOFF_COSINE,
+    LIGHT_DIRECTIONAL, LINK_COUNT_MASK, LINK_SHIFT, MATERIAL_CONDUCTOR, MATERIAL_DIFFUSE, MATERIAL_GLASS,
+    MATERIAL_MIRROR, MATERIAL_PLASTIC, MICROFACET_BECKMANN, NONE, PRIM_SPHERE, PRIM_TRIANGLE, SCATTER_ONE_SIDED,
+    SHADING_SMOOTH, SHADING_UV, SHADING_ZERO_SHIFT, SPOT_FALLOFF_ANGLE, SPOT_FALLOFF_COSINE,
 };
 use crate::gpu::{
     GpuBvhNode, GpuEmitter, GpuEnvCell, GpuEnvironment, GpuFrame, GpuInstance, GpuMaterial, GpuPointLight, GpuSphere,
@@ -249,6 +249,16 @@ pub fn flatten(scene: &Scene) -> Flattened {
             }
             g
         })
+        // Directional lights after them: the way their light travels and
+        // their irradiance (the point-light fields say "every direction").
+        .chain(scene.directional_lights.iter().map(|l| GpuPointLight {
+            direction: l.direction.to_array(),
+            intensity: l.irradiance.to_array(),
+            cos_cutoff: -2.0,
+            cos_beam: -2.0,
+            kind: LIGHT_DIRECTIONAL,
+            ..Default::default()
+        }))
         .collect();
 
     let mut out = Flattened {

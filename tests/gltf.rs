@@ -372,3 +372,30 @@ fn gltf_spot_lights_keep_their_cones_and_falloff() {
     assert!(spot.direction.abs_diff_eq(Vec3::Y, 1e-5), "{}", spot.direction);
     assert!(!s.warnings.iter().any(|w| w.contains("falloff")), "{:?}", s.warnings);
 }
+
+/// A KHR_lights_punctual directional light: along the node's −z turned by
+/// the node (90° about x: −z becomes +y), its lux times its colour read as
+/// irradiance in W/m², its position ignored.
+#[test]
+fn gltf_directional_lights_keep_their_direction() {
+    let d = Dir::new("gltf-directional");
+    d.write("scene.bin", buffer());
+    let json = gltf_json("scene.bin", "")
+        .replace(
+            r#"{"type": "point", "intensity": 5, "color": [1, 0.5, 0.5]}"#,
+            r#"{"type": "directional", "intensity": 3, "color": [1, 0.5, 0.25]}"#,
+        )
+        .replace(
+            r#""translation": [0, 5, 0]}"#,
+            r#""translation": [0, 5, 0], "rotation": [0.7071068, 0, 0, 0.7071068]}"#,
+        );
+    let s = caustica::scene::load(&d.write("scene.gltf", json)).unwrap_or_else(|e| panic!("{e}"));
+    assert!(s.lights.is_empty(), "{:?}", s.lights);
+    let sun = &s.directional_lights[0];
+    assert!(sun.direction.abs_diff_eq(Vec3::Y, 1e-5), "{}", sun.direction);
+    assert!(
+        sun.irradiance.abs_diff_eq(Vec3::new(3.0, 1.5, 0.75), 1e-5),
+        "{}",
+        sun.irradiance
+    );
+}

@@ -366,3 +366,117 @@ fn spot_lights_fall_off_as_mitsubas() {
         assert!(e.contains(&format!("light[0].{key}")), "{extra}: {e}");
     }
 }
+
+/// A directional light (Mitsuba's `directional`) over a diffuse plane:
+/// radiance ρ/π · E · cos θ where its light arrives unblocked, 0 in a
+/// sphere's shadow and 0 on the side it does not reach. Light travelling
+/// at θ = 60° from the plane's normal (cos θ = 1/2); a sphere of radius 0.5
+/// at height 2 casts its shadow's centre 2·tan θ = 3.46 along the light.
+/// One path per pixel at a single point: no noise, 1e-4 relative (f32).
+/// Twice: compiled into the shader (one light, a quad), and read from the
+/// buffers (the light split into 20, above the 16 scene code takes; the
+/// plane cut into 200 triangles, above its 64, so shadow rays walk a BVH).
+#[test]
+fn directional_lights_light_by_their_irradiance_and_cast_shadows() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let dir = common::Dir::new("directional");
+    let quad = dir.write(
+        "plane.obj",
+        "v -10 -10 0\nv 10 -10 0\nv 10 10 0\nv -10 10 0\nf 1 2 3\nf 1 3 4\n",
+    );
+    // The same plane as a 10 x 10 grid of quads.
+    let mut grid = String::new();
+    for j in 0..=10 {
+        for i in 0..=10 {
+            grid += &format!("v {} {} 0\n", 2 * i - 10, 2 * j - 10);
+        }
+    }
+    for j in 0..10 {
+        for i in 0..10 {
+            let v = |di: usize, dj: usize| (j + dj) * 11 + i + di + 1;
+            grid += &format!(
+                "f {} {} {}\nf {} {} {}\n",
+                v(0, 0),
+                v(1, 0),
+                v(1, 1),
+                v(0, 0),
+                v(1, 1),
+                v(0, 1)
+            );
+        }
+    }
+    let grid = dir.write("grid.obj", &grid);
+    let (rho, e) = (0.5f64, 4.0f64);
+    let theta = 60f64.to_radians();
+    let travel = [theta.sin(), 0.0, -theta.cos()];
+    let shadow_x = 2.0 * theta.tan();
+    for (plane, split) in [(&quad, 1usize), (&grid, 20)] {
+        let lights: String = (0..split)
+            .map(|_| {
+                format!(
+                    "[[light]]\ntype = \"directional\"\ndirection = {travel:?}\nirradiance = {}\n",
+                    e / split as f64
+                )
+            })
+            .collect();
+        for (x, want) in [(-2.0, rho / std::f64::consts::PI * e * theta.cos()), (shadow_x, 0.0)] {
+            let s = common::scene(&format!(
+                "[camera]\nposition = [{x}, 0.3, 5]\nlook_at = [{x}, 0.3, 0]\nvfov = 0.001\n[film]\nwidth = 1\nheight = 1\n\
+                 [render]\nspp = 4\nmax_bounces = 1\nfilter = \"point\"\n\
+                 [[material]]\nname = \"d\"\ntype = \"diffuse\"\nalbedo = [{rho}, {rho}, {rho}]\n\
+                 [[mesh]]\nfile = \"{}\"\nmaterial = \"d\"\n\
+                 [[sphere]]\ncenter = [0, 0.3, 2]\nradius = 0.5\nmaterial = \"d\"\n{lights}",
+                plane.display()
+            ));
+            let got = f64::from(common::render(&device, &queue, &s).image().get(0, 0)[1]);
+            assert!(
+                (got - want).abs() <= 1e-4 * want.max(1e-3),
+                "{split} lights, x = {x}: {got} vs {want}"
+            );
+        }
+    }
+    // From below the plane: its light does not reach the side seen.
+    let s = common::scene(&format!(
+        "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\nvfov = 0.001\n[film]\nwidth = 1\nheight = 1\n\
+         [render]\nspp = 4\nmax_bounces = 1\n\
+         [[material]]\nname = \"d\"\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]\n\
+         [[mesh]]\nfile = \"{}\"\nmaterial = \"d\"\n\
+         [[light]]\ntype = \"directional\"\ndirection = [0, 0, 1]\nirradiance = 4\n",
+        quad.display()
+    ));
+    assert_eq!(common::render(&device, &queue, &s).image().get(0, 0), [0.0; 3]);
+    // Misuse: no direction, a zero one, a point light's keys, no irradiance,
+    // a negative one, a directional key on a point light.
+    for (extra, key) in [
+        ("type = \"directional\"\nirradiance = 1", "direction"),
+        (
+            "type = \"directional\"\nirradiance = 1\ndirection = [0, 0, 0]",
+            "direction",
+        ),
+        (
+            "type = \"directional\"\nirradiance = 1\ndirection = [0, 0, -1]\nposition = [0, 0, 1]",
+            "position",
+        ),
+        (
+            "type = \"directional\"\nirradiance = 1\ndirection = [0, 0, -1]\npower = 1",
+            "power",
+        ),
+        ("type = \"directional\"\ndirection = [0, 0, -1]", "irradiance"),
+        (
+            "type = \"directional\"\ndirection = [0, 0, -1]\nirradiance = [1, -1, 1]",
+            "irradiance",
+        ),
+        (
+            "type = \"point\"\nposition = [0, 0, 1]\npower = 1\ndirection = [0, 0, -1]",
+            "direction",
+        ),
+        ("type = \"point\"\npower = 1", "position"),
+    ] {
+        let text = format!("[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\n[[light]]\n{extra}\n");
+        let e = caustica::scene::parse(&text, "directional.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(&format!("light[0].{key}")), "{extra}: {e}");
+        assert!(e.contains("directional.toml"), "{e}");
+    }
+}

@@ -295,9 +295,9 @@ fn bad_xml_is_a_clear_error() {
         ("malformed", "<scene version=\"3.0.0\"><shape type=\"obj\">\n</scene>".into(), &["malformed.xml", "not well-formed"]),
         ("version", "<scene version=\"1.0\"></scene>".into(), &["version `1.0`"]),
         (
-            "directional",
-            format!("<scene version=\"3.0.0\">{sensor}\n<emitter type=\"directional\"/></scene>"),
-            &["directional.xml", "line 2", "emitter `directional` is not supported"],
+            "projector",
+            format!("<scene version=\"3.0.0\">{sensor}\n<emitter type=\"projector\"/></scene>"),
+            &["projector.xml", "line 2", "emitter `projector` is not supported"],
         ),
         (
             "thin",
@@ -414,4 +414,32 @@ fn version_0_6_files_and_constant_emitters() {
     assert!((cone.direction - glam::Vec3::NEG_Y).length() < 1e-6);
     assert!((cone.cutoff.to_degrees() - 30.0).abs() < 1e-4 && (cone.beam_width.to_degrees() - 22.5).abs() < 1e-4);
     assert!((light.intensity().x - 2.0).abs() < 1e-5);
+    // Directional lights: along `direction`, else along to_world's +z (its
+    // default), with their irradiance (default 1).
+    let sun = load(
+        &d,
+        "directional.xml",
+        r#"<scene version="3.0.0">
+    <sensor type="perspective"><transform name="to_world"><lookat origin="0, 0, 5" target="0, 0, 0"/></transform></sensor>
+    <emitter type="directional">
+        <vector name="direction" value="0, -2, 0"/>
+        <rgb name="irradiance" value="3, 2, 1"/>
+    </emitter>
+    <emitter type="directional">
+        <transform name="to_world"><lookat origin="0, 0, 0" target="1, 0, 0" up="0, 1, 0"/></transform>
+    </emitter>
+    <emitter type="directional"/>
+</scene>"#,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let suns: Vec<_> = sun
+        .directional_lights
+        .iter()
+        .map(|l| (l.direction, l.irradiance))
+        .collect();
+    assert!(sun.lights.is_empty());
+    assert_eq!(suns.len(), 3);
+    assert!((suns[0].0 - glam::Vec3::NEG_Y).length() < 1e-6 && suns[0].1 == glam::Vec3::new(3.0, 2.0, 1.0));
+    assert!((suns[1].0 - glam::Vec3::X).length() < 1e-6 && suns[1].1 == glam::Vec3::ONE);
+    assert!((suns[2].0 - glam::Vec3::Z).length() < 1e-6);
 }

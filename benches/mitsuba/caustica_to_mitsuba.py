@@ -6,6 +6,7 @@ Conventions matched (see README "Comparing with Mitsuba 3"):
 - camera: perspective, fov_axis='y', look_at with the same up vector;
 - film: hdrfilm, box reconstruction filter (Mitsuba's default is gaussian);
 - point light: intensity = P / (4π) (caustica takes power in watts);
+- directional light: `directional` with the same direction and irradiance;
 - diffuse: Mitsuba's diffuse is one-sided, caustica's two-sided: identical
   for surfaces seen from outside, as in every scene compared here;
 - mirror: conductor with material 'none' (reflectance 1) times the albedo;
@@ -203,6 +204,14 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
         if m["material"] in emitters:
             scene[f"mesh{i}"]["emitter"] = emitters[m["material"]]
     for i, l in enumerate(s.get("light", [])):
+        if l.get("type") == "directional":
+            e = l["irradiance"]
+            scene[f"light{i}"] = {
+                "type": "directional",
+                "direction": l["direction"],
+                "irradiance": {"type": "rgb", "value": [e] * 3 if isinstance(e, (int, float)) else e},
+            }
+            continue
         if "intensity" in l:
             v = l["intensity"]
             intensity = [v] * 3 if isinstance(v, (int, float)) else v

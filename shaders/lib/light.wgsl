@@ -1,5 +1,6 @@
-// Next-event estimation: point lights (delta lights: every one is sampled
-// at every non-delta vertex; no MIS, a BSDF-sampled ray never hits one)
+// Next-event estimation: point, spot and directional lights (delta lights:
+// every one is sampled at every non-delta vertex; no MIS, a BSDF-sampled
+// ray never hits one)
 // and area lights (one light sample per vertex, weighted against BSDF
 // sampling by the power heuristic).
 
@@ -78,6 +79,23 @@ fn point_lights(b: Bsdf, f: BsdfFrame, o: ShadowOrigin) -> vec3<f32> {
     let p = o.p;
     for (var i = 0u; i < light_count(); i++) {
         let light = light_at(i);
+#ifdef DIRECTIONAL_LIGHTS
+        if light.kind == LIGHT_DIRECTIONAL {
+            // Irradiance E from one direction: f·|cos θ|·E, its shadow ray
+            // to infinity (as an environment's, it may meet anything).
+            let wi = -light.direction;
+            let fcos = bsdf_eval(b, f, wi);
+            if all(fcos == vec3<f32>(0.0)) {
+                continue;
+            }
+            var tr = vec3<f32>(1.0);
+            if SHADOWS {
+                tr = transmittance(shadow_ray_along(o, wi), T_INFINITY, false);
+            }
+            l += fcos * light.intensity * tr;
+            continue;
+        }
+#endif
         let to_light = light.position - p;
         let d2 = dot(to_light, to_light);
         let wi = to_light * inverseSqrt(d2);

@@ -158,10 +158,11 @@ struct Texture {
     _pad0: u32,
 }
 
-// A point light, or a spot light: a point light within a cone about
-// `direction`, at full intensity out to the beam width and falling off to
-// zero at the cutoff, linearly in angle (Mitsuba's `spot`) or as the square
-// of a ramp linear in cos θ (glTF's KHR_lights_punctual).
+// A delta light: a point light, or a spot light: a point light within a
+// cone about `direction`, at full intensity out to the beam width and
+// falling off to zero at the cutoff, linearly in angle (Mitsuba's `spot`)
+// or as the square of a ramp linear in cos θ (glTF's KHR_lights_punctual);
+// or a directional light (`kind`).
 struct PointLight {
     position: vec3<f32>,
     // cos of the cutoff angle; -2 for a point light (every direction lit).
@@ -178,7 +179,9 @@ struct PointLight {
     // SPOT_FALLOFF_ANGLE or SPOT_FALLOFF_COSINE (inv_transition is then
     // 1 / (cos beam − cos cutoff)).
     falloff: u32,
-    _pad1: f32,
+    // LIGHT_POINT, or LIGHT_DIRECTIONAL: then `direction` is the way its
+    // light travels, `intensity` its irradiance (W/m²), `position` unused.
+    kind: u32,
     _pad2: f32,
 }
 

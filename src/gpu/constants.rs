@@ -60,6 +60,12 @@ pub const MICROFACET_BECKMANN: u32 = 16;
 pub const SPOT_FALLOFF_ANGLE: u32 = 0;
 pub const SPOT_FALLOFF_COSINE: u32 = 1;
 
+/// `PointLight.kind`: a light at a point (a point or spot light), or a
+/// directional one (Mitsuba's `directional`: irradiance from one direction,
+/// from infinitely far).
+pub const LIGHT_POINT: u32 = 0;
+pub const LIGHT_DIRECTIONAL: u32 = 1;
+
 /// Entries of a compensated conductor's E(μ) table (over cos θ in [0, 1];
 /// then E_avg and F_ms per channel).
 pub const CONDUCTOR_TABLE_SIZE: u32 = 32;
@@ -142,6 +148,8 @@ const SHARED: &[(&str, u32)] = &[
     ("MICROFACET_BECKMANN", MICROFACET_BECKMANN),
     ("SPOT_FALLOFF_ANGLE", SPOT_FALLOFF_ANGLE),
     ("SPOT_FALLOFF_COSINE", SPOT_FALLOFF_COSINE),
+    ("LIGHT_POINT", LIGHT_POINT),
+    ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
     ("CONDUCTOR_TABLE_SIZE", CONDUCTOR_TABLE_SIZE),
     ("PLASTIC_TABLE_SIZE", PLASTIC_TABLE_SIZE),
     ("LIGHT_SAMPLING_MIS", LIGHT_SAMPLING_MIS),

@@ -119,7 +119,8 @@ pub struct GpuSphere {
     pub _pad2: u32,
 }
 
-/// Mirror of WGSL `PointLight`.
+/// Mirror of WGSL `PointLight`: a delta light (point, spot or
+/// directional).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuPointLight {
@@ -141,7 +142,11 @@ pub struct GpuPointLight {
     /// [`SPOT_FALLOFF_COSINE`](super::constants::SPOT_FALLOFF_COSINE) (then
     /// `inv_transition` is 1 / (cos beam − cos cutoff)).
     pub falloff: u32,
-    pub _pad1: f32,
+    /// [`LIGHT_POINT`](super::constants::LIGHT_POINT) or
+    /// [`LIGHT_DIRECTIONAL`](super::constants::LIGHT_DIRECTIONAL) (then
+    /// `direction` is the way its light travels, `intensity` its
+    /// irradiance in W/m², and `position` unused).
+    pub kind: u32,
     pub _pad2: f32,
 }
 
@@ -421,7 +426,7 @@ pub fn host_layouts() -> Vec<HostLayout> {
                 inv_transition,
                 cos_beam,
                 falloff,
-                _pad1,
+                kind,
                 _pad2
             ]
         ),

@@ -14,8 +14,8 @@ use toml::Spanned;
 
 use super::mesh::{self, Placement};
 use super::{
-    Camera, ConductorIndex, Distribution, Environment, Film, Filter, Fresnel, LightSampling, Material, MaterialKind,
-    PointLight, RenderSettings, SamplerKind, Scene, Sphere, Texture,
+    Camera, ConductorIndex, DirectionalLight, Distribution, Environment, Film, Filter, Fresnel, LightSampling,
+    Material, MaterialKind, PointLight, RenderSettings, SamplerKind, Scene, Sphere, Texture,
 };
 use crate::error::{Error, Result};
 use crate::gpu::GpuTriangle;
@@ -360,7 +360,8 @@ enum Scale {
 struct LightDef {
     #[serde(rename = "type")]
     kind: LightName,
-    position: [f64; 3],
+    /// Point and spot lights.
+    position: Option<[f64; 3]>,
     power: Option<Power>,
     /// Radiant intensity (W/sr) instead of power.
     intensity: Option<Power>,
@@ -371,6 +372,10 @@ struct LightDef {
     beam_width: Option<f32>,
     /// Spot lights: "angle" (Mitsuba's) or "cosine" (glTF's).
     falloff: Option<FalloffName>,
+    /// Directional lights: the way the light travels, and its irradiance
+    /// (W/m²).
+    direction: Option<[f32; 3]>,
+    irradiance: Option<Power>,
 }
 
 #[derive(Deserialize, PartialEq, Clone, Copy)]
@@ -385,6 +390,13 @@ enum FalloffName {
 enum LightName {
     Point,
     Spot,
+    Directional,
+}
+
+/// One `[[light]]` entry, read.
+enum ParsedLight {
+    Point(PointLight),
+    Directional(DirectionalLight),
 }
 
 /// Light power: one number for white light or one per channel.
@@ -480,12 +492,13 @@ impl Validator<'_> {
             .enumerate()
             .map(|(i, s)| self.sphere(i, s, &materials))
             .collect::<Result<Vec<_>>>()?;
-        let lights = def
-            .light
-            .iter()
-            .enumerate()
-            .map(|(i, l)| self.light(i, l))
-            .collect::<Result<Vec<_>>>()?;
+        let (mut lights, mut directional_lights) = (Vec::new(), Vec::new());
+        for (i, l) in def.light.iter().enumerate() {
+            match self.light(i, l)? {
+                ParsedLight::Point(p) => lights.push(p),
+                ParsedLight::Directional(d) => directional_lights.push(d),
+            }
+        }
 
         let mut warnings = Vec::new();
         let (meshes, instanced) = self.meshes(&def.mesh, &mut materials, &mut textures, &mut warnings)?;
@@ -505,6 +518,7 @@ impl Validator<'_> {
             instanced,
             textures: textures.list,
             lights,
+            directional_lights,
             environment,
             warnings,
             origin: self.world_origin,
@@ -1193,14 +1207,31 @@ impl Validator<'_> {
         })
     }
 
-    fn light(&self, i: usize, l: &Spanned<LightDef>) -> Result<PointLight> {
+    fn light(&self, i: usize, l: &Spanned<LightDef>) -> Result<ParsedLight> {
         let d = l.get_ref();
         let key = |k: &str| format!("light[{i}].{k}");
-        let position = self.point3(l, &key("position"), d.position)?;
         let rgb = |p: &Power| match *p {
             Power::Gray(p) => [p; 3],
             Power::Rgb(rgb) => rgb,
         };
+        if d.kind == LightName::Directional {
+            return self.directional_light(l, &key, rgb).map(ParsedLight::Directional);
+        }
+        if d.direction.is_some() || d.irradiance.is_some() {
+            return Err(self.err(
+                l,
+                key(if d.direction.is_some() {
+                    "direction"
+                } else {
+                    "irradiance"
+                }),
+                "direction and irradiance apply to type = \"directional\" (a spot light aims at look_at)".into(),
+            ));
+        }
+        let position = d
+            .position
+            .ok_or_else(|| self.err(l, key("position"), "a point or spot light needs a position".into()))?;
+        let position = self.point3(l, &key("position"), position)?;
         let power = match (&d.power, &d.intensity) {
             (Some(p), None) => self.non_negative3(l, &key("power"), rgb(p))?,
             (None, Some(i)) => self.non_negative3(l, &key("intensity"), rgb(i))? * (4.0 * std::f32::consts::PI),
@@ -1217,6 +1248,7 @@ impl Validator<'_> {
                 }
                 None
             }
+            LightName::Directional => unreachable!("read above"),
             LightName::Spot => {
                 let at = d
                     .look_at
@@ -1249,7 +1281,59 @@ impl Validator<'_> {
                 })
             }
         };
-        Ok(PointLight { position, power, spot })
+        Ok(ParsedLight::Point(PointLight { position, power, spot }))
+    }
+
+    /// A `type = "directional"` light: `direction` (any length but zero)
+    /// and `irradiance`, and none of a point light's keys.
+    fn directional_light(
+        &self,
+        l: &Spanned<LightDef>,
+        key: &dyn Fn(&str) -> String,
+        rgb: impl Fn(&Power) -> [f32; 3],
+    ) -> Result<DirectionalLight> {
+        let d = l.get_ref();
+        let stray = [
+            ("position", d.position.is_some()),
+            ("power", d.power.is_some()),
+            ("intensity", d.intensity.is_some()),
+            ("look_at", d.look_at.is_some()),
+            ("cutoff", d.cutoff.is_some()),
+            ("beam_width", d.beam_width.is_some()),
+            ("falloff", d.falloff.is_some()),
+        ];
+        if let Some((k, _)) = stray.iter().find(|(_, given)| *given) {
+            return Err(self.err(
+                l,
+                key(k),
+                "a directional light has no position or power: give direction and irradiance (W/m²)".into(),
+            ));
+        }
+        let direction = d.direction.ok_or_else(|| {
+            self.err(
+                l,
+                key("direction"),
+                "a directional light needs the direction its light travels".into(),
+            )
+        })?;
+        let direction = self.finite3(l, &key("direction"), direction)?;
+        // Normalised in f64: a tiny but nonzero vector is a valid direction.
+        let unit = direction.as_dvec3().normalize_or_zero().as_vec3();
+        if unit == Vec3::ZERO || !unit.is_finite() {
+            return Err(self.err(l, key("direction"), "must not be the zero vector".into()));
+        }
+        let irradiance = d.irradiance.as_ref().ok_or_else(|| {
+            self.err(
+                l,
+                key("irradiance"),
+                "a directional light needs its irradiance (W/m²)".into(),
+            )
+        })?;
+        let irradiance = self.non_negative3(l, &key("irradiance"), rgb(irradiance))?;
+        Ok(DirectionalLight {
+            direction: unit,
+            irradiance,
+        })
     }
 }
 

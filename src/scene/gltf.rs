@@ -11,7 +11,7 @@
 //! `KHR_materials_transmission`: glass of `KHR_materials_ior`'s index;
 //! otherwise plastic, the diffuse base colour under a 1.5 coat), GGX alpha
 //! = roughness²; emissive × `KHR_materials_emissive_strength`; base-colour
-//! textures (embedded or files, `albedo = "file.glb#imageN"`); `KHR_lights_punctual` point and spot lights;
+//! textures (embedded or files, `albedo = "file.glb#imageN"`); `KHR_lights_punctual` point, spot and directional lights;
 //! the first camera, or one framing the scene.
 
 use std::path::Path;
@@ -375,11 +375,18 @@ pub fn convert(path: &Path) -> Result<super::mitsuba::Converted> {
                     l.insert("falloff".into(), "cosine".into());
                     lights.push(Value::Table(l));
                 }
-                Kind::Directional => warnings.push(format!(
-                    "{}: light {}: directional lights are not supported: skipped",
-                    path.display(),
-                    light.index()
-                )),
+                Kind::Directional => {
+                    // Along the node's -z; lux read as W/m² (as candela
+                    // are as W/sr), no position.
+                    let mut d = Table::new();
+                    d.insert("type".into(), "directional".into());
+                    d.insert(
+                        "direction".into(),
+                        vec3(world.transform_vector3(DVec3::NEG_Z).to_array()),
+                    );
+                    d.insert("irradiance".into(), vec3(intensity));
+                    lights.push(Value::Table(d));
+                }
             }
         }
         if let Some(cam) = node.camera() {

@@ -11,7 +11,7 @@
 //! `shapegroup` + `instance`; BSDFs `diffuse`, `conductor`,
 //! `roughconductor`, `dielectric`, `roughdielectric`, `plastic`,
 //! `roughplastic`, `twosided`, `bitmap` reflectances; emitters `point`,
-//! `spot`, `area`, `envmap`, `constant`; `ref`, `default` with `$name`,
+//! `spot`, `directional`, `area`, `envmap`, `constant`; `ref`, `default` with `$name`,
 //! `include`.
 //! Parameters caustica cannot honour are warnings naming the line; plugins
 //! whose absence would change what the scene means are errors.
@@ -1237,6 +1237,24 @@ impl<'a> Converter<'a> {
                 l.insert("power".into(), vec3(intensity.map(|i| i * 4.0 * std::f64::consts::PI)));
                 self.lights.push(l);
             }
+            "directional" => {
+                // Along `direction`, else along to_world's +z (Mitsuba's
+                // default: +z).
+                let direction = match (p.take("direction"), p.take("to_world")) {
+                    (Some(n), _) => DVec3::from(self.triple(n)?),
+                    (None, Some(t)) => self.transform(t)?.transform_vector3(DVec3::Z),
+                    (None, None) => DVec3::Z,
+                };
+                let irradiance = match p.take("irradiance") {
+                    Some(i) => self.rgb(i)?,
+                    None => [1.0; 3],
+                };
+                let mut l = Table::new();
+                l.insert("type".into(), "directional".into());
+                l.insert("direction".into(), vec3(direction.to_array()));
+                l.insert("irradiance".into(), vec3(irradiance));
+                self.lights.push(l);
+            }
             "constant" => {
                 let radiance = match p.take("radiance") {
                     Some(r) => self.rgb(r)?,
@@ -1266,7 +1284,9 @@ impl<'a> Converter<'a> {
             other => {
                 return Err(self.error(
                     node,
-                    format!("emitter `{other}` is not supported (point, spot, area, envmap, constant are)"),
+                    format!(
+                        "emitter `{other}` is not supported (point, spot, directional, area, envmap, constant are)"
+                    ),
                 ))
             }
         }

@@ -42,6 +42,7 @@ pub struct Scene {
     /// Textures that materials refer to by index.
     pub textures: Vec<Texture>,
     pub lights: Vec<PointLight>,
+    pub directional_lights: Vec<DirectionalLight>,
     /// The environment map lighting the scene from infinity (replaces
     /// `render.background`).
     pub environment: Option<Environment>,
@@ -153,6 +154,18 @@ pub struct PointLight {
     pub position: Vec3,
     pub power: Vec3,
     pub spot: Option<Spot>,
+}
+
+/// A directional light (Mitsuba's `directional`, glTF's `directional`): an
+/// infinitely distant source whose light arrives along one direction, with
+/// `irradiance` W/m² per channel on a surface facing it; it lights every
+/// point its shadow ray to infinity leaves unblocked and is seen by no
+/// camera or BSDF-sampled ray (a delta light).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DirectionalLight {
+    /// Unit vector, the way the light travels (from the light).
+    pub direction: Vec3,
+    pub irradiance: Vec3,
 }
 
 /// A spot light's cone (Mitsuba's `spot`): full intensity within

@@ -70,7 +70,10 @@ pub struct Features {
     /// Some triangle has vertex normals or texture coordinates.
     pub shading: bool,
     pub textures: bool,
+    /// Some delta light (point, spot or directional).
     pub lights: bool,
+    /// Some light is directional (its shadow rays run to infinity).
+    pub directional: bool,
     pub diffuse: bool,
     pub mirror: bool,
     pub glass: bool,
@@ -107,7 +110,7 @@ pub struct Features {
     pub inline_spheres: bool,
     /// The materials are few: picked from literals, not loaded.
     pub inline_materials: bool,
-    /// So are the point and spot lights.
+    /// So are the point, spot and directional lights.
     pub inline_lights: bool,
     /// How many bindings the triangles, the BVH nodes and the shading
     /// records each take (0 or 1: one; see src/gpu/split.rs):
@@ -148,7 +151,8 @@ impl Features {
             textures: used_materials
                 .iter()
                 .any(|&m| scene.materials[m as usize].texture.is_some()),
-            lights: !scene.lights.is_empty(),
+            lights: !scene.lights.is_empty() || !scene.directional_lights.is_empty(),
+            directional: !scene.directional_lights.is_empty(),
             diffuse: used(|k| matches!(k, MaterialKind::Diffuse)),
             mirror: used(|k| matches!(k, MaterialKind::Mirror)),
             glass: used(|k| matches!(k, MaterialKind::Glass { .. })),
@@ -169,7 +173,7 @@ impl Features {
                 && (1..=INLINE_TRIANGLES_MAX).contains(&world_triangles),
             inline_spheres: !index_matched && (1..=INLINE_SPHERES_MAX).contains(&scene.spheres.len()),
             inline_materials: (1..=INLINE_MATERIALS_MAX).contains(&scene.materials.len()),
-            inline_lights: (1..=INLINE_LIGHTS_MAX).contains(&scene.lights.len()),
+            inline_lights: (1..=INLINE_LIGHTS_MAX).contains(&(scene.lights.len() + scene.directional_lights.len())),
             windows: [1; 3],
             adaptive: scene.render.adaptive,
         }
@@ -183,6 +187,7 @@ impl Features {
             shading: true,
             textures: true,
             lights: true,
+            directional: true,
             diffuse: true,
             mirror: true,
             glass: true,
@@ -218,6 +223,7 @@ impl Features {
             shading: bits & 4 != 0,
             textures: bits & 8 != 0,
             lights: bits & 16 != 0,
+            directional: bits & 16 != 0 && bits % 4 == 3,
             diffuse: bits & 32 != 0,
             mirror: bits & 64 != 0,
             glass: bits & 128 != 0,
@@ -293,6 +299,7 @@ impl Features {
             "SHADING" => self.shading,
             "TEXTURES" => self.textures,
             "LIGHTS" => self.lights,
+            "DIRECTIONAL_LIGHTS" => self.directional,
             "DIFFUSE" => self.diffuse,
             "MIRROR" => self.mirror,
             "GLASS" => self.glass,

@@ -42,7 +42,7 @@ pub const INLINE_SPHERES_MAX: usize = 16;
 /// Scenes of at most this many materials have them as literals.
 pub const INLINE_MATERIALS_MAX: usize = 16;
 
-/// And of at most this many point and spot lights.
+/// And of at most this many point, spot and directional lights.
 pub const INLINE_LIGHTS_MAX: usize = 16;
 
 /// The generated WGSL module `scene_code`: `inline_triangles`,
@@ -194,17 +194,23 @@ fn normal(t: &GpuTriangle) -> DVec3 {
 /// test finds no hit. A closed room's walls, seen from inside, are such
 /// triangles; the objects standing in it are not. What is left out could
 /// only have given a hit at a shadow ray's very start, where its origin's
-/// offset rounded across a neighbouring surface's plane. Environment rays
-/// (towards infinity) keep every triangle.
+/// offset rounded across a neighbouring surface's plane. Environment and
+/// directional lights' rays (towards infinity) keep every triangle.
 pub fn light_occluders(triangles: &[GpuTriangle], flat: &Flattened) -> Vec<bool> {
-    use crate::gpu::constants::PRIM_TRIANGLE;
+    use crate::gpu::constants::{LIGHT_POINT, PRIM_TRIANGLE};
     // A sphere's box corners: every point of the sphere lies in their hull.
     let sphere_box = |s: &GpuSphere| {
         let (c, r) = (point(s.center), f64::from(s.radius));
         let sign = move |bit: usize| if bit == 0 { -r } else { r };
         (0..8).map(move |k| c + DVec3::new(sign(k & 1), sign(k & 2), sign(k & 4)))
     };
-    let mut points: Vec<DVec3> = flat.lights.iter().map(|l| point(l.position)).collect();
+    // Directional lights' shadow rays run to infinity and test everything.
+    let mut points: Vec<DVec3> = flat
+        .lights
+        .iter()
+        .filter(|l| l.kind == LIGHT_POINT)
+        .map(|l| point(l.position))
+        .collect();
     for e in &flat.emitters {
         let prim = e.prim as usize;
         if e.kind == PRIM_TRIANGLE {
@@ -350,7 +356,7 @@ fn materials(out: &mut String, materials: &[GpuMaterial]) {
 fn lights(out: &mut String, lights: &[GpuPointLight]) {
     let record = |l: &GpuPointLight| {
         format!(
-            "PointLight({}, {}, {}, {}, {}, {}, {}, {}u, 0.0f, 0.0f)",
+            "PointLight({}, {}, {}, {}, {}, {}, {}, {}u, {}u, 0.0f)",
             vec3(l.position),
             literal(l.cos_cutoff),
             vec3(l.intensity),
@@ -359,6 +365,7 @@ fn lights(out: &mut String, lights: &[GpuPointLight]) {
             literal(l.inv_transition),
             literal(l.cos_beam),
             l.falloff,
+            l.kind,
         )
     };
     pick(out, "light_at", "PointLight", lights.iter().map(record));
