@@ -13,7 +13,7 @@
 use crate::accel::bvh::{self, Aabb, Bvh};
 use crate::gpu::bindings::{self, Binding};
 use crate::gpu::constants::{
-    CONDUCTOR_COMPENSATED, CONDUCTOR_PERFECT, EMIT_TWO_SIDED, FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK,
+    CONDUCTOR_COMPENSATED, CONDUCTOR_PERFECT, EMIT_TWO_SIDED, FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK, GLASS_THIN,
     LIGHT_DIRECTIONAL, LINK_COUNT_MASK, LINK_SHIFT, MATERIAL_CONDUCTOR, MATERIAL_DIFFUSE, MATERIAL_GLASS,
     MATERIAL_MIRROR, MATERIAL_PLASTIC, MICROFACET_BECKMANN, NONE, PRIM_SPHERE, PRIM_TRIANGLE, SCATTER_ONE_SIDED,
     SHADING_SMOOTH, SHADING_UV, SHADING_ZERO_SHIFT, SPOT_FALLOFF_ANGLE, SPOT_FALLOFF_COSINE,
@@ -157,8 +157,11 @@ fn flatten_material(m: &Material, tables: &mut Vec<f32>) -> GpuMaterial {
     match m.kind {
         MaterialKind::Diffuse => g.kind = MATERIAL_DIFFUSE,
         MaterialKind::Mirror => g.kind = MATERIAL_MIRROR,
-        MaterialKind::Glass { fresnel, .. } => {
+        MaterialKind::Glass { fresnel, thin, .. } => {
             g.kind = MATERIAL_GLASS;
+            if thin {
+                g.flags |= GLASS_THIN;
+            }
             g.fresnel = match fresnel {
                 Fresnel::Exact => FRESNEL_EXACT,
                 Fresnel::Schlick => FRESNEL_SCHLICK,

@@ -662,3 +662,77 @@ fn one_sided_surfaces_are_black_from_behind() {
         );
     }
 }
+
+/// A thin sheet of glass (`thin = true`, Mitsuba's thindielectric) in front
+/// of an emitter of radiance 1, nothing else lit: a camera ray through it
+/// carries T' = 1 − R', R' = 2R/(1 + R) the sheet's reflectance summed over
+/// its inner reflections from one interface's Fresnel R, and goes on
+/// unbent (the emitter, a small square on the ray's line behind the sheet,
+/// is met straight on). At normal incidence (R = 0.04, T' = 0.923) and at
+/// 60° (the sheet turned about y), from the front and from the back.
+/// Each path through the pixel centre reflects (and is lost to the black
+/// background) or passes, by one number of the first bounce's Sobol
+/// dimension, so 4096 of them pass T' to within about 1/4096: 1e-3
+/// relative allowed. At 60° R' is 2.2x R: a single interface, or R' = R,
+/// reads off by > 4%.
+#[test]
+fn thin_glass_transmits_one_minus_its_summed_reflectance_unbent() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let dir = common::Dir::new("thin-glass");
+    let eta = 1.5f64;
+    for (deg, back) in [(0.0f64, false), (60.0, false), (60.0, true)] {
+        let (s, c) = deg.to_radians().sin_cos();
+        // The sheet: a 4 x 4 square in the plane through the origin whose
+        // normal is (sin θ, 0, cos θ), wound to face the camera (or away).
+        let corner = |u: f64, v: f64| [u * c, v, -u * s];
+        let mut sheet = String::new();
+        for (u, v) in [(-2.0, -2.0), (2.0, -2.0), (2.0, 2.0), (-2.0, 2.0)] {
+            let p = corner(u, v);
+            sheet += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+        }
+        sheet += if back {
+            "f 1 3 2\nf 1 4 3\n"
+        } else {
+            "f 1 2 3\nf 1 3 4\n"
+        };
+        let sheet = dir.write(&format!("sheet-{deg}-{back}.obj"), &sheet);
+        // The emitter: a 0.2 square at z = -3 facing the camera, on the
+        // camera ray's line (a ray bent at 60° by glass misses it by far).
+        let light = dir.write(
+            "light.obj",
+            "v -0.1 -0.1 -3\nv 0.1 -0.1 -3\nv 0.1 0.1 -3\nv -0.1 0.1 -3\nf 1 2 3\nf 1 3 4\n",
+        );
+        let scene = common::scene(&format!(
+            "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\nvfov = 0.001\n[film]\nwidth = 1\nheight = 1\n\
+             [render]\nspp = 4096\nfilter = \"point\"\n\
+             [[material]]\nname = \"sheet\"\ntype = \"glass\"\nior = {eta}\nthin = true\n\
+             [[material]]\nname = \"light\"\ntype = \"diffuse\"\nalbedo = [0, 0, 0]\nemission = [1, 1, 1]\n\
+             [[mesh]]\nfile = \"{}\"\nmaterial = \"sheet\"\n[[mesh]]\nfile = \"{}\"\nmaterial = \"light\"\n",
+            sheet.display(),
+            light.display()
+        ));
+        let got = f64::from(common::render(&device, &queue, &scene).image().get(0, 0)[1]);
+        let cos_t = (1.0 - (s / eta).powi(2)).sqrt();
+        let rs = (c - eta * cos_t) / (c + eta * cos_t);
+        let rp = (eta * c - cos_t) / (eta * c + cos_t);
+        let r = 0.5 * (rs * rs + rp * rp);
+        let want = 1.0 - 2.0 * r / (1.0 + r);
+        assert!(
+            (got - want).abs() <= 1e-3 * want,
+            "{deg}° (back {back}): {got} vs {want}"
+        );
+    }
+    // Misuse: a rough thin sheet, thin on another material.
+    for (material, key) in [
+        ("type = \"glass\"\nthin = true\nalpha = 0.1", "thin"),
+        ("type = \"diffuse\"\nthin = true", "thin"),
+    ] {
+        let text =
+            format!("[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\n[[material]]\nname = \"m\"\n{material}\n");
+        let e = caustica::scene::parse(&text, "thin.toml").unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("material[0].{key}")) && e.contains("thin.toml"),
+            "{material}: {e}"
+        );
+    }
+}

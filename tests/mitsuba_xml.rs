@@ -300,9 +300,9 @@ fn bad_xml_is_a_clear_error() {
             &["projector.xml", "line 2", "emitter `projector` is not supported"],
         ),
         (
-            "thin",
-            format!("<scene version=\"3.0.0\">{sensor}\n<shape type=\"cube\"><bsdf type=\"thindielectric\"/></shape></scene>"),
-            &["line 2", "thindielectric"],
+            "cylinder",
+            format!("<scene version=\"3.0.0\">{sensor}\n<shape type=\"cylinder\"/></scene>"),
+            &["line 2", "shape `cylinder` is not supported"],
         ),
         (
             "distribution",
@@ -442,4 +442,18 @@ fn version_0_6_files_and_constant_emitters() {
     assert!((suns[0].0 - glam::Vec3::NEG_Y).length() < 1e-6 && suns[0].1 == glam::Vec3::new(3.0, 2.0, 1.0));
     assert!((suns[1].0 - glam::Vec3::X).length() < 1e-6 && suns[1].1 == glam::Vec3::ONE);
     assert!((suns[2].0 - glam::Vec3::Z).length() < 1e-6);
+    // A thindielectric: a thin sheet of glass with its indices.
+    let pane = load(
+        &d,
+        "thin.xml",
+        r#"<scene version="3.0.0">
+    <sensor type="perspective"><transform name="to_world"><lookat origin="0, 0, 5" target="0, 0, 0"/></transform></sensor>
+    <shape type="sphere"><bsdf type="thindielectric"><float name="int_ior" value="1.33"/></bsdf></shape>
+</scene>"#,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    match pane.materials[pane.spheres[0].material as usize].kind {
+        MaterialKind::Glass { ior, thin, alpha, .. } => assert!(thin && alpha == 0.0 && (ior - 1.33).abs() < 1e-6),
+        ref k => panic!("{k:?}"),
+    }
 }

@@ -10,7 +10,8 @@ Conventions matched (see README "Comparing with Mitsuba 3"):
 - diffuse: Mitsuba's diffuse is one-sided, caustica's two-sided: identical
   for surfaces seen from outside, as in every scene compared here;
 - mirror: conductor with material 'none' (reflectance 1) times the albedo;
-- glass: dielectric int_ior = ior, ext_ior = exterior_ior (default 1); caustica's 'schlick' and
+- glass: dielectric int_ior = ior, ext_ior = exterior_ior (default 1), thindielectric
+  when thin; caustica's 'schlick' and
   'none' Fresnel modes have no Mitsuba counterpart and are rejected; alpha > 0:
   roughdielectric (GGX, sample_visible);
 - conductor: conductor / roughconductor with eta, k (absent: material 'none'), albedo as
@@ -125,7 +126,7 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             if m.get("fresnel", "exact") != "exact":
                 raise SystemExit(f"{path}: Fresnel mode {m['fresnel']} has no Mitsuba equivalent")
             bsdfs[m["name"]] = {
-                "type": "roughdielectric" if alpha > 0 else "dielectric",
+                "type": "thindielectric" if m.get("thin", False) else "roughdielectric" if alpha > 0 else "dielectric",
                 **rough,
                 "int_ior": float(m.get("ior", 1.5)),
                 "ext_ior": float(m.get("exterior_ior", 1.0)),

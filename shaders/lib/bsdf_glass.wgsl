@@ -6,8 +6,8 @@
 // visible ones (Mitsuba 3's roughdielectric, sample_visible = true).
 // Scene keys: `type = "glass"`, `ior` (inside, default 1.5), `exterior_ior`
 // (default 1), `fresnel = "exact" | "schlick" | "none"` (smooth only),
-// `alpha` (GGX roughness, default 0), `albedo` (tint of both lobes,
-// default 1).
+// `alpha` (GGX roughness, default 0), `thin` (a thin sheet, smooth only;
+// default false), `albedo` (tint of both lobes, default 1).
 
 #import types
 #import sampling
@@ -37,6 +37,11 @@ fn glass_sample(b: Bsdf, f: BsdfFrame, uv: vec2<f32>, u_lobe: f32) -> BsdfSample
         return rough_glass_sample(b, f, uv, u_lobe);
     }
 #endif
+#ifdef THIN_GLASS
+    if (b.flags & GLASS_THIN) != 0u {
+        return thin_glass_sample(b, f, uv.x);
+    }
+#endif
     let u = uv.x;
     let dir = -f.wo;
     let ns_out = f.ns_out;
@@ -64,6 +69,41 @@ fn glass_sample(b: Bsdf, f: BsdfFrame, uv: vec2<f32>, u_lobe: f32) -> BsdfSample
     let t = normalize(dir / eta + (cos_i / eta - cos_t) * n);
     return BsdfSample(t, b.albedo / (eta * eta), 0.0, true, geometric_side(f, t), eta * eta);
 }
+
+#ifdef THIN_GLASS
+// A thin sheet of glass (Mitsuba's thindielectric): two parallel interfaces
+// so close that the light between them is summed, not traced. One
+// interface reflects R; the sheet reflects R + T²R/(1 − R²) = 2R/(1 + R)
+// (T = 1 − R, the geometric series of reflections inside it), and what it
+// transmits leaves parallel to where it came from (the two refractions
+// undo each other, the offset between them is nil), so the ray goes on
+// unbent and unscaled. Both sides alike; the albedo tints both lobes.
+fn thin_glass_sample(b: Bsdf, f: BsdfFrame, u: f32) -> BsdfSample {
+    let dir = -f.wo;
+    let cos_i = clamp(dot(f.wo, f.ns), 0.0, 1.0);
+    let eta = b.ior;
+    let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
+    var r = 1.0;
+    if sin2_t < 1.0 {
+        let cos_t = sqrt(1.0 - sin2_t);
+        if b.fresnel == FRESNEL_EXACT {
+            r = fresnel_exact(cos_i, cos_t, eta);
+        } else if b.fresnel == FRESNEL_SCHLICK {
+            r = fresnel_schlick(cos_i, cos_t, eta);
+        } else {
+            r = 0.0;
+        }
+    }
+    if r < 1.0 {
+        r = 2.0 * r / (1.0 + r);
+    }
+    if u < r {
+        let refl = normalize(dir + 2.0 * cos_i * f.ns);
+        return BsdfSample(refl, b.albedo, 0.0, true, geometric_side(f, refl), 1.0);
+    }
+    return BsdfSample(dir, b.albedo, 0.0, true, geometric_side(f, dir), 1.0);
+}
+#endif
 
 #ifdef MICROFACET
 // A rough interface in the frame of the outward shading normal: wi (towards

@@ -52,6 +52,9 @@ pub const SCATTER_ONE_SIDED: u32 = 8;
 /// `Material.flags` bit: the rough lobe's microfacets are Beckmann's, not
 /// GGX's (Mitsuba's default distribution).
 pub const MICROFACET_BECKMANN: u32 = 16;
+/// `Material.flags` bit: a thin sheet of glass (Mitsuba's
+/// `thindielectric`).
+pub const GLASS_THIN: u32 = 32;
 
 /// `PointLight.falloff`: a spot light's intensity between its beam width
 /// and cutoff falls linearly in angle (Mitsuba's `spot`), or as the square
@@ -146,6 +149,7 @@ const SHARED: &[(&str, u32)] = &[
     ("CONDUCTOR_COMPENSATED", CONDUCTOR_COMPENSATED),
     ("SCATTER_ONE_SIDED", SCATTER_ONE_SIDED),
     ("MICROFACET_BECKMANN", MICROFACET_BECKMANN),
+    ("GLASS_THIN", GLASS_THIN),
     ("SPOT_FALLOFF_ANGLE", SPOT_FALLOFF_ANGLE),
     ("SPOT_FALLOFF_COSINE", SPOT_FALLOFF_COSINE),
     ("LIGHT_POINT", LIGHT_POINT),

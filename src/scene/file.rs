@@ -197,6 +197,7 @@ struct MaterialDef {
     eta: Option<[f32; 3]>,
     k: Option<[f32; 3]>,
     energy_compensation: Option<bool>,
+    thin: Option<bool>,
 }
 
 /// A material's albedo: a colour, or an image file (PNG or JPEG, sRGB).
@@ -241,7 +242,7 @@ impl MaterialName {
     fn keys(self) -> &'static [&'static str] {
         match self {
             MaterialName::Diffuse | MaterialName::Mirror => &["one_sided"],
-            MaterialName::Glass => &["ior", "exterior_ior", "fresnel", "alpha", "distribution"],
+            MaterialName::Glass => &["ior", "exterior_ior", "fresnel", "alpha", "distribution", "thin"],
             MaterialName::Conductor => &["eta", "k", "alpha", "distribution", "energy_compensation", "one_sided"],
             MaterialName::Plastic => &["ior", "exterior_ior", "alpha", "distribution", "one_sided"],
         }
@@ -764,6 +765,7 @@ impl Validator<'_> {
             ("k", d.k.is_some()),
             ("energy_compensation", d.energy_compensation.is_some()),
             ("one_sided", d.one_sided.is_some()),
+            ("thin", d.thin.is_some()),
         ];
         for (name, is_given) in given {
             if is_given && !d.kind.keys().contains(&name) {
@@ -812,11 +814,20 @@ impl Validator<'_> {
                         "a rough glass (alpha > 0) uses the exact Fresnel equations".into(),
                     ));
                 }
+                let thin = d.thin.unwrap_or(false);
+                if thin && alpha > 0.0 {
+                    return Err(self.err(
+                        m,
+                        key("thin"),
+                        "a thin sheet of glass is smooth (alpha = 0), as Mitsuba's thindielectric".into(),
+                    ));
+                }
                 MaterialKind::Glass {
                     ior,
                     exterior_ior,
                     fresnel,
                     alpha,
+                    thin,
                 }
             }
             MaterialName::Conductor => {
@@ -1406,7 +1417,8 @@ mod tests {
                 ior: 1.33,
                 exterior_ior: 1.0,
                 fresnel: Fresnel::Schlick,
-                alpha: 0.0
+                alpha: 0.0,
+                thin: false
             }
         );
         assert_eq!(s.materials[0].albedo, Vec3::ONE);

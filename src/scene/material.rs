@@ -83,6 +83,10 @@ pub enum MaterialKind {
         /// dielectric (Walter et al. 2007), which always uses the exact
         /// Fresnel equations.
         alpha: f32,
+        /// A thin sheet (Mitsuba's `thindielectric`, smooth only): two
+        /// interfaces too close together to tell apart, so what is not
+        /// reflected passes straight through, unbent.
+        thin: bool,
     },
     /// A metal: reflectance of the complex index `eta + i·k` relative to
     /// the outside (`None`: F = 1, a perfect mirror), tinted by `albedo`;

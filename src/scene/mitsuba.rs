@@ -9,7 +9,7 @@
 //! gaussian), `sampler` (sample_count), `integrator` (path, max_depth),
 //! shapes `obj`, `ply`, `sphere`, `rectangle`, `cube`, `disk`,
 //! `shapegroup` + `instance`; BSDFs `diffuse`, `conductor`,
-//! `roughconductor`, `dielectric`, `roughdielectric`, `plastic`,
+//! `roughconductor`, `dielectric`, `roughdielectric`, `thindielectric`, `plastic`,
 //! `roughplastic`, `twosided`, `bitmap` reflectances; emitters `point`,
 //! `spot`, `directional`, `area`, `envmap`, `constant`; `ref`, `default` with `$name`,
 //! `include`.
@@ -911,10 +911,10 @@ impl<'a> Converter<'a> {
                 t.insert("albedo".into(), albedo.value());
             }
             "dielectric" | "roughdielectric" | "thindielectric" => {
-                if kind == "thindielectric" {
-                    return Err(self.error(node, "thindielectric is not supported (caustica has no thin sheets)"));
-                }
                 t.insert("type".into(), "glass".into());
+                if kind == "thindielectric" {
+                    t.insert("thin".into(), Value::Boolean(true));
+                }
                 let int = self.ior(&mut p, "int_ior", 1.5046)?;
                 let ext = self.ior(&mut p, "ext_ior", 1.000277)?;
                 t.insert("ior".into(), Value::Float(int));

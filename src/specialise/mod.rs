@@ -77,6 +77,8 @@ pub struct Features {
     pub diffuse: bool,
     pub mirror: bool,
     pub glass: bool,
+    /// Some glass is a thin sheet (its own branch of glass sampling).
+    pub thin_glass: bool,
     /// Some glass has equal inside and outside indices (it only tints:
     /// paths cross it without a bounce, shadow rays pass it). A feature of
     /// its own: the material lookup it needs on every shadow-ray hit cost
@@ -156,6 +158,7 @@ impl Features {
             diffuse: used(|k| matches!(k, MaterialKind::Diffuse)),
             mirror: used(|k| matches!(k, MaterialKind::Mirror)),
             glass: used(|k| matches!(k, MaterialKind::Glass { .. })),
+            thin_glass: used(|k| matches!(k, MaterialKind::Glass { thin: true, .. }) && !k.index_matched()),
             index_matched,
             emitters: used_materials.iter().any(|&m| scene.materials[m as usize].emits()),
             thin_lens: scene.camera.aperture > 0.0,
@@ -191,6 +194,7 @@ impl Features {
             diffuse: true,
             mirror: true,
             glass: true,
+            thin_glass: true,
             index_matched: true,
             emitters: true,
             thin_lens: true,
@@ -227,6 +231,7 @@ impl Features {
             diffuse: bits & 32 != 0,
             mirror: bits & 64 != 0,
             glass: bits & 128 != 0,
+            thin_glass: bits & 128 != 0 && bits % 5 == 2,
             index_matched: bits & 256 != 0,
             emitters: bits & 512 != 0,
             thin_lens: bits & 1024 != 0,
@@ -303,6 +308,7 @@ impl Features {
             "DIFFUSE" => self.diffuse,
             "MIRROR" => self.mirror,
             "GLASS" => self.glass,
+            "THIN_GLASS" => self.thin_glass,
             "INDEX_MATCHED" => self.index_matched,
             "EMITTERS" => self.emitters,
             "THIN_LENS" => self.thin_lens,
