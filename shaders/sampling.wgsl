@@ -5,6 +5,8 @@
 // against the routine's pdf (chi-square, tests/sampling.rs).
 //   SAMPLE_COSINE    [dir, pdf] about sample_query.n
 //   SAMPLE_DISK      [point on the unit disk]
+//   SAMPLE_TRUNCATED_NORMAL [a standard normal value within
+//                    [sample_query.p.x, sample_query.p.y]]
 //   SAMPLE_TRIANGLE  [barycentrics]
 //   SAMPLE_EMITTER   [dir from sample_query.p, pdf] [point, picked emitter]
 //                    [emitter_pdf of that point, 0, 0, 0]
@@ -46,6 +48,8 @@ fn sampling(@builtin(global_invocation_id) gid: vec3<u32>) {
         out0 = vec4<f32>(dir, max(dot(dir, q.n), 0.0) * INV_PI);
     } else if q.routine == SAMPLE_DISK {
         out0 = vec4<f32>(sample_concentric_disk(u), 0.0, 0.0);
+    } else if q.routine == SAMPLE_TRUNCATED_NORMAL {
+        out0 = vec4<f32>(sample_truncated_normal(u.x, q.p.x, q.p.y), 0.0, 0.0, 0.0);
     } else if q.routine == SAMPLE_TRIANGLE {
         out0 = vec4<f32>(sample_uniform_triangle(u), 0.0);
     } else if q.routine == SAMPLE_RECIPROCITY {

@@ -4,13 +4,15 @@
 //! compares the counts with the pdf integrated over each bin (Pearson's
 //! chi-square, bins expecting fewer than 5 pooled, significance 0.01 per
 //! test). The routines: the cosine hemisphere, the lens disk, the uniform
-//! triangle, the sphere cone (near and far), uniform area sampling inside a
+//! triangle, the pixel filter's truncated normal, the sphere cone (near and far), uniform area sampling inside a
 //! sphere, triangle lights, the light picker; and for every BSDF that
 //! `bsdf_eval` and `bsdf_pdf` agree with what `bsdf_sample` returns.
 
 mod common;
 
-use caustica::gpu::constants::{SAMPLE_BSDF, SAMPLE_COSINE, SAMPLE_DISK, SAMPLE_EMITTER, SAMPLE_TRIANGLE};
+use caustica::gpu::constants::{
+    SAMPLE_BSDF, SAMPLE_COSINE, SAMPLE_DISK, SAMPLE_EMITTER, SAMPLE_TRIANGLE, SAMPLE_TRUNCATED_NORMAL,
+};
 use caustica::sample_test::{draw, GpuSampleQuery};
 use glam::Vec3;
 use std::f64::consts::PI;
@@ -394,4 +396,44 @@ fn bsdf_sample_eval_and_pdf_agree() {
         &[reflected, f64::from(N) - reflected],
         &[f64::from(N) * fresnel, f64::from(N) * (1.0 - fresnel)],
     );
+}
+
+/// The Gaussian pixel filter's draw (camera.wgsl): a standard normal value
+/// truncated to [lo, hi] by its inverse CDF, for a centre pixel's bounds
+/// (±4σ, Mitsuba's radius), a border pixel's, a one-pixel film's and a
+/// tail: 40 bins of equal width, each expecting N·(Φ(b) − Φ(a)) / (Φ(hi) −
+/// Φ(lo)), every value inside the bounds.
+#[test]
+fn truncated_normal_follows_its_pdf() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let s = scene("[[material]]\nname = \"m\"\ntype = \"diffuse\"\n[[sphere]]\ncenter = [0, 0, -5]\nradius = 1\nmaterial = \"m\"\n");
+    let phi = |z: f64| 0.5 * (1.0 + statrs::function::erf::erf(z / std::f64::consts::SQRT_2));
+    for (lo, hi) in [(-4.0f64, 4.0f64), (-1.0, 4.0), (-1.0, 1.0), (2.5, 4.0)] {
+        let out = draw(
+            &device,
+            &queue,
+            &s,
+            &GpuSampleQuery {
+                p: [lo as f32, hi as f32, 0.0],
+                ..query(SAMPLE_TRUNCATED_NORMAL)
+            },
+        )
+        .unwrap();
+        let bins = 40;
+        let width = (hi - lo) / bins as f64;
+        let mut counts = vec![0.0; bins];
+        for o in &out {
+            let z = f64::from(o[0][0]);
+            assert!((lo..=hi).contains(&z), "[{lo}, {hi}]: {z}");
+            counts[(((z - lo) / width) as usize).min(bins - 1)] += 1.0;
+        }
+        let mass = phi(hi) - phi(lo);
+        let expected: Vec<f64> = (0..bins)
+            .map(|k| {
+                let a = lo + k as f64 * width;
+                f64::from(N) * (phi(a + width) - phi(a)) / mass
+            })
+            .collect();
+        common::chi2(&format!("truncated normal [{lo}, {hi}]"), &counts, &expected);
+    }
 }

@@ -291,6 +291,46 @@ fn same_seed_same_image_regardless_of_dispatch_split() {
     );
 }
 
+/// The Gaussian filter as Mitsuba 3's `gaussian`: out to 4σ of the pixel
+/// centre and only within the film (Mitsuba splats samples drawn inside the
+/// film), so a border pixel averages what the film shows. An 8x1 film looks
+/// at an emitter of radiance 1 that fills film columns x < 1 (and runs on
+/// past the film's left edge), nothing else lit; σ = 0.5 pixel. Column 0
+/// (centre 0.5, the film from −1σ) reads (Φ(1) − Φ(−1)) / (Φ(4) − Φ(−1)) =
+/// 0.8115, where a filter reaching past the edge reads Φ(1) = 0.8413;
+/// column 1 (from −3σ) (Φ(−1) − Φ(−3)) / (Φ(4) − Φ(−3)); column 7 nothing.
+/// Each axis' offset is one Sobol number through the inverse CDF, so 4096
+/// samples land to within about 1/4096: 2e-3 allowed.
+#[test]
+fn gaussian_filter_keeps_to_the_film_as_mitsubas() {
+    let Some((device, queue)) = gpu() else { return };
+    let dir = common::Dir::new("gaussian-border");
+    // tan(vfov/2) = 0.05: at distance 5 the film spans x in [-2, 2], 0.5 a
+    // column; column 1 starts at x = -1.5.
+    let light = dir.write(
+        "light.obj",
+        "v -100 -100 0\nv -1.5 -100 0\nv -1.5 100 0\nv -100 100 0\nf 1 2 3\nf 1 3 4\n",
+    );
+    let vfov = 2.0 * 0.05f64.atan().to_degrees();
+    let s = scene(&format!(
+        "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\nvfov = {vfov}\n[film]\nwidth = 8\nheight = 1\n\
+         [render]\nspp = 4096\nfilter = \"gaussian\"\nfilter_sigma = 0.5\n\
+         [[material]]\nname = \"light\"\ntype = \"diffuse\"\nalbedo = [0, 0, 0]\nemission = [1, 1, 1]\n\
+         [[mesh]]\nfile = \"{}\"\nmaterial = \"light\"\n",
+        light.display()
+    ));
+    let image = render(&device, &queue, &s).image();
+    let phi = |z: f64| 0.5 * (1.0 + statrs::function::erf::erf(z / std::f64::consts::SQRT_2));
+    for (x, want) in [
+        (0u32, (phi(1.0) - phi(-1.0)) / (phi(4.0) - phi(-1.0))),
+        (1, (phi(-1.0) - phi(-3.0)) / (phi(4.0) - phi(-3.0))),
+        (7, 0.0),
+    ] {
+        let got = f64::from(image.get(x, 0)[0]);
+        assert!((got - want).abs() <= 2e-3, "column {x}: {got} vs {want}");
+    }
+}
+
 /// Box and Gaussian pixel filters both integrate the image plane without
 /// losing or adding area: a black sphere before a white background covers
 /// exactly its projected disk, so the image mean is 1 − πR²/(W·H) with R the

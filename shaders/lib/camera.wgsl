@@ -12,12 +12,22 @@ fn camera_ray(pixel: vec2<u32>, rng: ptr<function, Rng>) -> Ray {
     var offset = vec2<f32>(0.5, 0.5);
     if FILTER == FILTER_BOX {
         offset = rand2(rng);
-    } else if FILTER == FILTER_GAUSSIAN {
+    }
+    let size = vec2<f32>(f32(frame.width), f32(frame.height));
+    if FILTER == FILTER_GAUSSIAN {
+        // Mitsuba 3's `gaussian` (radius 4σ), as it splats samples drawn
+        // inside the film only: the filter's mass within 4σ of the pixel
+        // centre and inside the film, each axis on its own (the filter is
+        // separable, the film a rectangle), so a border pixel averages
+        // what the film shows, not what lies past its edge. Drawn by
+        // inverting each axis' CDF (filter importance sampling).
         let u = rand2(rng);
-        offset += FILTER_SIGMA * gaussian_pair(u.x, u.y);
+        let centre = vec2<f32>(pixel) + 0.5;
+        let lo = max(-centre, vec2<f32>(-4.0 * FILTER_SIGMA)) / FILTER_SIGMA;
+        let hi = min(size - centre, vec2<f32>(4.0 * FILTER_SIGMA)) / FILTER_SIGMA;
+        offset += FILTER_SIGMA * vec2<f32>(sample_truncated_normal(u.x, lo.x, hi.x), sample_truncated_normal(u.y, lo.y, hi.y));
     }
     let film = vec2<f32>(pixel) + offset;
-    let size = vec2<f32>(f32(frame.width), f32(frame.height));
     // Screen coordinates in [-1, 1], +y at the top row.
     let sx = 2.0 * film.x / size.x - 1.0;
     let sy = 1.0 - 2.0 * film.y / size.y;

@@ -22,11 +22,55 @@ fn sample_cosine_hemisphere(n: vec3<f32>, u1: f32, u2: f32) -> vec3<f32> {
     return normalize(basis_tangent(n) * vec3<f32>(r * cos(phi), r * sin(phi), z));
 }
 
-// Two independent standard normal values (Box-Muller transform); u1 in [0,1).
-fn gaussian_pair(u1: f32, u2: f32) -> vec2<f32> {
-    let r = sqrt(-2.0 * log(1.0 - u1));
-    let phi = 2.0 * PI * u2;
-    return vec2<f32>(r * cos(phi), r * sin(phi));
+// erf(x), Abramowitz & Stegun 7.1.26 (|error| <= 1.5e-7).
+fn erf_approx(x: f32) -> f32 {
+    let a = abs(x);
+    let t = 1.0 / (1.0 + 0.3275911 * a);
+    let poly = t * (0.254829592 + t * (-0.284496736 + t * (1.421413741 + t * (-1.453152027 + t * 1.061405429))));
+    let y = 1.0 - poly * exp(-a * a);
+    return select(y, -y, x < 0.0);
+}
+
+// erf⁻¹(x) for x in (-1, 1): Giles, "Approximating the erfinv function"
+// (GPU Computing Gems, 2011), its single-precision polynomials (relative
+// error ~4e-7 in the centre, better in the tails).
+fn erfinv_approx(x: f32) -> f32 {
+    var w = -log(max((1.0 - x) * (1.0 + x), 1e-30));
+    var p: f32;
+    if w < 5.0 {
+        w -= 2.5;
+        p = 2.81022636e-08;
+        p = 3.43273939e-07 + p * w;
+        p = -3.5233877e-06 + p * w;
+        p = -4.39150654e-06 + p * w;
+        p = 0.00021858087 + p * w;
+        p = -0.00125372503 + p * w;
+        p = -0.00417768164 + p * w;
+        p = 0.246640727 + p * w;
+        p = 1.50140941 + p * w;
+    } else {
+        w = sqrt(w) - 3.0;
+        p = -0.000200214257;
+        p = 0.000100950558 + p * w;
+        p = 0.00134934322 + p * w;
+        p = -0.00367342844 + p * w;
+        p = 0.00573950773 + p * w;
+        p = -0.0076224613 + p * w;
+        p = 0.00943887047 + p * w;
+        p = 1.00167406 + p * w;
+        p = 2.83297682 + p * w;
+    }
+    return p * x;
+}
+
+// A standard normal value truncated to [lo, hi] (lo < hi), by inverting its
+// CDF Φ(z) = (1 + erf(z/√2))/2 between Φ(lo) and Φ(hi): one uniform number
+// a value, so a stratified u gives stratified values.
+fn sample_truncated_normal(u: f32, lo: f32, hi: f32) -> f32 {
+    let a = 0.5 * (1.0 + erf_approx(lo * INV_SQRT2));
+    let b = 0.5 * (1.0 + erf_approx(hi * INV_SQRT2));
+    let z = SQRT2 * erfinv_approx(2.0 * mix(a, b, u) - 1.0);
+    return clamp(z, lo, hi);
 }
 
 // A point on the unit disk, uniform in area: Shirley & Chiu's concentric

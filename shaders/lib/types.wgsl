@@ -8,6 +8,8 @@
 
 const PI: f32 = 3.14159265358979;
 const INV_PI: f32 = 0.318309886183791;
+const SQRT2: f32 = 1.41421356237310;
+const INV_SQRT2: f32 = 0.707106781186548;
 // γ₅ = 5ε/(1 − 5ε), ε = 2^-24: the relative error bound of five rounded
 // operations (Higham; pbrt's gamma(5)), rounded up.
 const GAMMA5: f32 = 2.9802333e-7;

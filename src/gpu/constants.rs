@@ -94,6 +94,7 @@ pub const SAMPLE_EMITTER: u32 = 3;
 pub const SAMPLE_BSDF: u32 = 4;
 pub const SAMPLE_ENVIRONMENT: u32 = 5;
 pub const SAMPLE_RECIPROCITY: u32 = 6;
+pub const SAMPLE_TRUNCATED_NORMAL: u32 = 7;
 
 /// Values of the probe kernel's `PROBE_QUERY` override
 /// ([`crate::probe::Query`]).
@@ -161,6 +162,7 @@ const SHARED: &[(&str, u32)] = &[
     ("LIGHT_SAMPLING_BSDF", LIGHT_SAMPLING_BSDF),
     ("SAMPLE_COSINE", SAMPLE_COSINE),
     ("SAMPLE_DISK", SAMPLE_DISK),
+    ("SAMPLE_TRUNCATED_NORMAL", SAMPLE_TRUNCATED_NORMAL),
     ("SAMPLE_TRIANGLE", SAMPLE_TRIANGLE),
     ("SAMPLE_EMITTER", SAMPLE_EMITTER),
     ("SAMPLE_BSDF", SAMPLE_BSDF),

@@ -133,8 +133,9 @@ pub enum Filter {
     Point,
     /// Uniform jitter over the pixel square (Mitsuba's `box`).
     Box,
-    /// Gaussian of standard deviation `sigma` pixels around the pixel centre,
-    /// sampled with the Box-Muller transform (the seed's antialiasing).
+    /// Gaussian of standard deviation `sigma` pixels around the pixel centre
+    /// (the seed's antialiasing), as Mitsuba 3's `gaussian`: out to 4σ and
+    /// within the film.
     Gaussian { sigma: f32 },
 }
 
