@@ -346,23 +346,29 @@ fn khronos_simple_meshes_render_lit() {
     );
 }
 
+/// The test glTF with its light replaced by `light` (KHR_lights_punctual
+/// JSON) and the light's node turned 90° about x, loaded.
+fn with_turned_light(name: &str, light: &str) -> caustica::Scene {
+    let d = Dir::new(name);
+    d.write("scene.bin", buffer());
+    let json = gltf_json("scene.bin", "")
+        .replace(r#"{"type": "point", "intensity": 5, "color": [1, 0.5, 0.5]}"#, light)
+        .replace(
+            r#""translation": [0, 5, 0]}"#,
+            r#""translation": [0, 5, 0], "rotation": [0.7071068, 0, 0, 0.7071068]}"#,
+        );
+    caustica::scene::load(&d.write("scene.gltf", json)).unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// A KHR_lights_punctual spot: its cones (radians) as beam width and
 /// cutoff, glTF's falloff (the square of a ramp in cos θ), its axis the
 /// node's −z turned by the node (here 90° about x: −z becomes +y).
 #[test]
 fn gltf_spot_lights_keep_their_cones_and_falloff() {
-    let d = Dir::new("gltf-spot");
-    d.write("scene.bin", buffer());
-    let json = gltf_json("scene.bin", "")
-        .replace(
-            r#"{"type": "point", "intensity": 5, "color": [1, 0.5, 0.5]}"#,
-            r#"{"type": "spot", "intensity": 5, "spot": {"innerConeAngle": 0.2, "outerConeAngle": 0.5}}"#,
-        )
-        .replace(
-            r#""translation": [0, 5, 0]}"#,
-            r#""translation": [0, 5, 0], "rotation": [0.7071068, 0, 0, 0.7071068]}"#,
-        );
-    let s = caustica::scene::load(&d.write("scene.gltf", json)).unwrap_or_else(|e| panic!("{e}"));
+    let s = with_turned_light(
+        "gltf-spot",
+        r#"{"type": "spot", "intensity": 5, "spot": {"innerConeAngle": 0.2, "outerConeAngle": 0.5}}"#,
+    );
     let spot = s.lights[0].spot.expect("a spot light");
     assert!(
         (spot.beam_width - 0.2).abs() < 1e-5 && (spot.cutoff - 0.5).abs() < 1e-5,
@@ -378,18 +384,10 @@ fn gltf_spot_lights_keep_their_cones_and_falloff() {
 /// irradiance in W/m², its position ignored.
 #[test]
 fn gltf_directional_lights_keep_their_direction() {
-    let d = Dir::new("gltf-directional");
-    d.write("scene.bin", buffer());
-    let json = gltf_json("scene.bin", "")
-        .replace(
-            r#"{"type": "point", "intensity": 5, "color": [1, 0.5, 0.5]}"#,
-            r#"{"type": "directional", "intensity": 3, "color": [1, 0.5, 0.25]}"#,
-        )
-        .replace(
-            r#""translation": [0, 5, 0]}"#,
-            r#""translation": [0, 5, 0], "rotation": [0.7071068, 0, 0, 0.7071068]}"#,
-        );
-    let s = caustica::scene::load(&d.write("scene.gltf", json)).unwrap_or_else(|e| panic!("{e}"));
+    let s = with_turned_light(
+        "gltf-directional",
+        r#"{"type": "directional", "intensity": 3, "color": [1, 0.5, 0.25]}"#,
+    );
     assert!(s.lights.is_empty(), "{:?}", s.lights);
     let sun = &s.directional_lights[0];
     assert!(sun.direction.abs_diff_eq(Vec3::Y, 1e-5), "{}", sun.direction);

@@ -25,6 +25,24 @@ fn geometric_side(f: BsdfFrame, dir: vec3<f32>) -> vec3<f32> {
     return select(-f.ng_out, f.ng_out, dot(dir, f.ng_out) > 0.0);
 }
 
+// One smooth interface met at cos θi where η = ηt/ηi: its reflectance by
+// the material's Fresnel mode (1 past the critical angle, total internal
+// reflection) and cos θt (0 there).
+fn interface_reflectance(b: Bsdf, cos_i: f32, eta: f32) -> vec2<f32> {
+    let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
+    if sin2_t >= 1.0 {
+        return vec2<f32>(1.0, 0.0);
+    }
+    let cos_t = sqrt(1.0 - sin2_t);
+    var reflectance = 0.0;
+    if b.fresnel == FRESNEL_EXACT {
+        reflectance = fresnel_exact(cos_i, cos_t, eta);
+    } else if b.fresnel == FRESNEL_SCHLICK {
+        reflectance = fresnel_schlick(cos_i, cos_t, eta);
+    }
+    return vec2<f32>(reflectance, cos_t);
+}
+
 // Smooth glass: reflect with probability F, refract otherwise, so the weight
 // is the tint alone (F/F); total internal reflection when sin²θ_t >= 1.
 // Radiance crossing the interface is scaled by 1/η² (solid angle compression;
@@ -49,19 +67,9 @@ fn glass_sample(b: Bsdf, f: BsdfFrame, uv: vec2<f32>, u_lobe: f32) -> BsdfSample
     let n = select(-ns_out, ns_out, entering);
     let eta = select(1.0 / b.ior, b.ior, entering);
     let cos_i = clamp(-dot(dir, n), 0.0, 1.0);
-    let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
-    var reflectance = 1.0;
-    var cos_t = 0.0;
-    if sin2_t < 1.0 {
-        cos_t = sqrt(1.0 - sin2_t);
-        if b.fresnel == FRESNEL_EXACT {
-            reflectance = fresnel_exact(cos_i, cos_t, eta);
-        } else if b.fresnel == FRESNEL_SCHLICK {
-            reflectance = fresnel_schlick(cos_i, cos_t, eta);
-        } else {
-            reflectance = 0.0;
-        }
-    }
+    let fr = interface_reflectance(b, cos_i, eta);
+    let reflectance = fr.x;
+    let cos_t = fr.y;
     if u < reflectance {
         let r = normalize(dir + 2.0 * cos_i * n);
         return BsdfSample(r, b.albedo, 0.0, true, geometric_side(f, r), 1.0);
@@ -81,19 +89,7 @@ fn glass_sample(b: Bsdf, f: BsdfFrame, uv: vec2<f32>, u_lobe: f32) -> BsdfSample
 fn thin_glass_sample(b: Bsdf, f: BsdfFrame, u: f32) -> BsdfSample {
     let dir = -f.wo;
     let cos_i = clamp(dot(f.wo, f.ns), 0.0, 1.0);
-    let eta = b.ior;
-    let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
-    var r = 1.0;
-    if sin2_t < 1.0 {
-        let cos_t = sqrt(1.0 - sin2_t);
-        if b.fresnel == FRESNEL_EXACT {
-            r = fresnel_exact(cos_i, cos_t, eta);
-        } else if b.fresnel == FRESNEL_SCHLICK {
-            r = fresnel_schlick(cos_i, cos_t, eta);
-        } else {
-            r = 0.0;
-        }
-    }
+    var r = interface_reflectance(b, cos_i, b.ior).x;
     if r < 1.0 {
         r = 2.0 * r / (1.0 + r);
     }
