@@ -199,11 +199,18 @@ fn every_supported_plugin_is_read_with_mitsubas_conventions() {
     assert_eq!(material("matte").distribution, Distribution::Beckmann);
     assert_eq!(material("frosted").distribution, Distribution::Ggx);
     assert_eq!(material("rough-gold").distribution, Distribution::Ggx);
-    // Meshes: two bunnies (one smooth: Mitsuba interpolates the file's
-    // normals; bunny.obj has none, so both are flat), the PLY, the
-    // rectangle, the cube, the disk, the group's cube twice.
+    // Meshes: two bunnies, the PLY, the rectangle, the cube, the disk, the
+    // group's cube twice. Mitsuba interpolates vertex normals unless
+    // face_normals is set, computing them for a file without any (bunny.obj
+    // and tri.ply have none): the first bunny and the PLY are smooth, the
+    // second bunny flat, the built-in shapes flat.
     assert_eq!(s.meshes.len(), 8);
-    assert!(s.meshes.iter().all(|m| m.normals.is_empty()));
+    let smooth: Vec<bool> = s.meshes.iter().map(|m| !m.normals.is_empty()).collect();
+    assert_eq!(
+        smooth,
+        [true, false, true, false, false, false, false, false],
+        "which meshes are smooth"
+    );
     let disk = s.meshes.iter().find(|m| m.triangles.len() == 256).expect("the disk");
     // Rotated 90° about x, its +z normal now points to -y.
     let [a, b, c] = disk.triangles[0].map(|i| disk.positions[i as usize]);

@@ -1143,9 +1143,11 @@ impl<'a> Converter<'a> {
                     .ok_or_else(|| self.error(node, format!("a {kind} shape needs a filename")))?;
                 let path = self.folder(node).join(&file);
                 let face_normals = self.boolean(&mut p, "face_normals", false)?;
-                // Mitsuba interpolates the file's normals unless told not
-                // to; a file without normals is flat there.
-                let smooth = !face_normals && file_has_normals(&path);
+                // Mitsuba interpolates vertex normals unless told not to:
+                // the file's, or for a file without them its own, angle-
+                // weighted (Mesh::recompute_vertex_normals), as caustica's
+                // smooth meshes compute them.
+                let smooth = !face_normals;
                 mesh.insert("file".into(), Value::String(absolute(&path)));
                 mesh.insert("smooth".into(), Value::Boolean(smooth));
             }
@@ -1370,33 +1372,6 @@ fn absolute(path: &Path) -> String {
         .unwrap_or_else(|_| path.to_owned())
         .display()
         .to_string()
-}
-
-/// Whether an OBJ has `vn` lines or a PLY header an `nx` property (a
-/// missing file is reported by the mesh loader).
-fn file_has_normals(path: &Path) -> bool {
-    use std::io::{BufRead, BufReader};
-    let Ok(f) = std::fs::File::open(path) else {
-        return false;
-    };
-    let is_ply = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ply"));
-    let mut reader = BufReader::new(f);
-    let mut line = Vec::new();
-    while reader.read_until(b'\n', &mut line).is_ok_and(|n| n > 0) {
-        let l = String::from_utf8_lossy(&line);
-        if is_ply {
-            if l.trim() == "end_header" {
-                return false;
-            }
-            if l.starts_with("property") && l.split_whitespace().last() == Some("nx") {
-                return true;
-            }
-        } else if l.starts_with("vn ") {
-            return true;
-        }
-        line.clear();
-    }
-    false
 }
 
 /// Degrees about x, then y, then z (caustica's `rotate`: R = Rz·Ry·Rx) of
