@@ -1,6 +1,7 @@
 //! Mitsuba 3 XML scenes (src/scene/mitsuba.rs): every supported plugin
 //! parsed from XML text with Mitsuba's defaults and conventions; the
-//! Cornell box as Mitsuba writes it rendered against Mitsuba's image; an
+//! Cornell box as Mitsuba writes it, and a scene of many plugins, rendered
+//! against Mitsuba's images; an
 //! XML and its converted TOML are the same scene; bad XML is a clear error
 //! naming the file and line.
 
@@ -222,6 +223,36 @@ fn every_supported_plugin_is_read_with_mitsubas_conventions() {
     // Both distributions are Mitsuba's own and the named gold is Mitsuba's
     // own RGB index: no warnings.
     assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+}
+
+/// An XML scene of the plugins whose conventions a flat, box-filtered scene
+/// would not show (tests/reference/mitsuba-plugins.xml: an obj without
+/// normals, which Mitsuba smooths; roughplastic with its default Beckmann
+/// microfacets; a thindielectric pane; directional, spot and constant
+/// emitters; fov about x; the gaussian filter, Mitsuba's default) read as
+/// Mitsuba reads it and rendered at its 256 spp against Mitsuba 3's render
+/// of the same file (llvm_ad_rgb, 16384 spp). Measured on lavapipe, seeds
+/// 0-3: relMSE 1.15e-4 to 1.8e-4 (caustica's noise; the reference's own is
+/// ~1.5e-5), channel means within 0.03%; the bunny read flat, as the
+/// importer used to, gives 1.2e-3. 2.6e-4 leaves ~45% for the spread.
+#[test]
+fn an_xml_of_many_plugins_renders_as_mitsuba_renders_it() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let reference =
+        caustica::film::Image::load_exr(&root().join("tests/reference/mitsuba-plugins-mitsuba.exr")).unwrap();
+    let s =
+        caustica::scene::load(&root().join("tests/reference/mitsuba-plugins.xml")).unwrap_or_else(|e| panic!("{e}"));
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    assert_eq!((s.film.width, s.film.height, s.render.spp), (80, 60, 256));
+    let image = common::render(&device, &queue, &s).image();
+    let err = caustica::metrics::rel_mse(&image, &reference);
+    eprintln!("mitsuba-plugins.xml: relMSE {err:.3e}");
+    assert!(err <= 2.6e-4, "relMSE {err}");
+    for c in 0..3 {
+        let mean = |img: &caustica::film::Image| img.pixels.iter().map(|p| f64::from(p[c])).sum::<f64>();
+        let ratio = mean(&image) / mean(&reference);
+        assert!((ratio - 1.0).abs() < 3e-3, "channel {c}: mean ratio {ratio}");
+    }
 }
 
 /// Mitsuba's `mi.cornell_box()` as XML (scenes/mitsuba/cornell-box.xml)
