@@ -30,18 +30,27 @@ pub fn check_file(path: &Path) -> Result<()> {
         return Ok(());
     };
     if let Some(available) = available_memory() {
-        check_size(path, meta.len(), available)?;
+        check_size(path, "the file is", meta.len(), available)?;
     }
     Ok(())
 }
 
-fn check_size(path: &Path, len: u64, available: u64) -> Result<()> {
+/// The same for `len` bytes of mesh data that a compressed file holds (a
+/// Mitsuba `serialized` shape), before they are unpacked.
+pub fn check_unpacked(path: &Path, len: u64) -> Result<()> {
+    if let Some(available) = available_memory() {
+        check_size(path, "its mesh data unpacks to", len, available)?;
+    }
+    Ok(())
+}
+
+fn check_size(path: &Path, what: &str, len: u64, available: u64) -> Result<()> {
     let needed = len.saturating_mul(BYTES_PER_FILE_BYTE);
     if needed > available {
         return Err(Error::Parse {
             path: path.to_owned(),
             message: format!(
-                "the file is {len} bytes; rendering it needs at least {needed} bytes of memory ({BYTES_PER_FILE_BYTE} per byte of file), more than the {available} bytes this machine has available"
+                "{what} {len} bytes; rendering it needs at least {needed} bytes of memory ({BYTES_PER_FILE_BYTE} per byte of file), more than the {available} bytes this machine has available"
             ),
         });
     }
@@ -55,9 +64,11 @@ mod tests {
     #[test]
     fn a_file_too_large_for_the_memory_is_refused_with_the_figures() {
         let p = Path::new("huge.obj");
-        let e = check_size(p, 100 << 30, 24 << 30).unwrap_err().to_string();
+        let e = check_size(p, "the file is", 100 << 30, 24 << 30)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("huge.obj") && e.contains("107374182400 bytes"), "{e}");
-        assert!(check_size(p, 1 << 20, 24 << 30).is_ok());
+        assert!(check_size(p, "the file is", 1 << 20, 24 << 30).is_ok());
         assert!(available_memory().is_some_and(|m| m > 0));
     }
 }

@@ -322,3 +322,179 @@ fn texture_colour_is_decoded_from_srgb() {
         }
     }
 }
+
+/// One shape of a Mitsuba `serialized` file: version 3 or 4, its
+/// vertices (f32, or f64 with `double`), optional normals and uvs, a
+/// colour per vertex when `colours` (skipped by readers), and triangles.
+struct SerializedShape<'a> {
+    positions: &'a [[f64; 3]],
+    normals: Option<&'a [[f64; 3]]>,
+    uvs: Option<&'a [[f64; 2]]>,
+    colours: bool,
+    double: bool,
+    triangles: &'a [[u32; 3]],
+}
+
+/// A serialized file of `shapes` (the layout Mitsuba 0.5-3 write and read:
+/// each shape's marker and version, its zlib stream, then the table of
+/// offsets and the count).
+fn serialized(version: u16, shapes: &[SerializedShape]) -> Vec<u8> {
+    use std::io::Write;
+    let mut file = Vec::new();
+    let mut offsets = Vec::new();
+    for s in shapes {
+        offsets.push(file.len() as u64);
+        file.extend_from_slice(&0x041Cu16.to_le_bytes());
+        file.extend_from_slice(&version.to_le_bytes());
+        let mut body = Vec::new();
+        let flags = u32::from(s.normals.is_some())
+            | (2 * u32::from(s.uvs.is_some()))
+            | (8 * u32::from(s.colours))
+            | if s.double { 0x2000 } else { 0x1000 };
+        body.extend_from_slice(&flags.to_le_bytes());
+        if version == 4 {
+            body.extend_from_slice(b"shape\0");
+        }
+        body.extend_from_slice(&(s.positions.len() as u64).to_le_bytes());
+        body.extend_from_slice(&(s.triangles.len() as u64).to_le_bytes());
+        let mut reals = |values: &mut dyn Iterator<Item = f64>| {
+            for v in values {
+                if s.double {
+                    body.extend_from_slice(&v.to_le_bytes());
+                } else {
+                    body.extend_from_slice(&(v as f32).to_le_bytes());
+                }
+            }
+        };
+        reals(&mut s.positions.iter().flatten().copied());
+        if let Some(n) = s.normals {
+            reals(&mut n.iter().flatten().copied());
+        }
+        if let Some(t) = s.uvs {
+            reals(&mut t.iter().flatten().copied());
+        }
+        if s.colours {
+            reals(&mut std::iter::repeat_n(0.5, 3 * s.positions.len()));
+        }
+        for t in s.triangles {
+            for i in t {
+                body.extend_from_slice(&i.to_le_bytes());
+            }
+        }
+        let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
+        z.write_all(&body).unwrap();
+        file.extend_from_slice(&z.finish().unwrap());
+    }
+    for o in &offsets {
+        if version == 4 {
+            file.extend_from_slice(&o.to_le_bytes());
+        } else {
+            file.extend_from_slice(&(*o as u32).to_le_bytes());
+        }
+    }
+    file.extend_from_slice(&(shapes.len() as u32).to_le_bytes());
+    file
+}
+
+/// Mitsuba's `serialized` meshes: each shape of a version 4 file by
+/// `shape_index` (f32 without normals; f64 with normals, uvs and colours),
+/// a version 3 file, the same read from Mitsuba XML; and bad files named
+/// with what is wrong. (Mitsuba 3 reads the files this test writes to the
+/// same vertices and triangles: checked with `mi.load_dict` when the reader
+/// was written.)
+#[test]
+fn mitsuba_serialized_meshes_load_by_shape_index() {
+    let d = Dir::new("serialized");
+    let quad = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+    let tilted = [[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.5]];
+    let normals = [[0.0, 0.0, 1.0], [0.0, 0.6, 0.8], [0.6, 0.0, 0.8]];
+    let uvs = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
+    let shapes = [
+        SerializedShape {
+            positions: &quad,
+            normals: None,
+            uvs: None,
+            colours: false,
+            double: false,
+            triangles: &[[0, 1, 2], [0, 2, 3]],
+        },
+        SerializedShape {
+            positions: &tilted,
+            normals: Some(&normals),
+            uvs: Some(&uvs),
+            colours: true,
+            double: true,
+            triangles: &[[0, 1, 2]],
+        },
+    ];
+    d.write("two.serialized", serialized(4, &shapes));
+    d.write("old.serialized", serialized(3, &shapes[1..]));
+    let s = load(
+        &d,
+        &format!(
+            "{}[[mesh]]\nfile = \"two.serialized\"\nshape_index = 1\nmaterial = \"m\"\nsmooth = true\n\
+             [[mesh]]\nfile = \"old.serialized\"\nmaterial = \"m\"\nsmooth = true\n",
+            mesh_scene("file = \"two.serialized\"\nmaterial = \"m\"")
+        ),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let m = &s.meshes;
+    assert_eq!(
+        (m[0].triangles.len(), m[1].triangles.len(), m[2].triangles.len()),
+        (2, 1, 1)
+    );
+    assert!(m[0].normals.is_empty() && m[0].uvs.is_empty());
+    for mesh in &m[1..] {
+        // Stored relative to the camera at (0, 0, 5).
+        let p: Vec<[f32; 3]> = mesh
+            .positions
+            .iter()
+            .map(|p| (*p + glam::Vec3::new(0.0, 0.0, 5.0)).to_array())
+            .collect();
+        assert_eq!(p, tilted.map(|v| v.map(|c| c as f32)));
+        let n: Vec<[f32; 3]> = mesh.normals.iter().map(|n| n.to_array()).collect();
+        assert_eq!(n, normals.map(|v| v.map(|c| c as f32)));
+    }
+    // The uvs (kept in a scene only under a texture), read as written.
+    let raw = caustica::scene::mesh::read_serialized(&d.path("two.serialized"), 1).unwrap();
+    assert_eq!(raw.uvs, uvs.map(|t| glam::Vec2::new(t[0] as f32, t[1] as f32)));
+    // The same from Mitsuba XML (shape_index as an integer parameter).
+    let xml = d.write(
+        "scene.xml",
+        r#"<scene version="3.0.0">
+    <sensor type="perspective"><transform name="to_world"><lookat origin="0, 0, 5" target="0, 0, 0"/></transform></sensor>
+    <shape type="serialized"><string name="filename" value="two.serialized"/><integer name="shape_index" value="1"/></shape>
+</scene>"#,
+    );
+    let x = caustica::scene::load(&xml).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(x.meshes[0].triangles.len(), 1);
+    assert_eq!(x.meshes[0].normals.len(), 3, "smooth, with the file's normals");
+    // Bad files and keys, each named.
+    // One shape whose zlib stream stops half way, its table intact.
+    let mut one = serialized(4, &shapes[..1]);
+    let table = one.split_off(one.len() - 12);
+    one.truncate(one.len() / 2);
+    d.write("cut.serialized", [one.as_slice(), table.as_slice()].concat());
+    d.write("junk.serialized", b"not a mesh at all");
+    for (keys, want) in [
+        (
+            "file = \"two.serialized\"\nshape_index = 2",
+            "shape_index 2, but the file holds 2 shape(s)",
+        ),
+        ("file = \"junk.serialized\"", "marker 0x041C"),
+        ("file = \"cut.serialized\"", "invalid serialized mesh: shape 0"),
+    ] {
+        let e = load(&d, &mesh_scene(&format!("{keys}\nmaterial = \"m\"")))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(want) && e.contains(".serialized"), "{keys}: {e}");
+    }
+    d.write("quad.obj", QUAD);
+    let e = load(
+        &d,
+        &mesh_scene("file = \"quad.obj\"\nshape_index = 0\nmaterial = \"m\""),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("mesh[0].shape_index"), "{e}");
+}

@@ -287,6 +287,8 @@ struct MeshDef {
     flip_normals: Option<bool>,
     /// A glTF `file`'s mesh and primitive (`[mesh, primitive]`).
     gltf_primitive: Option<[u32; 2]>,
+    /// A Mitsuba `serialized` file's shape (default 0).
+    shape_index: Option<u32>,
 }
 
 /// A file placed several times is instanced when that saves at least this
@@ -309,21 +311,24 @@ struct MeshFiles {
 impl MeshFiles {
     /// The index of `path`'s contents, reading it if no entry has yet (a
     /// built-in `shape` is made, its path a name in angle brackets).
-    fn read(&mut self, path: &Path, shape: Option<mesh::Shape>, gltf: Option<[u32; 2]>) -> Result<usize> {
+    fn read(&mut self, path: &Path, shape: Option<mesh::Shape>, part: Part) -> Result<usize> {
         let mut key = match shape {
             Some(_) => path.to_owned(),
             None => std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned()),
         };
-        if let Some([m, p]) = gltf {
-            key.as_mut_os_string().push(format!("#{m}/{p}"));
+        match part {
+            Part::Gltf([m, p]) => key.as_mut_os_string().push(format!("#{m}/{p}")),
+            Part::Serialized(i) => key.as_mut_os_string().push(format!("#{i}")),
+            Part::Whole => {}
         }
         if let Some(i) = self.keys.iter().position(|k| *k == key) {
             return Ok(i);
         }
-        let raw = match (shape, gltf) {
+        let raw = match (shape, part) {
             (Some(shape), _) => shape.mesh(),
-            (None, Some([m, p])) => self.gltf.get(path)?.primitive(m, p)?,
-            (None, None) => mesh::read(path)?,
+            (None, Part::Gltf([m, p])) => self.gltf.get(path)?.primitive(m, p)?,
+            (None, Part::Serialized(i)) => mesh::read_serialized(path, i)?,
+            (None, Part::Whole) => mesh::read(path)?,
         };
         self.paths.push(path.to_owned());
         self.keys.push(key);
@@ -331,6 +336,17 @@ impl MeshFiles {
         self.slots.push(None);
         Ok(self.raws.len() - 1)
     }
+}
+
+/// Which part of a mesh file an entry places.
+#[derive(Clone, Copy)]
+enum Part {
+    /// The whole file (OBJ, PLY).
+    Whole,
+    /// A glTF file's `[mesh, primitive]`.
+    Gltf([u32; 2]),
+    /// A Mitsuba `serialized` file's shape.
+    Serialized(u32),
 }
 
 /// One `[[mesh]]` entry, checked: its file (index into [`MeshFiles`]), its
@@ -1076,7 +1092,20 @@ impl Validator<'_> {
                 "a glTF file needs gltf_primitive = [mesh, primitive], and only a glTF file takes it".into(),
             ));
         }
-        let file = files.read(&path, d.shape, d.gltf_primitive)?;
+        let is_serialized = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("serialized"));
+        if d.shape_index.is_some() && !is_serialized {
+            return Err(self.err(
+                m,
+                key("shape_index"),
+                "only a Mitsuba .serialized file takes shape_index".into(),
+            ));
+        }
+        let part = match (d.gltf_primitive, is_serialized) {
+            (Some(p), _) => Part::Gltf(p),
+            (None, true) => Part::Serialized(d.shape_index.unwrap_or(0)),
+            (None, false) => Part::Whole,
+        };
+        let file = files.read(&path, d.shape, part)?;
         let raw = files.raws[file].clone();
         let mut textured = fixed.is_some_and(|f| materials[f as usize].texture.is_some());
         if let (None, Some(e)) = (fixed, &raw.library_error) {

@@ -1,5 +1,6 @@
-//! Triangle meshes: OBJ (with MTL colours and diffuse textures, via tobj) and
-//! PLY (ASCII or binary, via ply-rs-bw), placed in the world by a scale,
+//! Triangle meshes: OBJ (with MTL colours and diffuse textures, via tobj),
+//! PLY (ASCII or binary, via ply-rs-bw) and Mitsuba's `serialized` (zlib,
+//! via flate2), placed in the world by a scale,
 //! rotate, translate transform. Loading checks what a renderer must not
 //! trust: non-finite vertices and out-of-range indices are errors naming the
 //! file; zero-area triangles are dropped and counted.
@@ -247,15 +248,153 @@ pub fn check_readable(path: &Path) -> Result<()> {
     crate::limits::check_file(path)
 }
 
-/// Reads an OBJ or PLY file (chosen by extension).
+/// Reads an OBJ, PLY or (its first shape) serialized file, chosen by
+/// extension.
 pub fn read(path: &Path) -> Result<RawMesh> {
     check_readable(path)?;
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let raw = match ext.as_deref() {
         Some("obj") => read_obj(path)?,
         Some("ply") => read_ply(path)?,
-        _ => return Err(parse_error(path, "mesh files must be .obj or .ply")),
+        Some("serialized") => read_serialized(path, 0)?,
+        _ => return Err(parse_error(path, "mesh files must be .obj, .ply or .serialized")),
     };
+    check(path, &raw)?;
+    Ok(raw)
+}
+
+/// Mitsuba's `serialized` format's marker (the first two bytes of each
+/// shape, little-endian) and the flags of its shapes.
+const SERIALIZED_MARKER: u16 = 0x041C;
+const SERIALIZED_NORMALS: u32 = 0x0001;
+const SERIALIZED_UVS: u32 = 0x0002;
+const SERIALIZED_COLOURS: u32 = 0x0008;
+const SERIALIZED_FACE_NORMALS: u32 = 0x0010;
+const SERIALIZED_DOUBLE: u32 = 0x2000;
+
+/// Reads shape `index` of a Mitsuba `serialized` file (Mitsuba 0.5-3's
+/// binary meshes): shapes one after another, each a marker 0x041C and a
+/// version (3 or 4, little-endian u16s) then a zlib stream of flags, (v4)
+/// a NUL-ended name, u64 vertex and triangle counts, the positions, then
+/// by its flags normals, uvs and colours (f32, or f64 with 0x2000), then
+/// u32 corner indices; at the end of the file each shape's offset (u64 in
+/// v4, u32 in v3) and a u32 count. Vertex colours are skipped; a shape
+/// flagged for face normals drops its vertex normals, as Mitsuba does.
+pub fn read_serialized(path: &Path, index: u32) -> Result<RawMesh> {
+    use std::io::Read;
+    check_readable(path)?;
+    let bytes = std::fs::read(path).map_err(|source| Error::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    let bad = |what: String| parse_error(path, format!("invalid serialized mesh: {what}"));
+    let u16_at = |at: usize| bytes.get(at..at + 2).map(|b| u16::from_le_bytes([b[0], b[1]]));
+    let u32_at = |at: usize| bytes.get(at..at + 4).map(|b| u32::from_le_bytes(b.try_into().unwrap()));
+    let u64_at = |at: usize| bytes.get(at..at + 8).map(|b| u64::from_le_bytes(b.try_into().unwrap()));
+    if u16_at(0) != Some(SERIALIZED_MARKER) {
+        return Err(bad("it does not start with Mitsuba's marker 0x041C".into()));
+    }
+    let version = u16_at(2).unwrap_or(0);
+    if version != 3 && version != 4 {
+        return Err(bad(format!("version {version} (3 and 4 are read)")));
+    }
+    // The shape's offset, from the table at the end of the file.
+    let count = bytes.len().checked_sub(4).and_then(u32_at).unwrap_or(0);
+    if index >= count {
+        return Err(bad(format!("shape_index {index}, but the file holds {count} shape(s)")));
+    }
+    let entry = if version == 4 { 8 } else { 4 };
+    let offset = (bytes.len() as u64)
+        .checked_sub(4 + entry as u64 * u64::from(count - index))
+        .and_then(|at| {
+            let at = at as usize;
+            if version == 4 {
+                u64_at(at)
+            } else {
+                u32_at(at).map(u64::from)
+            }
+        })
+        .ok_or_else(|| bad("its table of shapes is cut short".into()))?;
+    let start = usize::try_from(offset).ok().filter(|&o| o + 4 <= bytes.len());
+    let Some(start) = start.filter(|&o| u16_at(o) == Some(SERIALIZED_MARKER) && u16_at(o + 2) == Some(version)) else {
+        return Err(bad(format!(
+            "shape {index} does not start where the table says ({offset})"
+        )));
+    };
+    let mut z = flate2::read::ZlibDecoder::new(&bytes[start + 4..]);
+    // Exactly n bytes of the stream, or an error naming what was cut short.
+    let mut take = |n: u64, what: &str| -> Result<Vec<u8>> {
+        let mut out = Vec::new();
+        (&mut z)
+            .take(n)
+            .read_to_end(&mut out)
+            .map_err(|e| bad(format!("shape {index}: {what}: {e}")))?;
+        if out.len() as u64 != n {
+            return Err(bad(format!("shape {index}: {what} cut short")));
+        }
+        Ok(out)
+    };
+    let flags = u32::from_le_bytes(take(4, "flags")?.try_into().unwrap());
+    if version == 4 {
+        // The name, to its NUL.
+        let mut name_len = 0;
+        while take(1, "name")?[0] != 0 {
+            name_len += 1;
+            if name_len > 1 << 16 {
+                return Err(bad(format!("shape {index}: a name past 64 KiB")));
+            }
+        }
+    }
+    let counts = take(16, "counts")?;
+    let vertices = u64::from_le_bytes(counts[..8].try_into().unwrap());
+    let triangles = u64::from_le_bytes(counts[8..].try_into().unwrap());
+    if vertices > u64::from(u32::MAX) || triangles > u64::from(u32::MAX) / 3 {
+        return Err(bad(format!(
+            "shape {index}: {vertices} vertices, {triangles} triangles (too many)"
+        )));
+    }
+    let real = if flags & SERIALIZED_DOUBLE != 0 { 8 } else { 4 };
+    let per_vertex = 3
+        + 3 * u64::from(flags & SERIALIZED_NORMALS != 0)
+        + 2 * u64::from(flags & SERIALIZED_UVS != 0)
+        + 3 * u64::from(flags & SERIALIZED_COLOURS != 0);
+    crate::limits::check_unpacked(path, vertices * per_vertex * real + triangles * 12)?;
+    let mut reals = |per_vertex: u64, what: &str| -> Result<Vec<f32>> {
+        let raw = take(vertices * per_vertex * real, what)?;
+        Ok(if real == 8 {
+            raw.chunks_exact(8)
+                .map(|c| f64::from_le_bytes(c.try_into().unwrap()) as f32)
+                .collect()
+        } else {
+            raw.chunks_exact(4)
+                .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+                .collect()
+        })
+    };
+    let positions = reals(3, "positions")?;
+    let mut raw = RawMesh {
+        positions: positions.chunks_exact(3).map(Vec3::from_slice).collect(),
+        ..Default::default()
+    };
+    if flags & SERIALIZED_NORMALS != 0 {
+        let normals = reals(3, "normals")?;
+        if flags & SERIALIZED_FACE_NORMALS == 0 {
+            raw.normals = normals.chunks_exact(3).map(Vec3::from_slice).collect();
+        }
+    }
+    if flags & SERIALIZED_UVS != 0 {
+        raw.uvs = reals(2, "uvs")?.chunks_exact(2).map(Vec2::from_slice).collect();
+    }
+    if flags & SERIALIZED_COLOURS != 0 {
+        reals(3, "colours")?;
+    }
+    let corners = take(triangles * 12, "triangles")?;
+    let corners: Vec<u32> = corners
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    raw.triangles = corners.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+    raw.slots = vec![None; raw.triangles.len()];
     check(path, &raw)?;
     Ok(raw)
 }

@@ -7,7 +7,7 @@
 //!
 //! Read: `sensor` (perspective, thinlens), `film` (hdrfilm, rfilter box or
 //! gaussian), `sampler` (sample_count), `integrator` (path, max_depth),
-//! shapes `obj`, `ply`, `sphere`, `rectangle`, `cube`, `disk`,
+//! shapes `obj`, `ply`, `serialized`, `sphere`, `rectangle`, `cube`, `disk`,
 //! `shapegroup` + `instance`; BSDFs `diffuse`, `conductor`,
 //! `roughconductor`, `dielectric`, `roughdielectric`, `thindielectric`, `plastic`,
 //! `roughplastic`, `twosided`, `bitmap` reflectances; emitters `point`,
@@ -1151,6 +1151,20 @@ impl<'a> Converter<'a> {
                 mesh.insert("file".into(), Value::String(absolute(&path)));
                 mesh.insert("smooth".into(), Value::Boolean(smooth));
             }
+            "serialized" => {
+                let (file, _) = self
+                    .string(&mut p, "filename")
+                    .ok_or_else(|| self.error(node, "a serialized shape needs a filename"))?;
+                let path = self.folder(node).join(&file);
+                let face_normals = self.boolean(&mut p, "face_normals", false)?;
+                let index = self.float(&mut p, "shape_index", 0.0)?;
+                if !(index >= 0.0 && index.fract() == 0.0 && index <= f64::from(u32::MAX)) {
+                    return Err(self.error(node, format!("shape_index must be a whole number >= 0, got {index}")));
+                }
+                mesh.insert("file".into(), Value::String(absolute(&path)));
+                mesh.insert("shape_index".into(), Value::Integer(index as i64));
+                mesh.insert("smooth".into(), Value::Boolean(!face_normals));
+            }
             "rectangle" | "cube" | "disk" => {
                 mesh.insert("shape".into(), Value::String(kind.clone()));
             }
@@ -1182,7 +1196,7 @@ impl<'a> Converter<'a> {
             other => {
                 return Err(self.error(
                     node,
-                    format!("shape `{other}` is not supported (obj, ply, sphere, rectangle, cube, disk, instance are)"),
+                    format!("shape `{other}` is not supported (obj, ply, serialized, sphere, rectangle, cube, disk, instance are)"),
                 ))
             }
         }
