@@ -495,3 +495,73 @@ fn version_0_6_files_and_constant_emitters() {
         ref k => panic!("{k:?}"),
     }
 }
+
+/// Textures on meshes read as Mitsuba reads them: Mitsuba flips an OBJ's v
+/// as it loads it (OBJ counts v from the image's bottom) but takes a PLY's
+/// and a serialized file's uvs, and its own shapes', as they are, counted
+/// from the image's top (checked against Mitsuba 3's renders of these
+/// quads). The same quad, corners at uv (0, 0) bottom left to (1, 1) top
+/// right, as OBJ, PLY and Mitsuba's `rectangle`, fills a 2x2 film under a
+/// constant sky of 1 (direct light only, pixel centres): each pixel reads
+/// the albedo texel Mitsuba shows there, the OBJ upright, the other two
+/// upside down.
+#[test]
+fn mesh_uvs_read_as_mitsuba_reads_each_format() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let d = Dir::new("mitsuba-uvs");
+    let texels = [[[200u8, 40, 30], [20, 60, 220]], [[30, 180, 40], [210, 200, 20]]];
+    let mut img = image::RgbImage::new(2, 2);
+    for (y, row) in texels.iter().enumerate() {
+        for (x, &t) in row.iter().enumerate() {
+            img.put_pixel(x as u32, y as u32, image::Rgb(t));
+        }
+    }
+    img.save(d.path("albedo.png")).unwrap();
+    d.write(
+        "quad.obj",
+        "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n",
+    );
+    d.write(
+        "quad.ply",
+        "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n\
+         property float u\nproperty float v\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n\
+         -1 -1 0 0 0\n1 -1 0 1 0\n1 1 0 1 1\n-1 1 0 0 1\n3 0 1 2\n3 0 2 3\n",
+    );
+    let fov = 2.0 * 0.2f64.atan().to_degrees();
+    for (shape, upright) in [
+        (r#"<shape type="obj"><string name="filename" value="quad.obj"/>"#, true),
+        (r#"<shape type="ply"><string name="filename" value="quad.ply"/>"#, false),
+        (r#"<shape type="rectangle">"#, false),
+    ] {
+        let xml = d.write(
+            "scene.xml",
+            format!(
+                r#"<scene version="3.0.0">
+    <integrator type="path"><integer name="max_depth" value="2"/></integrator>
+    <sensor type="perspective"><float name="fov" value="{fov}"/>
+        <transform name="to_world"><lookat origin="0, 0, 5" target="0, 0, 0" up="0, 1, 0"/></transform>
+        <sampler type="independent"><integer name="sample_count" value="64"/></sampler>
+        <film type="hdrfilm"><integer name="width" value="2"/><integer name="height" value="2"/></film>
+    </sensor>
+    {shape}<bsdf type="diffuse"><texture type="bitmap" name="reflectance"><string name="filename" value="albedo.png"/></texture></bsdf></shape>
+    <emitter type="constant"/>
+</scene>"#
+            ),
+        );
+        let mut s = caustica::scene::load(&xml).unwrap_or_else(|e| panic!("{e}"));
+        s.render.filter = Filter::Point;
+        let image = common::render(&device, &queue, &s).image();
+        for (x, y) in [(0u32, 0u32), (1, 0), (0, 1), (1, 1)] {
+            let row = if upright { y } else { 1 - y };
+            let want = texels[row as usize][x as usize].map(common::srgb_to_linear);
+            let got = image.get(x, y);
+            // Under 1% noise at 64 samples of the sky; 3% allowed.
+            for c in 0..3 {
+                assert!(
+                    (got[c] - want[c]).abs() <= 0.03 * want[c],
+                    "{shape} pixel ({x}, {y}): {got:?} vs {want:?}"
+                );
+            }
+        }
+    }
+}

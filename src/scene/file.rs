@@ -289,6 +289,9 @@ struct MeshDef {
     gltf_primitive: Option<[u32; 2]>,
     /// A Mitsuba `serialized` file's shape (default 0).
     shape_index: Option<u32>,
+    /// Texture v counted from the image's top (Mitsuba's reading of PLY
+    /// and serialized uvs), not its bottom (OBJ's).
+    flip_v: Option<bool>,
 }
 
 /// A file placed several times is instanced when that saves at least this
@@ -311,7 +314,7 @@ struct MeshFiles {
 impl MeshFiles {
     /// The index of `path`'s contents, reading it if no entry has yet (a
     /// built-in `shape` is made, its path a name in angle brackets).
-    fn read(&mut self, path: &Path, shape: Option<mesh::Shape>, part: Part) -> Result<usize> {
+    fn read(&mut self, path: &Path, shape: Option<mesh::Shape>, part: Part, flip_v: bool) -> Result<usize> {
         let mut key = match shape {
             Some(_) => path.to_owned(),
             None => std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned()),
@@ -320,6 +323,9 @@ impl MeshFiles {
             Part::Gltf([m, p]) => key.as_mut_os_string().push(format!("#{m}/{p}")),
             Part::Serialized(i) => key.as_mut_os_string().push(format!("#{i}")),
             Part::Whole => {}
+        }
+        if flip_v {
+            key.as_mut_os_string().push("#flip_v");
         }
         if let Some(i) = self.keys.iter().position(|k| *k == key) {
             return Ok(i);
@@ -330,6 +336,12 @@ impl MeshFiles {
             (None, Part::Serialized(i)) => mesh::read_serialized(path, i)?,
             (None, Part::Whole) => mesh::read(path)?,
         };
+        let mut raw = raw;
+        if flip_v {
+            for t in &mut raw.uvs {
+                t.y = 1.0 - t.y;
+            }
+        }
         self.paths.push(path.to_owned());
         self.keys.push(key);
         self.raws.push(std::rc::Rc::new(raw));
@@ -1105,7 +1117,7 @@ impl Validator<'_> {
             (None, true) => Part::Serialized(d.shape_index.unwrap_or(0)),
             (None, false) => Part::Whole,
         };
-        let file = files.read(&path, d.shape, part)?;
+        let file = files.read(&path, d.shape, part, d.flip_v.unwrap_or(false))?;
         let raw = files.raws[file].clone();
         let mut textured = fixed.is_some_and(|f| materials[f as usize].texture.is_some());
         if let (None, Some(e)) = (fixed, &raw.library_error) {

@@ -1150,6 +1150,12 @@ impl<'a> Converter<'a> {
                 let smooth = !face_normals;
                 mesh.insert("file".into(), Value::String(absolute(&path)));
                 mesh.insert("smooth".into(), Value::Boolean(smooth));
+                // Mitsuba flips an OBJ's v as it reads it (OBJ counts from
+                // the image's bottom, Mitsuba's textures from its top) and
+                // takes a PLY's as it is.
+                if kind == "ply" {
+                    mesh.insert("flip_v".into(), Value::Boolean(true));
+                }
             }
             "serialized" => {
                 let (file, _) = self
@@ -1164,9 +1170,14 @@ impl<'a> Converter<'a> {
                 mesh.insert("file".into(), Value::String(absolute(&path)));
                 mesh.insert("shape_index".into(), Value::Integer(index as i64));
                 mesh.insert("smooth".into(), Value::Boolean(!face_normals));
+                // Its uvs as Mitsuba takes them, v from the image's top.
+                mesh.insert("flip_v".into(), Value::Boolean(true));
             }
             "rectangle" | "cube" | "disk" => {
                 mesh.insert("shape".into(), Value::String(kind.clone()));
+                // Their uvs are Mitsuba's, which its textures read from
+                // the image's top.
+                mesh.insert("flip_v".into(), Value::Boolean(true));
             }
             "sphere" => {
                 let center = match p.take("center") {
