@@ -191,6 +191,12 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             @ T().scale(scale)
         )
         filename = m["file"] if os.path.isabs(m["file"]) else os.path.join(base, m["file"])
+        # Mitsuba flips an OBJ's v as it reads it and takes a PLY's as it
+        # is (from the image's top); caustica counts both from the bottom
+        # unless flip_v. A textured mesh whose reading would differ is refused.
+        textured = isinstance(next((x.get("albedo") for x in s.get("material", []) if x["name"] == m.get("material")), None), str)
+        if textured and filename.lower().endswith(".ply") != bool(m.get("flip_v", False)):
+            raise SystemExit(f"{path}: mesh {i}: a textured mesh's v would read differently in Mitsuba (flip_v is {m.get('flip_v', False)})")
         scene[f"mesh{i}"] = {
             "type": "ply" if filename.lower().endswith(".ply") else "obj",
             "filename": filename,
