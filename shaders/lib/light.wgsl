@@ -1,8 +1,7 @@
 // Next-event estimation: point, spot and directional lights (delta lights:
 // every one is sampled at every non-delta vertex; no MIS, a BSDF-sampled
-// ray never hits one)
-// and area lights (one light sample per vertex, weighted against BSDF
-// sampling by the power heuristic).
+// ray never hits one) and area lights (one light sample per vertex,
+// weighted against BSDF sampling by the power heuristic).
 
 #import scene
 #import material
