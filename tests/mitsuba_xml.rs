@@ -17,6 +17,14 @@ fn load(dir: &Dir, name: &str, xml: &str) -> caustica::Result<caustica::Scene> {
     caustica::scene::load(&dir.write(name, xml))
 }
 
+/// A camera at (0, 0, 5) looking at the origin, for scenes that only need one.
+const SENSOR: &str = r#"<sensor type="perspective"><transform name="to_world"><lookat origin="0, 0, 5" target="0, 0, 0"/></transform></sensor>"#;
+
+/// `body` in a scene with [`SENSOR`], written to `name` and loaded.
+fn load_sensed(dir: &Dir, name: &str, body: &str) -> caustica::Result<caustica::Scene> {
+    load(dir, name, &format!("<scene version=\"3.0.0\">{SENSOR}\n{body}</scene>"))
+}
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -434,17 +442,15 @@ fn version_0_6_files_and_constant_emitters() {
     assert!(s.warnings.is_empty(), "{:?}", s.warnings);
     // A spot: intensity, cutoff_angle and beam_width (its default 3/4 of the
     // cutoff), aimed along its to_world's +z.
-    let spot = load(
+    let spot = load_sensed(
         &d,
         "spot.xml",
-        r#"<scene version="3.0.0">
-    <sensor type="perspective"><transform name="to_world"><lookat origin="0, 0, 5" target="0, 0, 0"/></transform></sensor>
-    <emitter type="spot">
+        r#"    <emitter type="spot">
         <transform name="to_world"><lookat origin="0, 3, 0" target="0, 0, 0" up="0, 0, 1"/></transform>
         <rgb name="intensity" value="2, 2, 2"/>
         <float name="cutoff_angle" value="30"/>
     </emitter>
-</scene>"#,
+"#,
     )
     .unwrap_or_else(|e| panic!("{e}"));
     let light = &spot.lights[0];
@@ -454,12 +460,10 @@ fn version_0_6_files_and_constant_emitters() {
     assert!((light.intensity().x - 2.0).abs() < 1e-5);
     // Directional lights: along `direction`, else along to_world's +z (its
     // default), with their irradiance (default 1).
-    let sun = load(
+    let sun = load_sensed(
         &d,
         "directional.xml",
-        r#"<scene version="3.0.0">
-    <sensor type="perspective"><transform name="to_world"><lookat origin="0, 0, 5" target="0, 0, 0"/></transform></sensor>
-    <emitter type="directional">
+        r#"    <emitter type="directional">
         <vector name="direction" value="0, -2, 0"/>
         <rgb name="irradiance" value="3, 2, 1"/>
     </emitter>
@@ -467,7 +471,7 @@ fn version_0_6_files_and_constant_emitters() {
         <transform name="to_world"><lookat origin="0, 0, 0" target="1, 0, 0" up="0, 1, 0"/></transform>
     </emitter>
     <emitter type="directional"/>
-</scene>"#,
+"#,
     )
     .unwrap_or_else(|e| panic!("{e}"));
     let suns: Vec<_> = sun
@@ -481,13 +485,11 @@ fn version_0_6_files_and_constant_emitters() {
     assert!((suns[1].0 - glam::Vec3::X).length() < 1e-6 && suns[1].1 == glam::Vec3::ONE);
     assert!((suns[2].0 - glam::Vec3::Z).length() < 1e-6);
     // A thindielectric: a thin sheet of glass with its indices.
-    let pane = load(
+    let pane = load_sensed(
         &d,
         "thin.xml",
-        r#"<scene version="3.0.0">
-    <sensor type="perspective"><transform name="to_world"><lookat origin="0, 0, 5" target="0, 0, 0"/></transform></sensor>
-    <shape type="sphere"><bsdf type="thindielectric"><float name="int_ior" value="1.33"/></bsdf></shape>
-</scene>"#,
+        r#"    <shape type="sphere"><bsdf type="thindielectric"><float name="int_ior" value="1.33"/></bsdf></shape>
+"#,
     )
     .unwrap_or_else(|e| panic!("{e}"));
     match pane.materials[pane.spheres[0].material as usize].kind {
