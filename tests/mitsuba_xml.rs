@@ -498,6 +498,63 @@ fn version_0_6_files_and_constant_emitters() {
     }
 }
 
+/// Mitsuba's principled BSDF read as the nearest caustica material, with a
+/// warning naming the line: by default diffuse base_color, metallic a
+/// conductor of F = 1 tinted by it, transmissive a glass of index eta
+/// tinted by its square root an interface; alpha = roughness² (GGX) for
+/// the glossy ones.
+#[test]
+fn principled_bsdfs_are_read_as_the_nearest_material() {
+    let d = Dir::new("mitsuba-principled");
+    let s = load_sensed(
+        &d,
+        "principled.xml",
+        r#"<bsdf type="principled" id="plain"><rgb name="base_color" value="0.2, 0.4, 0.6"/></bsdf>
+    <bsdf type="principled" id="metal"><rgb name="base_color" value="0.9, 0.6, 0.3"/><float name="metallic" value="1"/><float name="roughness" value="0.3"/></bsdf>
+    <bsdf type="principled" id="clear"><rgb name="base_color" value="0.64, 0.81, 1"/><float name="spec_trans" value="1"/><float name="roughness" value="0"/><float name="eta" value="1.33"/></bsdf>
+    <shape type="sphere"><ref id="plain"/></shape>
+    <shape type="sphere"><point name="center" x="3" y="0" z="0"/><ref id="metal"/></shape>
+    <shape type="sphere"><point name="center" x="-3" y="0" z="0"/><ref id="clear"/></shape>
+"#,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let material = |name: &str| {
+        s.materials
+            .iter()
+            .find(|m| m.name == name)
+            .unwrap_or_else(|| panic!("{name}"))
+    };
+    assert_eq!(material("plain").kind, MaterialKind::Diffuse);
+    assert!(material("plain").one_sided);
+    assert_eq!(material("plain").albedo, glam::Vec3::new(0.2, 0.4, 0.6));
+    match material("metal").kind {
+        MaterialKind::Conductor { index: None, alpha, .. } => assert!((alpha - 0.09).abs() < 1e-6, "{alpha}"),
+        ref k => panic!("{k:?}"),
+    }
+    assert_eq!(material("metal").distribution, Distribution::Ggx);
+    match material("clear").kind {
+        MaterialKind::Glass { ior, alpha, thin, .. } => assert!((ior - 1.33).abs() < 1e-6 && alpha == 0.0 && !thin),
+        ref k => panic!("{k:?}"),
+    }
+    assert!(material("clear")
+        .albedo
+        .abs_diff_eq(glam::Vec3::new(0.8, 0.9, 1.0), 1e-6));
+    assert_eq!(
+        s.warnings
+            .iter()
+            .filter(|w| w.contains("principled is read approximately"))
+            .count(),
+        3,
+        "{:?}",
+        s.warnings
+    );
+    assert!(
+        s.warnings.iter().all(|w| w.contains("principled.xml: line")),
+        "{:?}",
+        s.warnings
+    );
+}
+
 /// Textures on meshes read as Mitsuba reads them: Mitsuba flips an OBJ's v
 /// as it loads it (OBJ counts v from the image's bottom) but takes a PLY's
 /// and a serialized file's uvs, and its own shapes', as they are, counted

@@ -10,7 +10,7 @@
 //! shapes `obj`, `ply`, `serialized`, `sphere`, `rectangle`, `cube`, `disk`,
 //! `shapegroup` + `instance`; BSDFs `diffuse`, `conductor`,
 //! `roughconductor`, `dielectric`, `roughdielectric`, `thindielectric`, `plastic`,
-//! `roughplastic`, `twosided`, `bitmap` reflectances; emitters `point`,
+//! `roughplastic`, `twosided`, `principled` (approximately), `bitmap` reflectances; emitters `point`,
 //! `spot`, `directional`, `area`, `envmap`, `constant`; `ref`, `default` with `$name`,
 //! `include`.
 //! Parameters caustica cannot honour are warnings naming the line; plugins
@@ -1000,6 +1000,61 @@ impl<'a> Converter<'a> {
                 if kind == "roughplastic" {
                     self.roughness(node, &mut p, &mut t)?;
                 }
+            }
+            "principled" => {
+                // Disney's BSDF as Mitsuba 3 has it, read as the nearest
+                // caustica material: transmissive (spec_trans > 0.5) as
+                // glass of index eta tinted by √base_color an interface
+                // (Disney's transmission tint), metallic (> 0.5) as a
+                // conductor of F = 1 tinted by base_color, else as diffuse
+                // base_color; the glossy ones rough by Disney's alpha =
+                // roughness² with GGX. Measured beside Mitsuba's principled
+                // on a bunny (BENCHMARKS.md, session 17): metallic within
+                // 1%, diffuse 5-9% and glass 9% dark; a plastic read
+                // 16-25% dark.
+                let base = match p.take("base_color") {
+                    Some(n) => self.colour(n)?,
+                    None => Colour::Rgb([0.5; 3]),
+                };
+                let metallic = self.float(&mut p, "metallic", 0.0)?;
+                let spec_trans = self.float(&mut p, "spec_trans", 0.0)?;
+                let roughness = self.float(&mut p, "roughness", 0.5)?;
+                let eta = self.float(&mut p, "eta", 1.5)?;
+                if !((0.0..=1.0).contains(&roughness) && eta.is_finite() && eta > 0.0) {
+                    return Err(self.error(
+                        node,
+                        format!("principled roughness {roughness} must be in [0, 1] and eta {eta} > 0"),
+                    ));
+                }
+                let alpha = roughness * roughness;
+                let read_as = if spec_trans > 0.5 {
+                    t.insert("type".into(), "glass".into());
+                    t.insert("ior".into(), Value::Float(eta));
+                    let tint = match base {
+                        Colour::Rgb(c) => Colour::Rgb(c.map(f64::sqrt)),
+                        texture => texture,
+                    };
+                    t.insert("albedo".into(), tint.value());
+                    "glass"
+                } else if metallic > 0.5 {
+                    t.insert("type".into(), "conductor".into());
+                    t.insert("albedo".into(), base.value());
+                    t.insert("one_sided".into(), Value::Boolean(true));
+                    "conductor of F = 1"
+                } else {
+                    t.insert("type".into(), "diffuse".into());
+                    t.insert("albedo".into(), base.value());
+                    t.insert("one_sided".into(), Value::Boolean(true));
+                    "diffuse"
+                };
+                if alpha > 0.0 && read_as != "diffuse" {
+                    t.insert("alpha".into(), Value::Float(alpha));
+                    t.insert("distribution".into(), Value::String("ggx".into()));
+                }
+                self.warn(
+                    node,
+                    format!("principled is read approximately, as {read_as} (from base_color, roughness, metallic, spec_trans, eta)"),
+                );
             }
             other => {
                 self.warn(
