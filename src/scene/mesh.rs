@@ -154,14 +154,18 @@ fn parse_error(path: &Path, message: impl Into<String>) -> Error {
 
 /// The shapes a `[[mesh]]` may name instead of a file: Mitsuba 3's
 /// `rectangle` (x, y in [-1, 1] at z = 0, facing +z), `cube` ([-1, 1]³,
-/// facing out) and `disk` (radius 1 at z = 0, facing +z; 256 segments, whose
-/// area falls short of the circle's by 1e-4), with their uvs.
+/// facing out), `disk` (radius 1 at z = 0, facing +z; 256 segments, whose
+/// area falls short of the circle's by 1e-4) and `cylinder` (radius 1 about
+/// the z axis from z = 0 to 1, open, facing out; 256 segments whose corners
+/// carry the exact radial normals, so smooth shading is the cylinder's and
+/// its silhouette within 8e-5 of the radius), with their uvs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Shape {
     Rectangle,
     Cube,
     Disk,
+    Cylinder,
 }
 
 impl Shape {
@@ -224,6 +228,25 @@ impl Shape {
                 m.normals = vec![Vec3::Z; m.positions.len()];
                 for i in 0..n {
                     m.triangles.push([0, 1 + i, 1 + (i + 1) % n]);
+                }
+            }
+            Shape::Cylinder => {
+                // Rings at z = 0 and 1, the seam's column twice (u = 0 and
+                // 1); Mitsuba's uvs: (φ/2π, z).
+                let n = Self::DISK_SEGMENTS;
+                for i in 0..=n {
+                    let phi = 2.0 * std::f32::consts::PI * (i % n) as f32 / n as f32;
+                    let radial = Vec3::new(phi.cos(), phi.sin(), 0.0);
+                    for z in [0.0, 1.0] {
+                        m.positions.push(radial + Vec3::new(0.0, 0.0, z));
+                        m.normals.push(radial);
+                        m.uvs.push(Vec2::new(i as f32 / n as f32, z));
+                    }
+                }
+                for i in 0..n {
+                    let (b0, t0, b1, t1) = (2 * i, 2 * i + 1, 2 * i + 2, 2 * i + 3);
+                    m.triangles.push([b0, b1, t1]);
+                    m.triangles.push([b0, t1, t0]);
                 }
             }
         }

@@ -7,7 +7,7 @@
 //!
 //! Read: `sensor` (perspective, thinlens), `film` (hdrfilm, rfilter box or
 //! gaussian), `sampler` (sample_count), `integrator` (path, max_depth),
-//! shapes `obj`, `ply`, `serialized`, `sphere`, `rectangle`, `cube`, `disk`,
+//! shapes `obj`, `ply`, `serialized`, `sphere`, `rectangle`, `cube`, `disk`, `cylinder`,
 //! `shapegroup` + `instance`; BSDFs `diffuse`, `conductor`,
 //! `roughconductor`, `dielectric`, `roughdielectric`, `thindielectric`, `plastic`,
 //! `roughplastic`, `twosided`, `principled` (approximately), `bitmap` reflectances; emitters `point`,
@@ -1135,7 +1135,7 @@ impl<'a> Converter<'a> {
     fn shape(&mut self, node: Node<'a>, parent: DMat4) -> Result<()> {
         let kind = node.attribute("type").unwrap_or("").to_string();
         let mut p = self.params(node);
-        let to_world = match p.take("to_world") {
+        let mut to_world = match p.take("to_world") {
             Some(t) => parent * self.transform(t)?,
             None => parent,
         };
@@ -1228,6 +1228,41 @@ impl<'a> Converter<'a> {
                 // Its uvs as Mitsuba takes them, v from the image's top.
                 mesh.insert("flip_v".into(), Value::Boolean(true));
             }
+            "cylinder" => {
+                // Mitsuba's: radius about the segment p0 -> p1, open ends,
+                // its local frame about the axis as Mitsuba builds it
+                // (Frame3f: Duff et al.'s orthonormal basis), so its uvs'
+                // φ starts where Mitsuba's does.
+                let p0 = match p.take("p0") {
+                    Some(n) => DVec3::from(self.triple(n)?),
+                    None => DVec3::ZERO,
+                };
+                let p1 = match p.take("p1") {
+                    Some(n) => DVec3::from(self.triple(n)?),
+                    None => DVec3::Z,
+                };
+                let radius = self.float(&mut p, "radius", 1.0)?;
+                let axis = p1 - p0;
+                if !(radius.is_finite() && radius > 0.0 && axis.length() > 0.0 && axis.is_finite()) {
+                    return Err(self.error(node, "a cylinder needs radius > 0 and p0 != p1"));
+                }
+                let d = axis.normalize();
+                let sign = 1f64.copysign(d.z);
+                let a = -1.0 / (sign + d.z);
+                let b = d.x * d.y * a;
+                let s = DVec3::new(1.0 + sign * d.x * d.x * a, sign * b, -sign * d.x);
+                let t = DVec3::new(b, sign + d.y * d.y * a, -d.y);
+                let local = DMat4::from_cols(
+                    (s * radius).extend(0.0),
+                    (t * radius).extend(0.0),
+                    axis.extend(0.0),
+                    p0.extend(1.0),
+                );
+                to_world *= local;
+                mesh.insert("shape".into(), Value::String(kind.clone()));
+                mesh.insert("smooth".into(), Value::Boolean(true));
+                mesh.insert("flip_v".into(), Value::Boolean(true));
+            }
             "rectangle" | "cube" | "disk" => {
                 mesh.insert("shape".into(), Value::String(kind.clone()));
                 // Their uvs are Mitsuba's, which its textures read from
@@ -1262,7 +1297,7 @@ impl<'a> Converter<'a> {
             other => {
                 return Err(self.error(
                     node,
-                    format!("shape `{other}` is not supported (obj, ply, serialized, sphere, rectangle, cube, disk, instance are)"),
+                    format!("shape `{other}` is not supported (obj, ply, serialized, sphere, rectangle, cube, disk, cylinder, instance are)"),
                 ))
             }
         }
