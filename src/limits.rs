@@ -29,19 +29,22 @@ pub fn check_file(path: &Path) -> Result<()> {
         // The loader reports a missing or unreadable file itself.
         return Ok(());
     };
-    if let Some(available) = available_memory() {
-        check_size(path, "the file is", meta.len(), available)?;
-    }
-    Ok(())
+    check_available(path, "the file is", meta.len())
 }
 
 /// The same for `len` bytes of mesh data that a compressed file holds (a
 /// Mitsuba `serialized` shape), before they are unpacked.
 pub fn check_unpacked(path: &Path, len: u64) -> Result<()> {
-    if let Some(available) = available_memory() {
-        check_size(path, "its mesh data unpacks to", len, available)?;
+    check_available(path, "its mesh data unpacks to", len)
+}
+
+/// [`check_size`] against the memory available now (no check where it
+/// cannot be read).
+fn check_available(path: &Path, what: &str, len: u64) -> Result<()> {
+    match available_memory() {
+        Some(available) => check_size(path, what, len, available),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 fn check_size(path: &Path, what: &str, len: u64, available: u64) -> Result<()> {

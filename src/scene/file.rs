@@ -330,13 +330,12 @@ impl MeshFiles {
         if let Some(i) = self.keys.iter().position(|k| *k == key) {
             return Ok(i);
         }
-        let raw = match (shape, part) {
+        let mut raw = match (shape, part) {
             (Some(shape), _) => shape.mesh(),
             (None, Part::Gltf([m, p])) => self.gltf.get(path)?.primitive(m, p)?,
             (None, Part::Serialized(i)) => mesh::read_serialized(path, i)?,
             (None, Part::Whole) => mesh::read(path)?,
         };
-        let mut raw = raw;
         if flip_v {
             for t in &mut raw.uvs {
                 t.y = 1.0 - t.y;
@@ -1289,49 +1288,46 @@ impl Validator<'_> {
             (None, Some(i)) => self.non_negative3(l, &key("intensity"), rgb(i))? * (4.0 * std::f32::consts::PI),
             _ => return Err(self.err(l, key("power"), "give either power (W) or intensity (W/sr)".into())),
         };
-        let spot = match d.kind {
-            LightName::Point => {
-                if d.look_at.is_some() || d.cutoff.is_some() || d.beam_width.is_some() || d.falloff.is_some() {
-                    return Err(self.err(
-                        l,
-                        key("type"),
-                        "look_at, cutoff, beam_width and falloff apply to type = \"spot\"".into(),
-                    ));
-                }
-                None
+        // A point light takes none of a spot's keys.
+        let spot = if d.kind != LightName::Spot {
+            if d.look_at.is_some() || d.cutoff.is_some() || d.beam_width.is_some() || d.falloff.is_some() {
+                return Err(self.err(
+                    l,
+                    key("type"),
+                    "look_at, cutoff, beam_width and falloff apply to type = \"spot\"".into(),
+                ));
             }
-            LightName::Directional => unreachable!("read above"),
-            LightName::Spot => {
-                let at = d
-                    .look_at
-                    .ok_or_else(|| self.err(l, key("look_at"), "a spot light needs a point to aim at".into()))?;
-                let target = self.point3(l, &key("look_at"), at)?;
-                let direction = (target - position).normalize_or_zero();
-                if direction == Vec3::ZERO {
-                    return Err(self.err(l, key("look_at"), "must differ from position".into()));
-                }
-                let cutoff = d.cutoff.unwrap_or(20.0);
-                if !(cutoff.is_finite() && cutoff > 0.0 && cutoff <= 180.0) {
-                    return Err(self.err(l, key("cutoff"), format!("must be in (0, 180] degrees, got {cutoff}")));
-                }
-                let beam = d.beam_width.unwrap_or(0.75 * cutoff);
-                if !(beam.is_finite() && beam > 0.0 && beam <= cutoff) {
-                    return Err(self.err(
-                        l,
-                        key("beam_width"),
-                        format!("must be in (0, cutoff = {cutoff}] degrees, got {beam}"),
-                    ));
-                }
-                Some(super::Spot {
-                    direction,
-                    cutoff: cutoff.to_radians(),
-                    beam_width: beam.to_radians(),
-                    falloff: match d.falloff {
-                        Some(FalloffName::Cosine) => super::SpotFalloff::Cosine,
-                        Some(FalloffName::Angle) | None => super::SpotFalloff::Angle,
-                    },
-                })
+            None
+        } else {
+            let at = d
+                .look_at
+                .ok_or_else(|| self.err(l, key("look_at"), "a spot light needs a point to aim at".into()))?;
+            let target = self.point3(l, &key("look_at"), at)?;
+            let direction = (target - position).normalize_or_zero();
+            if direction == Vec3::ZERO {
+                return Err(self.err(l, key("look_at"), "must differ from position".into()));
             }
+            let cutoff = d.cutoff.unwrap_or(20.0);
+            if !(cutoff.is_finite() && cutoff > 0.0 && cutoff <= 180.0) {
+                return Err(self.err(l, key("cutoff"), format!("must be in (0, 180] degrees, got {cutoff}")));
+            }
+            let beam = d.beam_width.unwrap_or(0.75 * cutoff);
+            if !(beam.is_finite() && beam > 0.0 && beam <= cutoff) {
+                return Err(self.err(
+                    l,
+                    key("beam_width"),
+                    format!("must be in (0, cutoff = {cutoff}] degrees, got {beam}"),
+                ));
+            }
+            Some(super::Spot {
+                direction,
+                cutoff: cutoff.to_radians(),
+                beam_width: beam.to_radians(),
+                falloff: match d.falloff {
+                    Some(FalloffName::Cosine) => super::SpotFalloff::Cosine,
+                    Some(FalloffName::Angle) | None => super::SpotFalloff::Angle,
+                },
+            })
         };
         Ok(ParsedLight::Point(PointLight { position, power, spot }))
     }

@@ -169,7 +169,8 @@ pub enum Shape {
 }
 
 impl Shape {
-    pub const DISK_SEGMENTS: u32 = 256;
+    /// Segments of the round shapes (the disk and the cylinder).
+    pub const SEGMENTS: u32 = 256;
 
     /// Its triangles, counter-clockwise seen from the side they face.
     pub fn mesh(self) -> RawMesh {
@@ -218,7 +219,7 @@ impl Shape {
             Shape::Disk => {
                 m.positions.push(Vec3::ZERO);
                 m.uvs.push(Vec2::new(0.0, 0.0));
-                let n = Self::DISK_SEGMENTS;
+                let n = Self::SEGMENTS;
                 for i in 0..n {
                     let phi = 2.0 * std::f32::consts::PI * i as f32 / n as f32;
                     m.positions.push(Vec3::new(phi.cos(), phi.sin(), 0.0));
@@ -233,7 +234,7 @@ impl Shape {
             Shape::Cylinder => {
                 // Rings at z = 0 and 1, the seam's column twice (u = 0 and
                 // 1); Mitsuba's uvs: (φ/2π, z).
-                let n = Self::DISK_SEGMENTS;
+                let n = Self::SEGMENTS;
                 for i in 0..=n {
                     let phi = 2.0 * std::f32::consts::PI * (i % n) as f32 / n as f32;
                     let radial = Vec3::new(phi.cos(), phi.sin(), 0.0);
@@ -279,7 +280,7 @@ pub fn read(path: &Path) -> Result<RawMesh> {
     let raw = match ext.as_deref() {
         Some("obj") => read_obj(path)?,
         Some("ply") => read_ply(path)?,
-        Some("serialized") => read_serialized(path, 0)?,
+        Some("serialized") => parse_serialized(path, 0)?,
         _ => return Err(parse_error(path, "mesh files must be .obj, .ply or .serialized")),
     };
     check(path, &raw)?;
@@ -304,8 +305,15 @@ const SERIALIZED_DOUBLE: u32 = 0x2000;
 /// v4, u32 in v3) and a u32 count. Vertex colours are skipped; a shape
 /// flagged for face normals drops its vertex normals, as Mitsuba does.
 pub fn read_serialized(path: &Path, index: u32) -> Result<RawMesh> {
-    use std::io::Read;
     check_readable(path)?;
+    let raw = parse_serialized(path, index)?;
+    check(path, &raw)?;
+    Ok(raw)
+}
+
+/// [`read_serialized`]'s reading, without the checks every mesh passes.
+fn parse_serialized(path: &Path, index: u32) -> Result<RawMesh> {
+    use std::io::Read;
     let bytes = std::fs::read(path).map_err(|source| Error::Read {
         path: path.to_owned(),
         source,
@@ -418,7 +426,6 @@ pub fn read_serialized(path: &Path, index: u32) -> Result<RawMesh> {
         .collect();
     raw.triangles = corners.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
     raw.slots = vec![None; raw.triangles.len()];
-    check(path, &raw)?;
     Ok(raw)
 }
 

@@ -1192,41 +1192,31 @@ impl<'a> Converter<'a> {
         let flip = self.boolean(&mut p, "flip_normals", false)?;
         let mut mesh = Table::new();
         match kind.as_str() {
-            "obj" | "ply" => {
+            "obj" | "ply" | "serialized" => {
                 let (file, _) = self
                     .string(&mut p, "filename")
                     .ok_or_else(|| self.error(node, format!("a {kind} shape needs a filename")))?;
                 let path = self.folder(node).join(&file);
                 let face_normals = self.boolean(&mut p, "face_normals", false)?;
+                mesh.insert("file".into(), Value::String(absolute(&path)));
                 // Mitsuba interpolates vertex normals unless told not to:
                 // the file's, or for a file without them its own, angle-
                 // weighted (Mesh::recompute_vertex_normals), as caustica's
                 // smooth meshes compute them.
-                let smooth = !face_normals;
-                mesh.insert("file".into(), Value::String(absolute(&path)));
-                mesh.insert("smooth".into(), Value::Boolean(smooth));
+                mesh.insert("smooth".into(), Value::Boolean(!face_normals));
                 // Mitsuba flips an OBJ's v as it reads it (OBJ counts from
                 // the image's bottom, Mitsuba's textures from its top) and
-                // takes a PLY's as it is.
-                if kind == "ply" {
+                // takes a PLY's or a serialized file's as it is.
+                if kind != "obj" {
                     mesh.insert("flip_v".into(), Value::Boolean(true));
                 }
-            }
-            "serialized" => {
-                let (file, _) = self
-                    .string(&mut p, "filename")
-                    .ok_or_else(|| self.error(node, "a serialized shape needs a filename"))?;
-                let path = self.folder(node).join(&file);
-                let face_normals = self.boolean(&mut p, "face_normals", false)?;
-                let index = self.float(&mut p, "shape_index", 0.0)?;
-                if !(index >= 0.0 && index.fract() == 0.0 && index <= f64::from(u32::MAX)) {
-                    return Err(self.error(node, format!("shape_index must be a whole number >= 0, got {index}")));
+                if kind == "serialized" {
+                    let index = self.float(&mut p, "shape_index", 0.0)?;
+                    if !(index >= 0.0 && index.fract() == 0.0 && index <= f64::from(u32::MAX)) {
+                        return Err(self.error(node, format!("shape_index must be a whole number >= 0, got {index}")));
+                    }
+                    mesh.insert("shape_index".into(), Value::Integer(index as i64));
                 }
-                mesh.insert("file".into(), Value::String(absolute(&path)));
-                mesh.insert("shape_index".into(), Value::Integer(index as i64));
-                mesh.insert("smooth".into(), Value::Boolean(!face_normals));
-                // Its uvs as Mitsuba takes them, v from the image's top.
-                mesh.insert("flip_v".into(), Value::Boolean(true));
             }
             "cylinder" => {
                 // Mitsuba's: radius about the segment p0 -> p1, open ends,
