@@ -259,6 +259,8 @@ fn an_xml_of_many_plugins_renders_as_mitsuba_renders_it() {
     for c in 0..3 {
         let mean = |img: &caustica::film::Image| img.pixels.iter().map(|p| f64::from(p[c])).sum::<f64>();
         let ratio = mean(&image) / mean(&reference);
+        // Measured within 0.03% (seeds 0-3); 0.3% is ten times that, and
+        // the flat bunny (0.21-0.46%) fails two channels of it.
         assert!((ratio - 1.0).abs() < 3e-3, "channel {c}: mean ratio {ratio}");
     }
 }
@@ -515,6 +517,8 @@ fn cylinders_are_read_as_mitsubas() {
     for (p, n) in m.positions.iter().zip(&m.normals) {
         // Back in the file's world space (the camera at (0, 0, 5)).
         let p = p.as_dvec3() + s.origin - p0;
+        // f32 corners of coordinates up to ~2 round by ~2e-7: 1e-5 is far
+        // above that and far below a facet's 8e-5 of the radius.
         let along = p.dot(axis);
         let radial = p - along * axis;
         assert!((radial.length() - 0.6).abs() < 1e-5, "radius {}", radial.length());
