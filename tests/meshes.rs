@@ -235,7 +235,8 @@ fn icosphere_furnaces() {
         // Russian roulette rarely and with large weights, so the estimate is
         // skewed and approaches 1 slowly (measured with this sampler and
         // roulette: flat 1.0052 / 1.0024 / 0.9999 / 1.0027 / 1.0007 at 32 /
-        // 64 / 128 / 256 / 512 spp, smooth 0.9991-0.9993). 5e-3 at 128 spp
+        // 64 / 128 / 256 / 512 spp, smooth 0.99992-0.99997 at 64-512 since
+        // glass follows the shading normal, 0.9991-0.9993 before). 5e-3 at 128 spp
         // bounds that; energy lost or gained by a wrong lobe moves it by
         // percents.
         eprintln!("glass icosphere, smooth {smooth}: mean {mean}");
