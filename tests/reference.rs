@@ -137,6 +137,14 @@ fn bunny_crop(img: &Image) -> Image {
     }
 }
 
+/// Renders `s` (fig10 at 64x64) and returns its bunny crop beside that of
+/// the reference `tests/reference/{reference}`.
+fn bunny_crops(device: &wgpu::Device, queue: &wgpu::Queue, s: &caustica::Scene, reference: &str) -> (Image, Image) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let reference = Image::load_exr(&root.join("tests/reference").join(reference)).unwrap();
+    (bunny_crop(&render(device, queue, s).image()), bunny_crop(&reference))
+}
+
 /// Smooth shading against Mitsuba's: fig10's bunny (3,674 triangles,
 /// normals computed from the faces, as neither file gives them) in the
 /// seed's room, Mitsuba 3 llvm_ad_rgb at 65536 spp. Two conventions meet
@@ -150,12 +158,11 @@ fn bunny_crop(img: &Image) -> Image {
 fn smooth_bunny_matches_mitsuba_reference() {
     let Some((device, queue)) = gpu() else { return };
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let reference = Image::load_exr(&root.join("tests/reference/fig10-64-mitsuba.exr")).unwrap();
     let mut s = caustica::scene::load(&root.join("scenes/fig10.toml")).unwrap();
     (s.film.width, s.film.height) = (64, 64);
     s.render.spp = 4096;
-    let image = render(&device, &queue, &s).image();
-    let err = rel_mse(&bunny_crop(&image), &bunny_crop(&reference));
+    let (crop, reference) = bunny_crops(&device, &queue, &s, "fig10-64-mitsuba.exr");
+    let err = rel_mse(&crop, &reference);
     eprintln!("fig10 crop: relMSE {err:.3e}");
     // Measured on lavapipe, seeds 0-2: 5.9e-5 to 6.2e-5 (caustica's noise
     // at 4096 spp ~4.3e-5 and the reference's 1.1e-5 of it; from 8192-spp
@@ -169,7 +176,7 @@ fn smooth_bunny_matches_mitsuba_reference() {
 
 /// fig10 with its bunny's material replaced by `material` (a TOML
 /// `[[material]]` body named "bunny"), at 64x64 and `spp`.
-fn fig10_with_bunny(material: &str, spp: u32) -> caustica::scene::Scene {
+fn fig10_with_bunny(material: &str, spp: u32) -> caustica::Scene {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(root.join("scenes/fig10.toml")).unwrap();
     let bunny = format!(
@@ -192,11 +199,9 @@ fn fig10_with_bunny(material: &str, spp: u32) -> caustica::scene::Scene {
 #[test]
 fn smooth_glass_bunny_matches_mitsuba_reference() {
     let Some((device, queue)) = gpu() else { return };
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let reference = Image::load_exr(&root.join("tests/reference/fig10-glass-64-mitsuba.exr")).unwrap();
     let s = fig10_with_bunny("type = \"glass\"\nior = 1.5", 2048);
-    let image = render(&device, &queue, &s).image();
-    let err = rel_mse(&bunny_crop(&image), &bunny_crop(&reference));
+    let (crop, reference) = bunny_crops(&device, &queue, &s, "fig10-glass-64-mitsuba.exr");
+    let err = rel_mse(&crop, &reference);
     eprintln!("fig10 glass crop: relMSE {err:.3e}");
     // Measured on lavapipe, seeds 0-2: 5.2e-4 to 5.5e-4 (caustica's noise
     // at 2048 spp ~4.7e-4, the reference's 7.4e-5; from 2 x 8192-spp
@@ -217,11 +222,8 @@ fn smooth_glass_bunny_matches_mitsuba_reference() {
 #[test]
 fn rough_glass_bunny_matches_mitsuba_reference() {
     let Some((device, queue)) = gpu() else { return };
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let reference = Image::load_exr(&root.join("tests/reference/fig10-roughglass-64-mitsuba.exr")).unwrap();
     let s = fig10_with_bunny("type = \"glass\"\nior = 1.5\nalpha = 0.2", 2048);
-    let image = render(&device, &queue, &s).image();
-    let (crop, reference) = (bunny_crop(&image), bunny_crop(&reference));
+    let (crop, reference) = bunny_crops(&device, &queue, &s, "fig10-roughglass-64-mitsuba.exr");
     let mean =
         |img: &Image| img.pixels.iter().flatten().map(|&v| f64::from(v)).sum::<f64>() / (img.pixels.len() * 3) as f64;
     let ratio = mean(&crop) / mean(&reference);
