@@ -31,7 +31,10 @@ struct ProbeHit {
 // scene's geometry, and `frame` for its `limit_probe` only.
 
 // Which queries to answer (Query in src/probe.rs): PROBE_BOTH, or
-// PROBE_CLOSEST or PROBE_ANY alone so `caustica bench-rays` times each.
+// PROBE_CLOSEST or PROBE_ANY alone so `caustica bench-rays` times each, or
+// PROBE_PAIRED: ray i's closest hit walked beside ray i ^ 1's any-hit query
+// (traverse_pair, as the trace kernel walks a deferred shadow ray), whose
+// answer goes in record i.
 override PROBE_QUERY: u32 = PROBE_BOTH;
 
 @compute @workgroup_size(PROBE_WORKGROUP, 1, 1)
@@ -44,11 +47,26 @@ fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
     let r = probe_rays[i];
     let ray = Ray(r.origin, r.dir, NONE, 0.0, NONE);
     var hit = no_hit(T_INFINITY);
-    if PROBE_QUERY != PROBE_ANY {
+    if PROBE_QUERY == PROBE_BOTH || PROBE_QUERY == PROBE_CLOSEST {
         hit = closest_hit(ray);
     }
     var any = 0u;
-    if PROBE_QUERY != PROBE_CLOSEST {
+#ifdef PAIRED_WALK
+    if PROBE_QUERY == PROBE_PAIRED {
+        let partner = select(i ^ 1u, i, (i ^ 1u) >= arrayLength(&probe_rays));
+        let s = probe_rays[partner];
+        let shadow = Ray(s.origin, s.dir, NONE, 0.0, NONE);
+        var blocked = false;
+        hit = no_hit(T_INFINITY);
+#ifdef SPHERES
+        var shadow_hit = no_hit(s.t_max);
+        blocked = sphere_hits(shadow, &shadow_hit, true);
+        sphere_hits(ray, &hit, false);
+#endif
+        any = u32(traverse_pair(shadow, s.t_max, true, ray, true, &hit) || blocked);
+    }
+#endif
+    if PROBE_QUERY == PROBE_BOTH || PROBE_QUERY == PROBE_ANY {
         any = u32(occluded(ray, r.t_max, false));
     }
     probe_hits[i] = ProbeHit(hit.t, hit.prim, hit.kind, hit.instance, any | select(0u, 2u, loop_limit_reached()));

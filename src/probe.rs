@@ -12,7 +12,7 @@ use crate::accumulate::{check_binding, read_buffer, specialised_pipeline, SceneB
 use crate::error::{Error, Result};
 use crate::flatten::Flattened;
 use crate::gpu::bindings::{self, Kernel};
-use crate::gpu::constants::{PROBE_ANY, PROBE_BOTH, PROBE_CLOSEST, PROBE_WORKGROUP};
+use crate::gpu::constants::{PROBE_ANY, PROBE_BOTH, PROBE_CLOSEST, PROBE_PAIRED, PROBE_WORKGROUP};
 use crate::gpu::GpuFrame;
 pub use crate::gpu::{GpuProbeHit, GpuProbeRay};
 use crate::scene::Scene;
@@ -27,6 +27,12 @@ pub enum Query {
     Closest = PROBE_CLOSEST as isize,
     /// Any hit before `t_max` only (`t` is a miss).
     Any = PROBE_ANY as isize,
+    /// Both, as the trace kernel answers a path's ray and a deferred
+    /// shadow ray: ray i's closest hit in one walk of the triangle BVH
+    /// beside ray i ^ 1's any-hit query (bvh.wgsl, traverse_pair). The
+    /// answers read as [`Query::Both`]'s. Needs the triangles in one BVH
+    /// (neither compiled in nor instanced).
+    Paired = PROBE_PAIRED as isize,
 }
 
 /// `ProbeHit.occluded` bit set when the loop limit cut the queries short.
@@ -34,6 +40,7 @@ const PROBE_CUT: u32 = 2;
 
 /// The probe kernel specialised for one scene, its buffers uploaded.
 pub struct Probe {
+    query: Query,
     device: wgpu::Device,
     queue: wgpu::Queue,
     kernel: SpecialisedKernel,
@@ -102,6 +109,11 @@ impl Probe {
         if !options.scene_code {
             features = features.without_scene_code();
         }
+        if query == Query::Paired && features.is_set("PAIRED_WALK") != Some(true) {
+            return Err(Error::Gpu(
+                "paired probe queries need the triangles in one BVH (not compiled in, not instanced)".into(),
+            ));
+        }
         buffers.retain_declared(Kernel::Probe, &features);
         let code = SceneCode::of(&features, flat);
         let kernel = specialised_pipeline(device, Kernel::Probe, &features, &code, &constants)?;
@@ -119,6 +131,7 @@ impl Probe {
             return Err(Error::Gpu(e.to_string()));
         }
         Ok(Probe {
+            query,
             device: device.clone(),
             queue: queue.clone(),
             kernel,
@@ -201,6 +214,14 @@ impl Probe {
         }
         for h in &mut hits {
             h.occluded &= 1;
+        }
+        if self.query == Query::Paired {
+            // Record i holds ray i ^ 1's any-hit answer.
+            for pair in hits.chunks_exact_mut(2) {
+                let first = pair[0].occluded;
+                pair[0].occluded = pair[1].occluded;
+                pair[1].occluded = first;
+            }
         }
         Ok(hits)
     }

@@ -191,6 +191,7 @@ pub fn query_name(q: Query) -> &'static str {
         Query::Both => "both",
         Query::Closest => "closest",
         Query::Any => "any",
+        Query::Paired => "paired",
     }
 }
 

@@ -131,15 +131,10 @@ fn bvh_of_coincident_triangles_stays_shallow() {
     );
 }
 
-/// The GPU's closest and any hits (through the trace shader's own modules)
-/// against the CPU on a 64x64 grid of camera rays through the bunny and
-/// two spheres: same primitive, t within 1e-5 relative (the GPU may fuse
-/// multiply-adds the CPU rounds separately), same occlusion answer.
-#[test]
-fn gpu_hits_match_cpu() {
-    let Some((device, queue)) = common::gpu() else { return };
+/// The bunny between two spheres, seen from z = 20.
+fn bunny_and_spheres() -> String {
     let root = env!("CARGO_MANIFEST_DIR");
-    let text = format!(
+    format!(
         r#"
         [camera]
         position = [0, 4, 20]
@@ -159,7 +154,17 @@ fn gpu_hits_match_cpu() {
         radius = 3
         material = "m"
         "#
-    );
+    )
+}
+
+/// The GPU's closest and any hits (through the trace shader's own modules)
+/// against the CPU on a 64x64 grid of camera rays through the bunny and
+/// two spheres: same primitive, t within 1e-5 relative (the GPU may fuse
+/// multiply-adds the CPU rounds separately), same occlusion answer.
+#[test]
+fn gpu_hits_match_cpu() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let text = bunny_and_spheres();
     let scene = common::scene(&text);
     let flat = caustica::flatten::flatten(&scene);
     let tris: Vec<Tri> = scene.meshes[0]
@@ -247,6 +252,82 @@ fn gpu_hits_match_cpu() {
     assert!(
         triangle_hits > 300 && sphere_hits > 100,
         "{triangle_hits} triangle hits, {sphere_hits} sphere hits"
+    );
+}
+
+/// The paired walk (bvh.wgsl, traverse_pair: a path's ray and the shadow
+/// ray deferred beside it in one walk of the triangle BVH) answers both
+/// queries as the two separate walks do: the same arithmetic on the same
+/// values, so the same t to the bit, kind and occlusion answer, and the
+/// same primitive but where two triangles meet the ray at the same t. The
+/// rays start anywhere around the bunny, the any-hit queries at random
+/// t_max, so the pairs mix long walks with short ones and rays that miss
+/// the box; an odd count leaves the last ray paired with itself.
+#[test]
+fn paired_walks_answer_as_separate_walks() {
+    use caustica::probe::{Probe, Query};
+    let Some((device, queue)) = common::gpu() else { return };
+    let scene = common::scene(&bunny_and_spheres());
+    let flat = caustica::flatten::flatten(&scene);
+    let mesh = &scene.meshes[0];
+    // Positions, as the probe's rays, relative to the scene's origin.
+    let corners = |i: usize| mesh.triangles[i].map(|v| mesh.positions[v as usize]);
+    let (lo, hi) = (mesh.positions.iter()).fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| {
+        (lo.min(p), hi.max(p))
+    });
+    let mut rng = Rand(7);
+    let rays: Vec<_> = (0..4097)
+        .map(|k| {
+            let origin = lo + (hi - lo) * (rng.v(-1.0, 2.0));
+            // Half the rays aimed into the bunny's box, half anywhere.
+            let dir = if k % 2 == 0 {
+                (lo + (hi - lo) * rng.v(0.0, 1.0) - origin).normalize()
+            } else {
+                rng.dir()
+            };
+            caustica::probe::GpuProbeRay {
+                origin: origin.to_array(),
+                t_max: 2.0 * (hi - lo).length() * rng.f(),
+                dir: dir.to_array(),
+                _pad0: 0,
+            }
+        })
+        .collect();
+    let run = |query| {
+        let probe = Probe::new(&device, &queue, &scene, &flat, query).unwrap();
+        let batch = probe.upload(&rays).unwrap();
+        probe.run(&batch).unwrap();
+        probe.hits(&batch).unwrap()
+    };
+    let separate = run(Query::Both);
+    let paired = run(Query::Paired);
+    let (mut triangle_hits, mut occluded) = (0, 0);
+    for (k, (s, p)) in separate.iter().zip(&paired).enumerate() {
+        assert_eq!(p.t.to_bits(), s.t.to_bits(), "ray {k}: paired {p:?}, separate {s:?}");
+        assert_eq!(
+            (p.kind, p.occluded),
+            (s.kind, s.occluded),
+            "ray {k}: paired {p:?}, separate {s:?}"
+        );
+        if p.prim != s.prim {
+            // A tie on a shared edge: the other triangle at the same t.
+            assert_eq!(s.kind, 2, "ray {k}: paired {p:?}, separate {s:?}");
+            let r = &rays[k];
+            let frame = RayFrame::new(Vec3::from(r.origin), Vec3::from(r.dir));
+            let [a, b, c] = corners(flat.triangle_order[p.prim as usize] as usize);
+            let t = intersect(&frame, a, b, c, f32::MAX).map(|x| x.0);
+            assert!(
+                t.is_some_and(|t| (t - s.t).abs() <= 1e-5 * s.t),
+                "ray {k}: paired {p:?}, separate {s:?}"
+            );
+        }
+        triangle_hits += usize::from(s.kind == 2);
+        occluded += usize::from(s.occluded != 0);
+    }
+    assert!(
+        triangle_hits > 400 && occluded > 400 && occluded < 3600,
+        "{triangle_hits} triangle hits, {occluded} occluded of {}",
+        rays.len()
     );
 }
 

@@ -174,12 +174,51 @@ fn traverse(ray: Ray, root: u32, kind: u32, hit: ptr<function, Hit>, any_hit: bo
     return traverse_tree(ray, a, b, frame, root, kind, hit, any_hit);
 }
 
-// While-while traversal (Aila & Laine, "Understanding the Efficiency of Ray
-// Traversal on GPUs", HPG 2009): the inner loop steps through interior
-// nodes until this lane's node is a leaf, then the leaf is tested. On SIMD
-// hardware, where a branch some lanes take costs every lane, lanes
+// The inner loop of while-while traversal (Aila & Laine, "Understanding
+// the Efficiency of Ray Traversal on GPUs", HPG 2009): steps from `link`
+// through interior nodes, nearer child first, the other deferred on the
+// stack, until `link` is a leaf (true) or nothing is left to visit (false).
+// On SIMD hardware, where a branch some lanes take costs every lane, lanes
 // traverse together and test leaves together, instead of every step paying
-// for both the box tests and the triangle tests.
+// for both the box tests and the triangle tests. `a` and `b` are the
+// ray's quantised-box terms (traverse), `t` its current end.
+fn descend(link: ptr<function, u32>, sp: ptr<function, u32>, a: vec3<f32>, b: vec3<f32>, t: f32) -> bool {
+    loop {
+        if (*link & LINK_COUNT_MASK) != 0u {
+            return true;
+        }
+        // The children side by side (32 bytes, flatten's append_nodes); a
+        // child's box and its own link share its texel. The stack holds
+        // the deferred nodes' links (from the texels their boxes came in),
+        // not their indices: a pop needs no fetch.
+        let left = *link >> LINK_SHIFT;
+        let l = node_at(left);
+        let r = node_at(left + 1u);
+        let t_left = qslab(l.min, a, b, t);
+        let t_right = qslab(r.min, a, b, t);
+        if t_left != T_INFINITY && t_right != T_INFINITY {
+            // Both: visit the nearer first, defer the other.
+            let near_left = t_left <= t_right;
+            *link = select(r.left_or_first, l.left_or_first, near_left);
+            bvh_stack[*sp] = select(l.left_or_first, r.left_or_first, near_left);
+            *sp = min(*sp + 1u, BVH_STACK - 1u);
+        } else if t_left != T_INFINITY {
+            *link = l.left_or_first;
+        } else if t_right != T_INFINITY {
+            *link = r.left_or_first;
+        } else {
+            if *sp == 0u {
+                return false;
+            }
+            *sp -= 1u;
+            *link = bvh_stack[*sp];
+        }
+    }
+    return false;
+}
+
+// While-while traversal (descend, then the leaf found) of the tree below
+// `root`, whose box the ray enters.
 fn traverse_tree(
     ray: Ray,
     a: vec3<f32>,
@@ -191,45 +230,10 @@ fn traverse_tree(
     any_hit: bool,
 ) -> bool {
     var sp = 0u;
-    // The stack holds the deferred nodes' links (from the texels their
-    // boxes came in), not their indices: a pop needs no fetch.
     var link = node_at(root).left_or_first;
     var found = false;
     loop {
-        // Interior nodes, until a leaf (or nothing is left to visit).
-        var done = false;
-        loop {
-            if (link & LINK_COUNT_MASK) != 0u {
-                break;
-            }
-            // The children side by side (32 bytes, flatten's
-            // append_nodes); a child's box and its own link share its
-            // texel.
-            let left = link >> LINK_SHIFT;
-            let l = node_at(left);
-            let r = node_at(left + 1u);
-            let t_left = qslab(l.min, a, b, (*hit).t);
-            let t_right = qslab(r.min, a, b, (*hit).t);
-            if t_left != T_INFINITY && t_right != T_INFINITY {
-                // Both: visit the nearer first, defer the other.
-                let near_left = t_left <= t_right;
-                link = select(r.left_or_first, l.left_or_first, near_left);
-                bvh_stack[sp] = select(l.left_or_first, r.left_or_first, near_left);
-                sp = min(sp + 1u, BVH_STACK - 1u);
-            } else if t_left != T_INFINITY {
-                link = l.left_or_first;
-            } else if t_right != T_INFINITY {
-                link = r.left_or_first;
-            } else {
-                if sp == 0u {
-                    done = true;
-                    break;
-                }
-                sp -= 1u;
-                link = bvh_stack[sp];
-            }
-        }
-        if done {
+        if !descend(&link, &sp, a, b, (*hit).t) {
             break;
         }
         if test_leaf(ray, frame, link >> LINK_SHIFT, link & LINK_COUNT_MASK, kind, hit, any_hit) {
@@ -246,6 +250,81 @@ fn traverse_tree(
     }
     return found;
 }
+
+#ifdef PAIRED_WALK
+// Two queries of the triangle BVH in one walk: whether anything (but
+// index-matched glass) lies on `shadow` before `t_max` (when `walk_shadow`),
+// then `ray`'s closest hit below hit.t (when `walk_ray`); returns the first
+// answer and shrinks *hit for the second. The path integrator defers each
+// step's shadow ray to the next step to walk it so (path_step): a SIMD
+// group walks a tree for as long as its slowest lane, and where one lane's
+// shadow ray and another's next ray need long walks, one loop pays for the
+// longer sum instead of the two longest (fig10 +10-17%, BENCHMARKS.md,
+// issue 9). Both rays' terms are set up before the loop, since code run at
+// the switch runs under a mask at every leaf.
+fn traverse_pair(shadow: Ray, t_max: f32, walk_shadow: bool, ray: Ray, walk_ray: bool, hit: ptr<function, Hit>) -> bool {
+    // The root's two slots: its exact corners (and its link).
+    let root_node = node_at(0u);
+    let root_max = node_at(1u).min;
+    let ray_tri_frame = ray_frame(ray);
+    let ray_inv = safe_inverse(ray.dir);
+    let ray_on = walk_ray && slab(root_node.min, root_max, ray.origin, ray_inv, (*hit).t) != T_INFINITY;
+    let shadow_inv = safe_inverse(shadow.dir);
+    let shadow_on = walk_shadow && slab(root_node.min, root_max, shadow.origin, shadow_inv, t_max) != T_INFINITY;
+    // The query being walked: the shadow ray's first, if it enters the box.
+    var any_hit = shadow_on;
+    var cur_ray = ray;
+    var frame = ray_tri_frame;
+    var cur = *hit;
+    if shadow_on {
+        cur_ray = shadow;
+        frame = ray_frame(shadow);
+        cur = no_hit(t_max);
+    }
+    let inv = select(ray_inv, shadow_inv, shadow_on);
+    var a = (root_node.min - cur_ray.origin) * inv;
+    var b = (root_max - root_node.min) * inv / 65535.0;
+    let ray_a = (root_node.min - ray.origin) * ray_inv;
+    let ray_b = (root_max - root_node.min) * ray_inv / 65535.0;
+    var blocked = false;
+    var sp = 0u;
+    var link = select(NONE, root_node.left_or_first, shadow_on || ray_on);
+    loop {
+        var done = link == NONE;
+        if !done {
+            done = !descend(&link, &sp, a, b, cur.t);
+        }
+        var next_query = true;
+        if !done {
+            if test_leaf(cur_ray, frame, link >> LINK_SHIFT, link & LINK_COUNT_MASK, PRIM_TRIANGLE, &cur, any_hit) && any_hit {
+                blocked = true;
+            } else if sp != 0u {
+                sp -= 1u;
+                link = bvh_stack[sp];
+                next_query = false;
+            }
+        }
+        if next_query {
+            if !any_hit || !ray_on {
+                break;
+            }
+            // The shadow query is answered: on to the other ray's.
+            any_hit = false;
+            cur_ray = ray;
+            frame = ray_tri_frame;
+            a = ray_a;
+            b = ray_b;
+            cur = *hit;
+            sp = 0u;
+            link = root_node.left_or_first;
+        }
+    }
+    if ray_on {
+        *hit = cur;
+    }
+    return blocked;
+}
+#endif
 
 #ifdef INSTANCES
 // The top-level traversal's own stack: a bottom-level traversal runs

@@ -82,16 +82,95 @@ fn occluded(ray: Ray, t_max: f32, toward_light: bool) -> bool {
     return false;
 }
 
+#ifdef DEFERRED_SHADOWS
+// A shadow ray deferred to the path's next step, whose closest-hit query
+// walks the triangle BVH in the same loop (traverse_pair; path_step in
+// path.wgsl). Compiled in only where a step has one shadow ray
+// (Features::one_shadow_ray), so one slot holds it.
+struct DeferredShadow {
+    ray: Ray,
+    t_max: f32,
+    // What arrives if nothing blocks the ray: the light's contribution
+    // (deferred_claim), times the path's throughput (path_shade); after
+    // the walk, what did arrive (0 when blocked), for path_step to add.
+    radiance: vec3<f32>,
+    // A ray is waiting.
+    waiting: bool,
+    // transmittance() has just deferred it: the next deferred_claim takes
+    // the light's contribution.
+    fresh: bool,
+    // The path ended at the step that deferred it: the next step walks
+    // only this ray.
+    last: bool,
+}
+var<private> deferred: DeferredShadow;
+
+// The closest hit of `ray` (when `walk_ray`), walked beside the waiting
+// shadow ray, which it answers: deferred.radiance is left as what arrived.
+fn closest_hit_with_deferred(ray: Ray, walk_ray: bool) -> Hit {
+    var hit = no_hit(T_INFINITY);
+#ifdef SPHERES
+    if walk_ray {
+        sphere_hits(ray, &hit, false);
+    }
+#endif
+#ifdef INDEX_MATCHED
+    shadow_tint = vec3<f32>(1.0);
+#endif
+    let blocked = traverse_pair(deferred.ray, deferred.t_max, deferred.waiting, ray, walk_ray, &hit);
+    if !deferred.waiting || blocked {
+        deferred.radiance = vec3<f32>(0.0);
+    }
+#ifdef INDEX_MATCHED
+    deferred.radiance *= shadow_tint;
+#endif
+    deferred.waiting = false;
+    return hit;
+}
+#endif
+
+// A light's contribution `c`, found with transmittance(): `c`, or 0 when
+// that shadow ray was deferred (`c` then waits with it, and arrives at the
+// next step if nothing blocks it). Every light that calls transmittance()
+// passes its contribution through here once.
+fn deferred_claim(c: vec3<f32>) -> vec3<f32> {
+#ifdef DEFERRED_SHADOWS
+    if deferred.fresh {
+        deferred.fresh = false;
+        deferred.radiance = c;
+        return vec3<f32>(0.0);
+    }
+#endif
+    return c;
+}
+
 // The fraction of light that arrives along the ray from t_max: 0 when an
 // opaque or refracting surface lies before it, else the tint of the
 // index-matched glass crossed (1 when none). `toward_light` as in occluded.
+// With DEFERRED_SHADOWS the triangles are left to the next path step:
+// the fraction is then what the rest lets through.
 fn transmittance(ray: Ray, t_max: f32, toward_light: bool) -> vec3<f32> {
 #ifdef INDEX_MATCHED
     shadow_tint = vec3<f32>(1.0);
 #endif
+#ifdef DEFERRED_SHADOWS
+    // The triangles are left to the next path step (the step's only shadow
+    // ray: Features::one_shadow_ray); the rest is tested now.
+    var hit = no_hit(t_max);
+#ifdef SPHERES
+    if sphere_hits(ray, &hit, true) {
+        return vec3<f32>(0.0);
+    }
+#endif
+    deferred.waiting = true;
+    deferred.fresh = true;
+    deferred.ray = ray;
+    deferred.t_max = t_max;
+#else
     if occluded(ray, t_max, toward_light) {
         return vec3<f32>(0.0);
     }
+#endif
 #ifdef INDEX_MATCHED
     return shadow_tint;
 #else

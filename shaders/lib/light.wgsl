@@ -87,11 +87,12 @@ fn point_lights(b: Bsdf, f: BsdfFrame, o: ShadowOrigin) -> vec3<f32> {
             if all(fcos == vec3<f32>(0.0)) {
                 continue;
             }
-            var tr = vec3<f32>(1.0);
             if SHADOWS {
-                tr = transmittance(shadow_ray_along(o, wi), T_INFINITY, false);
+                let tr = transmittance(shadow_ray_along(o, wi), T_INFINITY, false);
+                l += deferred_claim(fcos * light.intensity * tr);
+                continue;
             }
-            l += fcos * light.intensity * tr;
+            l += fcos * light.intensity;
             continue;
         }
 #endif
@@ -109,10 +110,7 @@ fn point_lights(b: Bsdf, f: BsdfFrame, o: ShadowOrigin) -> vec3<f32> {
             // does (a fixed 1e-5 of the distance let light leak through it).
             let sr = shadow_ray_to(o, light.position);
             let tr = transmittance(sr.ray, sr.dist * SHADOW_END, true);
-            if all(tr == vec3<f32>(0.0)) {
-                continue;
-            }
-            l += fcos * light.intensity * tr / d2;
+            l += deferred_claim(fcos * light.intensity * tr / d2);
             continue;
         }
         l += fcos * light.intensity / d2;
@@ -153,7 +151,7 @@ fn sample_area_lights(b: Bsdf, f: BsdfFrame, o: ShadowOrigin, u: vec2<f32>, v: v
     }
     let sr = shadow_ray_to(o, ls.point);
     let tr = transmittance(sr.ray, sr.dist * AREA_SHADOW_END, true);
-    return fcos * le * tr * (weight / ls.pdf);
+    return deferred_claim(fcos * le * tr * (weight / ls.pdf));
 }
 #endif
 
@@ -175,6 +173,6 @@ fn sample_environment_light(b: Bsdf, f: BsdfFrame, o: ShadowOrigin, u: vec2<f32>
         weight = power_heuristic(es.pdf, e.pdf);
     }
     let tr = transmittance(shadow_ray_along(o, es.dir), T_INFINITY, false);
-    return e.fcos * es.radiance * tr * (weight / es.pdf);
+    return deferred_claim(e.fcos * es.radiance * tr * (weight / es.pdf));
 }
 #endif

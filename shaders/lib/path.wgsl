@@ -73,7 +73,26 @@ fn path_start(pixel: vec2<u32>, sample: u32, rng: ptr<function, Rng>) -> Path {
 
 // Extends the path by one segment; false once it has ended.
 fn path_step(path: ptr<function, Path>, rng: ptr<function, Rng>) -> bool {
+#ifdef DEFERRED_SHADOWS
+    // The shadow ray the last step deferred walks the triangle BVH beside
+    // this step's ray (intersect.wgsl), and brings its light now.
+    let walk_ray = !deferred.last;
+    let hit = closest_hit_with_deferred((*path).ray, walk_ray);
+    (*path).radiance += deferred.radiance;
+    deferred.radiance = vec3<f32>(0.0);
+    if !walk_ray {
+        deferred.last = false;
+        return false;
+    }
+    if path_shade(path, hit, rng) {
+        return true;
+    }
+    // An ended path whose last shadow ray waits: one more step, for it.
+    deferred.last = deferred.waiting;
+    return deferred.last;
+#else
     return path_shade(path, closest_hit((*path).ray), rng);
+#endif
 }
 
 // Extends the path by the segment that ends at `hit`, the closest hit of
@@ -186,6 +205,10 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
             let v = rand2(rng);
             (*path).radiance += (*path).throughput * sample_environment_light(b, f, o, u, v);
         }
+#endif
+#ifdef DEFERRED_SHADOWS
+        // The light a deferred shadow ray is to bring, seen from the camera.
+        deferred.radiance *= (*path).throughput;
 #endif
         if !INDIRECT {
             return false;

@@ -101,6 +101,7 @@ pub const SAMPLE_TRUNCATED_NORMAL: u32 = 7;
 pub const PROBE_BOTH: u32 = 0;
 pub const PROBE_CLOSEST: u32 = 1;
 pub const PROBE_ANY: u32 = 2;
+pub const PROBE_PAIRED: u32 = 3;
 
 /// On the device a BVH node's `left_or_first` packs its index and its
 /// primitive count, `(index << LINK_SHIFT) | count`: a traversal step reads
@@ -171,6 +172,7 @@ const SHARED: &[(&str, u32)] = &[
     ("PROBE_BOTH", PROBE_BOTH),
     ("PROBE_CLOSEST", PROBE_CLOSEST),
     ("PROBE_ANY", PROBE_ANY),
+    ("PROBE_PAIRED", PROBE_PAIRED),
     ("LINK_SHIFT", LINK_SHIFT),
     ("LINK_COUNT_MASK", LINK_COUNT_MASK),
     ("TEXEL_ROW_SHIFT", TEXEL_ROW_SHIFT),

@@ -121,6 +121,13 @@ pub struct Features {
     /// Adaptive sampling: each tile's samples end at its own rate times the
     /// dispatch's range (the tile rates binding, src/adaptive.rs).
     pub adaptive: bool,
+    /// A bounce traces at most one shadow ray: one point, spot or
+    /// directional light and no area lights or environment, or area lights
+    /// alone (one sample of them), or an environment alone. With a BVH of
+    /// triangles, that ray then waits for the next step's walk
+    /// (`DEFERRED_SHADOWS`); a second shadow ray would need a walk of its
+    /// own, whose mere presence in the kernel cost fig10 30% on lavapipe.
+    pub one_shadow_ray: bool,
 }
 
 impl Features {
@@ -146,6 +153,7 @@ impl Features {
             |want: fn(&MaterialKind) -> bool| used_materials.iter().any(|&m| want(&scene.materials[m as usize].kind));
         let index_matched = used(|k| k.index_matched());
         let world_triangles: usize = scene.meshes.iter().map(|m| m.triangles.len()).sum();
+        let emitters = used_materials.iter().any(|&m| scene.materials[m as usize].emits());
         Features {
             spheres: !scene.spheres.is_empty(),
             triangles: meshes().next().is_some(),
@@ -160,7 +168,7 @@ impl Features {
             glass: used(|k| matches!(k, MaterialKind::Glass { .. })),
             thin_glass: used(|k| matches!(k, MaterialKind::Glass { thin: true, .. }) && !k.index_matched()),
             index_matched,
-            emitters: used_materials.iter().any(|&m| scene.materials[m as usize].emits()),
+            emitters,
             thin_lens: scene.camera.aperture > 0.0,
             conductor: used(|k| matches!(k, MaterialKind::Conductor { .. })),
             plastic: used(|k| matches!(k, MaterialKind::Plastic { .. })),
@@ -179,6 +187,11 @@ impl Features {
             inline_lights: (1..=INLINE_LIGHTS_MAX).contains(&(scene.lights.len() + scene.directional_lights.len())),
             windows: [1; 3],
             adaptive: scene.render.adaptive,
+            one_shadow_ray: scene.lights.len()
+                + scene.directional_lights.len()
+                + usize::from(emitters)
+                + usize::from(scene.environment.is_some())
+                <= 1,
         }
     }
 
@@ -210,6 +223,7 @@ impl Features {
             inline_lights: false,
             windows: [4; 3],
             adaptive: true,
+            one_shadow_ray: true,
         }
     }
 
@@ -253,6 +267,7 @@ impl Features {
                 _ => [1; 3],
             },
             adaptive: bits % 9 == 2,
+            one_shadow_ray: bits % 3 != 1,
         };
         let mixed = (0u32..2048).map(move |bits| make(bits, (bits.wrapping_mul(0x9e37_79b9) >> 26) & 63));
         let late = (0u32..64).flat_map(move |late| [make(0, late), make(2047, late)]);
@@ -294,6 +309,13 @@ impl Features {
             "TRIANGLES" => self.triangles,
             // A traversal for what is not compiled in.
             "BVH" => (self.spheres && !self.inline_spheres) || (self.triangles && !self.inline_triangles),
+            // Two rays' queries in one walk of the triangle BVH (bvh.wgsl,
+            // traverse_pair): where that is one tree, not placements' trees
+            // or compiled-in triangles.
+            "PAIRED_WALK" => self.paired_walk(),
+            // A step's shadow ray waits for the next step's walk, paired
+            // with its ray, where a step has no second shadow ray.
+            "DEFERRED_SHADOWS" => self.paired_walk() && self.one_shadow_ray,
             "INLINE" => self.inline_spheres || self.inline_triangles || self.inline_materials || self.inline_lights,
             "INLINE_TRIANGLES" => self.inline_triangles,
             "INLINE_SPHERES" => self.inline_spheres,
@@ -325,6 +347,11 @@ impl Features {
 }
 
 impl Features {
+    /// Whether the triangles are one BVH (`PAIRED_WALK`).
+    fn paired_walk(&self) -> bool {
+        self.triangles && !self.inline_triangles && !self.instances
+    }
+
     /// `TRIANGLES_n`, `NODES_n`, `SHADING_n` (n = 2 .. 4): the array takes
     /// at least n bindings (and the feature of the array itself is on).
     fn window_feature(&self, name: &str) -> Option<bool> {
