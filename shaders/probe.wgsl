@@ -56,14 +56,9 @@ fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
         let partner = select(i ^ 1u, i, (i ^ 1u) >= arrayLength(&probe_rays));
         let s = probe_rays[partner];
         let shadow = Ray(s.origin, s.dir, NONE, 0.0, NONE);
-        var blocked = false;
         hit = no_hit(T_INFINITY);
-#ifdef SPHERES
-        var shadow_hit = no_hit(s.t_max);
-        blocked = sphere_hits(shadow, &shadow_hit, true);
-        sphere_hits(ray, &hit, false);
-#endif
-        any = u32(traverse_pair(shadow, s.t_max, true, ray, true, &hit) || blocked);
+        let blocked = occluded_outside_pair(shadow, s.t_max);
+        any = u32(closest_hit_paired(ray, true, shadow, s.t_max, true, &hit) || blocked);
     }
 #endif
     if PROBE_QUERY == PROBE_BOTH || PROBE_QUERY == PROBE_ANY {

@@ -29,9 +29,9 @@ pub enum Query {
     Any = PROBE_ANY as isize,
     /// Both, as the trace kernel answers a path's ray and a deferred
     /// shadow ray: ray i's closest hit in one walk of the triangle BVH
-    /// beside ray i ^ 1's any-hit query (bvh.wgsl, traverse_pair). The
-    /// answers read as [`Query::Both`]'s. Needs the triangles in one BVH
-    /// (neither compiled in nor instanced).
+    /// beside ray i ^ 1's any-hit query (bvh.wgsl, traverse_pair), the
+    /// spheres tested apart. The answers read as [`Query::Both`]'s. Needs
+    /// the triangles in one BVH (neither compiled in nor instanced).
     Paired = PROBE_PAIRED as isize,
 }
 

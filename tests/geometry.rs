@@ -256,79 +256,107 @@ fn gpu_hits_match_cpu() {
 }
 
 /// The paired walk (bvh.wgsl, traverse_pair: a path's ray and the shadow
-/// ray deferred beside it in one walk of the triangle BVH) answers both
-/// queries as the two separate walks do: the same arithmetic on the same
-/// values, so the same t to the bit, kind and occlusion answer, and the
-/// same primitive but where two triangles meet the ray at the same t. The
-/// rays start anywhere around the bunny, the any-hit queries at random
-/// t_max, so the pairs mix long walks with short ones and rays that miss
-/// the box; an odd count leaves the last ray paired with itself.
+/// ray deferred beside it in one walk of a BVH) answers both queries as
+/// the two separate walks do: the same arithmetic on the same values, so
+/// the same t to the bit, kind and occlusion answer, and the same primitive
+/// but where two triangles meet the ray at the same t. Two scenes: the
+/// bunny's tree paired, two spheres compiled in; the bunny's paired beside
+/// 40 spheres' tree (walked apart). The rays
+/// start anywhere around the scene, the any-hit queries at random t_max,
+/// so the pairs mix long walks with short ones and rays that miss the
+/// box; an odd count leaves the last ray paired with itself.
 #[test]
 fn paired_walks_answer_as_separate_walks() {
     use caustica::probe::{Probe, Query};
     let Some((device, queue)) = common::gpu() else { return };
-    let scene = common::scene(&bunny_and_spheres());
-    let flat = caustica::flatten::flatten(&scene);
-    let mesh = &scene.meshes[0];
-    // Positions, as the probe's rays, relative to the scene's origin.
-    let corners = |i: usize| mesh.triangles[i].map(|v| mesh.positions[v as usize]);
-    let (lo, hi) = (mesh.positions.iter()).fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| {
-        (lo.min(p), hi.max(p))
-    });
-    let mut rng = Rand(7);
-    let rays: Vec<_> = (0..4097)
-        .map(|k| {
-            let origin = lo + (hi - lo) * (rng.v(-1.0, 2.0));
-            // Half the rays aimed into the bunny's box, half anywhere.
-            let dir = if k % 2 == 0 {
-                (lo + (hi - lo) * rng.v(0.0, 1.0) - origin).normalize()
-            } else {
-                rng.dir()
-            };
-            caustica::probe::GpuProbeRay {
-                origin: origin.to_array(),
-                t_max: 2.0 * (hi - lo).length() * rng.f(),
-                dir: dir.to_array(),
-                _pad0: 0,
-            }
+    let root = env!("CARGO_MANIFEST_DIR");
+    let bunny = format!("[[mesh]]\nfile = \"{root}/scenes/meshes/bunny.obj\"\nmaterial = \"m\"\n");
+    let mut rng = Rand(11);
+    let many_spheres: String = (0..40)
+        .map(|_| {
+            let c = rng.v(-6.0, 6.0);
+            let r = 0.3 + 1.2 * rng.f();
+            format!(
+                "[[sphere]]\ncenter = [{}, {}, {}]\nradius = {r}\nmaterial = \"m\"\n",
+                c.x,
+                c.y + 4.0,
+                c.z
+            )
         })
         .collect();
-    let run = |query| {
-        let probe = Probe::new(&device, &queue, &scene, &flat, query).unwrap();
-        let batch = probe.upload(&rays).unwrap();
-        probe.run(&batch).unwrap();
-        probe.hits(&batch).unwrap()
-    };
-    let separate = run(Query::Both);
-    let paired = run(Query::Paired);
-    let (mut triangle_hits, mut occluded) = (0, 0);
-    for (k, (s, p)) in separate.iter().zip(&paired).enumerate() {
-        assert_eq!(p.t.to_bits(), s.t.to_bits(), "ray {k}: paired {p:?}, separate {s:?}");
-        assert_eq!(
-            (p.kind, p.occluded),
-            (s.kind, s.occluded),
-            "ray {k}: paired {p:?}, separate {s:?}"
-        );
-        if p.prim != s.prim {
-            // A tie on a shared edge: the other triangle at the same t.
-            assert_eq!(s.kind, 2, "ray {k}: paired {p:?}, separate {s:?}");
-            let r = &rays[k];
-            let frame = RayFrame::new(Vec3::from(r.origin), Vec3::from(r.dir));
-            let [a, b, c] = corners(flat.triangle_order[p.prim as usize] as usize);
-            let t = intersect(&frame, a, b, c, f32::MAX).map(|x| x.0);
-            assert!(
-                t.is_some_and(|t| (t - s.t).abs() <= 1e-5 * s.t),
-                "ray {k}: paired {p:?}, separate {s:?}"
-            );
+    let camera =
+        "[camera]\nposition = [0, 4, 20]\nlook_at = [0, 4, 0]\n[[material]]\nname = \"m\"\ntype = \"diffuse\"\n";
+    let scenes = [
+        ("the bunny's tree, two spheres compiled in", bunny_and_spheres()),
+        (
+            "the bunny's tree beside the spheres'",
+            format!("{camera}{bunny}{many_spheres}"),
+        ),
+    ];
+    for (name, text) in scenes {
+        let scene = common::scene(&text);
+        let flat = caustica::flatten::flatten(&scene);
+        // Positions, as the probe's rays, relative to the scene's origin.
+        let (lo, hi) = (scene.meshes.iter().flat_map(|m| m.positions.iter().copied()))
+            .chain(
+                scene
+                    .spheres
+                    .iter()
+                    .flat_map(|s| [s.center - s.radius, s.center + s.radius]),
+            )
+            .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p), hi.max(p))
+            });
+        let rays: Vec<_> = (0..4097)
+            .map(|k| {
+                let origin = lo + (hi - lo) * (rng.v(-1.0, 2.0));
+                // Half the rays aimed into the scene's box, half anywhere.
+                let dir = if k % 2 == 0 {
+                    (lo + (hi - lo) * rng.v(0.0, 1.0) - origin).normalize()
+                } else {
+                    rng.dir()
+                };
+                caustica::probe::GpuProbeRay {
+                    origin: origin.to_array(),
+                    t_max: 2.0 * (hi - lo).length() * rng.f(),
+                    dir: dir.to_array(),
+                    _pad0: 0,
+                }
+            })
+            .collect();
+        let run = |query| {
+            let probe = Probe::new(&device, &queue, &scene, &flat, query).unwrap();
+            let batch = probe.upload(&rays).unwrap();
+            probe.run(&batch).unwrap();
+            probe.hits(&batch).unwrap()
+        };
+        let separate = run(Query::Both);
+        let paired = run(Query::Paired);
+        let (mut triangle_hits, mut occluded) = (0, 0);
+        for (k, (s, p)) in separate.iter().zip(&paired).enumerate() {
+            let what = || format!("{name}, ray {k}: paired {p:?}, separate {s:?}");
+            assert_eq!(p.t.to_bits(), s.t.to_bits(), "{}", what());
+            assert_eq!((p.kind, p.occluded), (s.kind, s.occluded), "{}", what());
+            if p.prim != s.prim {
+                // A tie on a shared edge: the other triangle at the same t.
+                assert_eq!(s.kind, 2, "{}", what());
+                let r = &rays[k];
+                let frame = RayFrame::new(Vec3::from(r.origin), Vec3::from(r.dir));
+                let mesh = &scene.meshes[0];
+                let [a, b, c] =
+                    mesh.triangles[flat.triangle_order[p.prim as usize] as usize].map(|v| mesh.positions[v as usize]);
+                let t = intersect(&frame, a, b, c, f32::MAX).map(|x| x.0);
+                assert!(t.is_some_and(|t| (t - s.t).abs() <= 1e-5 * s.t), "{}", what());
+            }
+            triangle_hits += usize::from(s.kind == 2);
+            occluded += usize::from(s.occluded != 0);
         }
-        triangle_hits += usize::from(s.kind == 2);
-        occluded += usize::from(s.occluded != 0);
+        assert!(
+            triangle_hits > 400 && occluded > 400 && occluded < rays.len() - 400,
+            "{name}: {triangle_hits} triangle hits, {occluded} occluded of {}",
+            rays.len()
+        );
     }
-    assert!(
-        triangle_hits > 400 && occluded > 400 && occluded < 3600,
-        "{triangle_hits} triangle hits, {occluded} occluded of {}",
-        rays.len()
-    );
 }
 
 /// A small scene's primitives compiled into the shader as literals (scene

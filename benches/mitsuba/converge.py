@@ -43,6 +43,9 @@ ap.add_argument("--variants", nargs="*", default=["scalar_rgb", "llvm_ad_rgb"])
 # Also caustica with adaptive sampling (`--adaptive`, src/adaptive.rs), as a
 # renderer of its own in the tables; caustica's own rows stay uniform.
 ap.add_argument("--adaptive", action="store_true")
+# Another caustica binary (say, an earlier commit's build) in place of
+# target/release/caustica.
+ap.add_argument("--caustica", default=os.path.join(ROOT, "target", "release", "caustica"))
 a = ap.parse_args()
 
 import mitsuba as mi  # noqa: E402
@@ -69,7 +72,7 @@ def time_to(points, target):
     return points[0][0] if points and points[0][1] <= target else None
 
 
-caustica = os.path.join(ROOT, "target", "release", "caustica")
+caustica = a.caustica
 rows, curves, adaptive_rows = [], {}, {}
 tmp = tempfile.mkdtemp(prefix="caustica-converge-")
 for name in a.scenes:

@@ -256,12 +256,13 @@ fn traverse_tree(
 // index-matched glass) lies on `shadow` before `t_max` (when `walk_shadow`),
 // then `ray`'s closest hit below hit.t (when `walk_ray`); returns the first
 // answer and shrinks *hit for the second. The path integrator defers each
-// step's shadow ray to the next step to walk it so (path_step): a SIMD
-// group walks a tree for as long as its slowest lane, and where one lane's
-// shadow ray and another's next ray need long walks, one loop pays for the
-// longer sum instead of the two longest (fig10 +10-17%, BENCHMARKS.md,
-// issue 9). Both rays' terms are set up before the loop, since code run at
-// the switch runs under a mask at every leaf.
+// step's shadow ray to the next step to walk it so (path_step), and the
+// kernel has one walk of the tree where it had two: a SIMD group walks for
+// as long as its slowest lane, so one loop pays for the longest sum of a
+// lane's two walks instead of the longest of each, and lavapipe compiles
+// one loop nest instead of two (fig10 +12-20%, the dragon +2-14%;
+// BENCHMARKS.md, issue 9). Both rays' terms are set up before the loop:
+// code run at the switch would run, under a mask, at every leaf.
 fn traverse_pair(shadow: Ray, t_max: f32, walk_shadow: bool, ray: Ray, walk_ray: bool, hit: ptr<function, Hit>) -> bool {
     // The root's two slots: its exact corners (and its link).
     let root_node = node_at(0u);

@@ -26,20 +26,31 @@ fn sphere_hits(ray: Ray, hit: ptr<function, Hit>, any_hit: bool) -> bool {
 }
 #endif
 
+#ifdef TRIANGLES
+// The triangles' part of a query: shrinks hit.t; with `any_hit`, true at
+// the first hit. `toward_light` as in occluded.
+fn triangle_hits(ray: Ray, hit: ptr<function, Hit>, any_hit: bool, toward_light: bool) -> bool {
+#ifdef INSTANCES
+    return traverse_instances(ray, hit, any_hit);
+#else
+#ifdef INLINE_TRIANGLES
+    // A few triangles compiled into the shader (scene_code).
+    if any_hit && toward_light {
+        return inline_light_occluders(ray, hit);
+    }
+    return inline_triangles(ray, hit);
+#else
+    return traverse(ray, 0u, PRIM_TRIANGLE, hit, any_hit);
+#endif
+#endif
+}
+#endif
+
 // The nearest hit along the ray, over every primitive kind the scene has.
 fn closest_hit(ray: Ray) -> Hit {
     var hit = no_hit(T_INFINITY);
 #ifdef TRIANGLES
-#ifdef INSTANCES
-    traverse_instances(ray, &hit, false);
-#else
-#ifdef INLINE_TRIANGLES
-    // A few triangles compiled into the shader (scene_code).
-    inline_triangles(ray, &hit);
-#else
-    traverse(ray, 0u, PRIM_TRIANGLE, &hit, false);
-#endif
-#endif
+    triangle_hits(ray, &hit, false, false);
 #endif
 #ifdef SPHERES
     sphere_hits(ray, &hit, false);
@@ -54,25 +65,9 @@ fn closest_hit(ray: Ray) -> Hit {
 fn occluded(ray: Ray, t_max: f32, toward_light: bool) -> bool {
     var hit = no_hit(t_max);
 #ifdef TRIANGLES
-#ifdef INSTANCES
-    if traverse_instances(ray, &hit, true) {
+    if triangle_hits(ray, &hit, true, toward_light) {
         return true;
     }
-#else
-#ifdef INLINE_TRIANGLES
-    if toward_light {
-        if inline_light_occluders(ray, &hit) {
-            return true;
-        }
-    } else if inline_triangles(ray, &hit) {
-        return true;
-    }
-#else
-    if traverse(ray, 0u, PRIM_TRIANGLE, &hit, true) {
-        return true;
-    }
-#endif
-#endif
 #endif
 #ifdef SPHERES
     if sphere_hits(ray, &hit, true) {
@@ -82,9 +77,35 @@ fn occluded(ray: Ray, t_max: f32, toward_light: bool) -> bool {
     return false;
 }
 
+#ifdef PAIRED_WALK
+// occluded() but for the world's triangle BVH, which the paired walk
+// (traverse_pair) takes: the spheres' part.
+fn occluded_outside_pair(ray: Ray, t_max: f32) -> bool {
+    var hit = no_hit(t_max);
+    var blocked = false;
+#ifdef SPHERES
+    blocked = sphere_hits(ray, &hit, true);
+#endif
+    return blocked;
+}
+
+// Two queries answered with one walk of the world's triangle BVH: `ray`'s
+// closest hit into *hit (when `walk_ray`), and whether a triangle lies on
+// `shadow` before t_max (when `walk_shadow`; the spheres are
+// occluded_outside_pair's).
+fn closest_hit_paired(ray: Ray, walk_ray: bool, shadow: Ray, t_max: f32, walk_shadow: bool, hit: ptr<function, Hit>) -> bool {
+#ifdef SPHERES
+    if walk_ray {
+        sphere_hits(ray, hit, false);
+    }
+#endif
+    return traverse_pair(shadow, t_max, walk_shadow, ray, walk_ray, hit);
+}
+#endif
+
 #ifdef DEFERRED_SHADOWS
 // A shadow ray deferred to the path's next step, whose closest-hit query
-// walks the triangle BVH in the same loop (traverse_pair; path_step in
+// walks the world's triangle BVH in the same loop (traverse_pair; path_step in
 // path.wgsl). Compiled in only where a step has one shadow ray
 // (Features::one_shadow_ray), so one slot holds it.
 struct DeferredShadow {
@@ -109,15 +130,10 @@ var<private> deferred: DeferredShadow;
 // shadow ray, which it answers: deferred.radiance is left as what arrived.
 fn closest_hit_with_deferred(ray: Ray, walk_ray: bool) -> Hit {
     var hit = no_hit(T_INFINITY);
-#ifdef SPHERES
-    if walk_ray {
-        sphere_hits(ray, &hit, false);
-    }
-#endif
 #ifdef INDEX_MATCHED
     shadow_tint = vec3<f32>(1.0);
 #endif
-    let blocked = traverse_pair(deferred.ray, deferred.t_max, deferred.waiting, ray, walk_ray, &hit);
+    let blocked = closest_hit_paired(ray, walk_ray, deferred.ray, deferred.t_max, deferred.waiting, &hit);
     if !deferred.waiting || blocked {
         deferred.radiance = vec3<f32>(0.0);
     }
@@ -154,14 +170,11 @@ fn transmittance(ray: Ray, t_max: f32, toward_light: bool) -> vec3<f32> {
     shadow_tint = vec3<f32>(1.0);
 #endif
 #ifdef DEFERRED_SHADOWS
-    // The triangles are left to the next path step (the step's only shadow
-    // ray: Features::one_shadow_ray); the rest is tested now.
-    var hit = no_hit(t_max);
-#ifdef SPHERES
-    if sphere_hits(ray, &hit, true) {
+    // The triangles are left to the next path step (the step's only
+    // shadow ray: Features::one_shadow_ray); the spheres are tested now.
+    if occluded_outside_pair(ray, t_max) {
         return vec3<f32>(0.0);
     }
-#endif
     deferred.waiting = true;
     deferred.fresh = true;
     deferred.ray = ray;

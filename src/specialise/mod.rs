@@ -311,7 +311,8 @@ impl Features {
             "BVH" => (self.spheres && !self.inline_spheres) || (self.triangles && !self.inline_triangles),
             // Two rays' queries in one walk of the triangle BVH (bvh.wgsl,
             // traverse_pair): where that is one tree, not placements' trees
-            // or compiled-in triangles.
+            // or compiled-in triangles. (Walking a sphere BVH so lost 2-3%
+            // on spheres200: BENCHMARKS.md, issue 9.)
             "PAIRED_WALK" => self.paired_walk(),
             // A step's shadow ray waits for the next step's walk, paired
             // with its ray, where a step has no second shadow ray.
@@ -347,7 +348,7 @@ impl Features {
 }
 
 impl Features {
-    /// Whether the triangles are one BVH (`PAIRED_WALK`).
+    /// The world's triangles are one BVH (`PAIRED_WALK`).
     fn paired_walk(&self) -> bool {
         self.triangles && !self.inline_triangles && !self.instances
     }
