@@ -16,7 +16,8 @@ use crate::gpu::constants::{
     CONDUCTOR_COMPENSATED, CONDUCTOR_PERFECT, EMIT_TWO_SIDED, FRESNEL_EXACT, FRESNEL_NONE, FRESNEL_SCHLICK, GLASS_THIN,
     LIGHT_DIRECTIONAL, LINK_COUNT_MASK, LINK_SHIFT, MATERIAL_CONDUCTOR, MATERIAL_DIFFUSE, MATERIAL_GLASS,
     MATERIAL_MIRROR, MATERIAL_PLASTIC, MICROFACET_BECKMANN, NONE, PRIM_SPHERE, PRIM_TRIANGLE, SCATTER_ONE_SIDED,
-    SHADING_SMOOTH, SHADING_UV, SHADING_ZERO_SHIFT, SPOT_FALLOFF_ANGLE, SPOT_FALLOFF_COSINE,
+    SHADING_SMOOTH, SHADING_UV, SHADING_ZERO_SHIFT, SPOT_FALLOFF_ANGLE, SPOT_FALLOFF_COSINE, TEXTURE_CHECKERBOARD,
+    TEXTURE_NEAREST,
 };
 use crate::gpu::{
     GpuBvhNode, GpuEmitter, GpuEnvCell, GpuEnvironment, GpuFrame, GpuInstance, GpuMaterial, GpuPointLight, GpuSphere,
@@ -278,14 +279,30 @@ pub fn flatten(scene: &Scene) -> Flattened {
     }
     let mut offset = 0u32;
     for t in &scene.textures {
+        let [colour0, colour1] = t.checkerboard.unwrap_or_default();
+        let flags = if t.lookup.nearest { TEXTURE_NEAREST } else { 0 }
+            | if t.checkerboard.is_some() {
+                TEXTURE_CHECKERBOARD
+            } else {
+                0
+            };
         out.textures.push(GpuTexture {
             offset,
             width: t.width,
             height: t.height,
-            _pad0: 0,
+            flags,
+            u_map: t.lookup.uv_transform[0],
+            v_map: t.lookup.uv_transform[1],
+            colour0,
+            colour1,
+            ..Default::default()
         });
         out.texels.extend_from_slice(&t.texels);
         offset += t.texels.len() as u32;
+    }
+    if out.texels.is_empty() && !out.textures.is_empty() {
+        // Checkerboards alone: the texel binding still needs a texel.
+        out.texels.push(0);
     }
     out
 }

@@ -525,6 +525,31 @@ fn bad_material_keys() {
             "type = \"diffuse\"\nalbedo_scale = [0.5, 0.5, 0.5]",
             &["material[0].albedo_scale", "texture"][..],
         ),
+        (
+            "uv-transform-without-texture",
+            "type = \"diffuse\"\nuv_transform = [[2, 0, 0], [0, 2, 0]]",
+            &["material[0].uv_transform", "texture"][..],
+        ),
+        (
+            "texture-filter-of-a-checkerboard",
+            "type = \"diffuse\"\nalbedo = { checkerboard = [[0.1, 0.1, 0.1], [0.9, 0.9, 0.9]] }\ntexture_filter = \"nearest\"",
+            &["material[0].texture_filter", "image"][..],
+        ),
+        (
+            "checkerboard-too-bright",
+            "type = \"diffuse\"\nalbedo = { checkerboard = [[0.1, 0.1, 0.1], [0.9, 1.5, 0.9]] }",
+            &["material[0].albedo.checkerboard[1]", "[0, 1]"][..],
+        ),
+        (
+            "uv-transform-not-finite",
+            "type = \"diffuse\"\nalbedo = { checkerboard = [[0.1, 0.1, 0.1], [0.9, 0.9, 0.9]] }\nuv_transform = [[2, 0, 0], [0, nan, 0]]",
+            &["material[0].uv_transform[1]"][..],
+        ),
+        (
+            "texture-filter-unknown",
+            "type = \"diffuse\"\nalbedo = \"wood.png\"\ntexture_filter = \"cubic\"",
+            &["texture_filter", "cubic", "nearest"][..],
+        ),
     ];
     for (name, material, needles) in cases {
         expect_error(name, Some(&with(material)), &[], needles);

@@ -736,3 +736,57 @@ fn thin_glass_transmits_one_minus_its_summed_reflectance_unbent() {
         );
     }
 }
+
+/// A checkerboard albedo (`albedo = { checkerboard = ... }`, the scene's only
+/// texture, so no image texels at all) through a `uv_transform`, on a
+/// rectangle that fills the view under a uniform background: one bounce
+/// to the background is ρ·L exactly (cosine sampling's weight is ρ), so a
+/// pixel inside one square is that square's colour to rounding, and a
+/// pixel on a border a mix of the two. The map makes 4x4 periods of 8x8
+/// squares, each about 10 pixels wide: over half the pixels lie inside a
+/// square, and the two colours cover about the same area.
+#[test]
+fn checkerboards_are_their_two_colours() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let (c0, c1) = ([0.8f32, 0.2, 0.1], [0.1f32, 0.3, 0.7]);
+    let scene = common::scene(&format!(
+        r#"
+        [camera]
+        position = [0, 0, 3]
+        look_at = [0, 0, 0]
+        vfov = 30
+        [film]
+        width = 64
+        height = 64
+        [render]
+        spp = 16
+        max_bounces = 1
+        background = [1, 1, 1]
+        [[material]]
+        name = "board"
+        type = "diffuse"
+        albedo = {{ checkerboard = [{c0:?}, {c1:?}] }}
+        uv_transform = [[4, 0, 0], [0, 4, 0]]
+        [[mesh]]
+        shape = "rectangle"
+        material = "board"
+        "#
+    ));
+    let image = common::render(&device, &queue, &scene).image();
+    let near = |p: &[f32; 3], c: [f32; 3]| (0..3).all(|k| (p[k] - c[k]).abs() <= 1e-5);
+    let n0 = image.pixels.iter().filter(|p| near(p, c0)).count();
+    let n1 = image.pixels.iter().filter(|p| near(p, c1)).count();
+    let n = image.pixels.len();
+    assert!(n0 + n1 > n / 2, "{n0} + {n1} of {n} pixels inside a square");
+    assert!(n0.abs_diff(n1) < n / 10, "{n0} pixels of colour 0, {n1} of colour 1");
+    // Every other pixel mixes the two colours: between them channel by channel.
+    for p in &image.pixels {
+        for k in 0..3 {
+            let (lo, hi) = (c0[k].min(c1[k]), c0[k].max(c1[k]));
+            assert!(
+                p[k] >= lo - 1e-5 && p[k] <= hi + 1e-5,
+                "pixel {p:?} outside the two colours"
+            );
+        }
+    }
+}

@@ -265,6 +265,35 @@ fn an_xml_of_many_plugins_renders_as_mitsuba_renders_it() {
     }
 }
 
+/// Mitsuba's texture conventions (tests/reference/mitsuba-textures.xml): a
+/// checkerboard on a rectangle and on a sphere, a 4x4 bitmap read nearest
+/// and one bilinear, each through a `to_uv` map (scale, rotate,
+/// translate), read as Mitsuba reads them and rendered at 256 spp against
+/// Mitsuba 3's render of the same file (llvm_ad_rgb, 4096 spp). Measured
+/// on lavapipe, seeds 0-3: relMSE 4.5e-5 to 5.1e-5 (caustica's noise and
+/// the reference's; the lit surfaces see a uniform sky), channel means
+/// within 0.007%; the uv maps applied to Mitsuba's v (not conjugated by
+/// the flip to caustica's) give 1.24. 1e-4 leaves twice the spread.
+#[test]
+fn mitsuba_textures_read_as_mitsuba_reads_them() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let reference =
+        caustica::film::Image::load_exr(&root().join("tests/reference/mitsuba-textures-mitsuba.exr")).unwrap();
+    let s =
+        caustica::scene::load(&root().join("tests/reference/mitsuba-textures.xml")).unwrap_or_else(|e| panic!("{e}"));
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    assert_eq!(s.textures.len(), 4, "two checkerboards, one image read two ways");
+    let image = common::render(&device, &queue, &s).image();
+    let err = caustica::metrics::rel_mse(&image, &reference);
+    eprintln!("mitsuba-textures.xml: relMSE {err:.3e}");
+    assert!(err <= 1e-4, "relMSE {err}");
+    for c in 0..3 {
+        let mean = |img: &caustica::film::Image| img.pixels.iter().map(|p| f64::from(p[c])).sum::<f64>();
+        let ratio = mean(&image) / mean(&reference);
+        assert!((ratio - 1.0).abs() < 1e-3, "channel {c}: mean ratio {ratio}");
+    }
+}
+
 /// Mitsuba's `mi.cornell_box()` as XML (scenes/mitsuba/cornell-box.xml)
 /// rendered at 64x64 against Mitsuba's render of the same box
 /// (tests/reference/cornell-area-64-mitsuba.exr, box filter: the XML's

@@ -107,12 +107,22 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
         if any(c != 1 for c in m.get("albedo_scale", [1, 1, 1])):
             raise SystemExit(f"{path}: material {m['name']}: a scaled texture (albedo_scale) has no Mitsuba bitmap equivalent")
         alpha = float(m.get("alpha", 0.0))
-        # An albedo texture: Mitsuba's bitmap (sRGB, bilinear, repeat), as ours.
-        colour = (
-            {"type": "bitmap", "filename": os.path.join(os.path.dirname(os.path.abspath(path)), albedo)}
-            if isinstance(albedo, str)
-            else {"type": "rgb", "value": albedo}
-        )
+        # An albedo texture: Mitsuba's bitmap (sRGB, bilinear or nearest,
+        # repeat) or checkerboard, as ours. caustica's uv_transform acts on
+        # uvs with v up, Mitsuba's to_uv on v from the image's top: the map
+        # conjugated by (u, v) -> (u, 1 - v), the importer's inverse.
+        if isinstance(albedo, str):
+            colour = {"type": "bitmap", "filename": os.path.join(os.path.dirname(os.path.abspath(path)), albedo)}
+            if m.get("texture_filter", "bilinear") == "nearest":
+                colour["filter_type"] = "nearest"
+        elif isinstance(albedo, dict):
+            c0, c1 = albedo["checkerboard"]
+            colour = {"type": "checkerboard", "color0": {"type": "rgb", "value": c0}, "color1": {"type": "rgb", "value": c1}}
+        else:
+            colour = {"type": "rgb", "value": albedo}
+        if "uv_transform" in m:
+            (a, b, c), (d, e, f) = m["uv_transform"]
+            colour["to_uv"] = T([[a, -b, 0, b + c], [-d, e, 0, 1 - e - f], [0, 0, 1, 0], [0, 0, 0, 1]])
         rough = {"distribution": m.get("distribution", "ggx"), "alpha": alpha, "sample_visible": True} if alpha > 0 else {}
         if m["type"] == "diffuse":
             bsdfs[m["name"]] = {"type": "diffuse", "reflectance": colour}
@@ -194,7 +204,7 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
         # Mitsuba flips an OBJ's v as it reads it and takes a PLY's as it
         # is (from the image's top); caustica counts both from the bottom
         # unless flip_v. A textured mesh whose reading would differ is refused.
-        textured = isinstance(next((x.get("albedo") for x in s.get("material", []) if x["name"] == m.get("material")), None), str)
+        textured = isinstance(next((x.get("albedo") for x in s.get("material", []) if x["name"] == m.get("material")), None), (str, dict))
         if textured and filename.lower().endswith(".ply") != bool(m.get("flip_v", False)):
             raise SystemExit(f"{path}: mesh {i}: a textured mesh's v would read differently in Mitsuba (flip_v is {m.get('flip_v', False)})")
         scene[f"mesh{i}"] = {

@@ -157,7 +157,18 @@ struct Texture {
     offset: u32,
     width: u32,
     height: u32,
+    // TEXTURE_NEAREST | TEXTURE_CHECKERBOARD.
+    flags: u32,
+    // The uv map's rows: u' = u_map · (u, v, 1), v' = v_map · (u, v, 1).
+    u_map: vec3<f32>,
     _pad0: u32,
+    v_map: vec3<f32>,
+    _pad1: u32,
+    // A checkerboard's colours (linear).
+    colour0: vec3<f32>,
+    _pad2: u32,
+    colour1: vec3<f32>,
+    _pad3: u32,
 }
 
 // A delta light: a point light, or a spot light: a point light within a

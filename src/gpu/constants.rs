@@ -56,6 +56,11 @@ pub const MICROFACET_BECKMANN: u32 = 16;
 /// `thindielectric`).
 pub const GLASS_THIN: u32 = 32;
 
+/// `Texture.flags` bits: the nearest texel instead of bilinear filtering;
+/// a checkerboard of two colours, no texels.
+pub const TEXTURE_NEAREST: u32 = 1;
+pub const TEXTURE_CHECKERBOARD: u32 = 2;
+
 /// `PointLight.falloff`: a spot light's intensity between its beam width
 /// and cutoff falls linearly in angle (Mitsuba's `spot`), or as the square
 /// of a ramp linear in cos θ (glTF KHR_lights_punctual's recommended
@@ -152,6 +157,8 @@ const SHARED: &[(&str, u32)] = &[
     ("SCATTER_ONE_SIDED", SCATTER_ONE_SIDED),
     ("MICROFACET_BECKMANN", MICROFACET_BECKMANN),
     ("GLASS_THIN", GLASS_THIN),
+    ("TEXTURE_NEAREST", TEXTURE_NEAREST),
+    ("TEXTURE_CHECKERBOARD", TEXTURE_CHECKERBOARD),
     ("SPOT_FALLOFF_ANGLE", SPOT_FALLOFF_ANGLE),
     ("SPOT_FALLOFF_COSINE", SPOT_FALLOFF_COSINE),
     ("LIGHT_POINT", LIGHT_POINT),

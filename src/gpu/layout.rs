@@ -221,14 +221,27 @@ pub struct GpuInstance {
     pub _pad1: u32,
 }
 
-/// Mirror of WGSL `Texture`: where its RGBA8 texels start in the texel array.
+/// Mirror of WGSL `Texture`: where its RGBA8 texels start in the texel
+/// array, how the uvs are mapped and the texels filtered, or a
+/// checkerboard's colours.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuTexture {
     pub offset: u32,
     pub width: u32,
     pub height: u32,
+    /// TEXTURE_NEAREST | TEXTURE_CHECKERBOARD.
+    pub flags: u32,
+    /// The uv map's rows: u' = u_map · (u, v, 1), v' = v_map · (u, v, 1).
+    pub u_map: [f32; 3],
     pub _pad0: u32,
+    pub v_map: [f32; 3],
+    pub _pad1: u32,
+    /// A checkerboard's colours (linear).
+    pub colour0: [f32; 3],
+    pub _pad2: u32,
+    pub colour1: [f32; 3],
+    pub _pad3: u32,
 }
 
 /// Mirror of WGSL `AccumRecord`: one half stream of one pixel, the running
@@ -412,7 +425,11 @@ pub fn host_layouts() -> Vec<HostLayout> {
                 _pad1
             ]
         ),
-        host_layout!(GpuTexture, "Texture", [offset, width, height, _pad0]),
+        host_layout!(
+            GpuTexture,
+            "Texture",
+            [offset, width, height, flags, u_map, _pad0, v_map, _pad1, colour0, _pad2, colour1, _pad3]
+        ),
         host_layout!(GpuSphere, "Sphere", [center, radius, material, emitter, _pad1, _pad2]),
         host_layout!(
             GpuPointLight,

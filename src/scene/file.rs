@@ -13,6 +13,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::mesh::{self, Placement};
+use super::texture::Lookup;
 use super::{
     Camera, ConductorIndex, DirectionalLight, Distribution, Environment, Film, Filter, Fresnel, LightSampling,
     Material, MaterialKind, PointLight, RenderSettings, SamplerKind, Scene, Sphere, Texture,
@@ -186,6 +187,8 @@ struct MaterialDef {
     kind: MaterialName,
     albedo: Option<AlbedoDef>,
     albedo_scale: Option<[f32; 3]>,
+    uv_transform: Option<[[f32; 3]; 2]>,
+    texture_filter: Option<TextureFilterName>,
     ior: Option<f32>,
     exterior_ior: Option<f32>,
     fresnel: Option<FresnelName>,
@@ -200,12 +203,21 @@ struct MaterialDef {
     thin: Option<bool>,
 }
 
-/// A material's albedo: a colour, or an image file (PNG or JPEG, sRGB).
+/// A material's albedo: a colour, an image file (PNG or JPEG, sRGB), or a
+/// checkerboard of two colours.
 #[derive(Deserialize)]
 #[serde(untagged)]
 enum AlbedoDef {
     Colour([f32; 3]),
     Texture(String),
+    Checkerboard { checkerboard: [[f32; 3]; 2] },
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "lowercase")]
+enum TextureFilterName {
+    Bilinear,
+    Nearest,
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -446,15 +458,36 @@ struct Textures {
 impl Textures {
     /// The index of the texture loaded from `path`, loading it once.
     fn index(&mut self, path: &Path) -> Result<u32> {
-        if let Some(i) = self.list.iter().position(|t| t.source == path) {
+        self.index_with(path, Lookup::default())
+    }
+
+    /// The index of the texture loaded from `path` and read by `lookup`,
+    /// its image loaded once for each lookup.
+    fn index_with(&mut self, path: &Path, lookup: Lookup) -> Result<u32> {
+        let found = |t: &Texture| t.source == path && t.lookup == lookup;
+        if let Some(i) = self.list.iter().position(found) {
             return Ok(i as u32);
         }
-        let texture = match Texture::gltf_image(path) {
-            Some((file, image)) => Texture::from_gltf(path, self.gltf.get(&file)?.image(image)?),
-            None => Texture::load(path)?,
+        let mut texture = match self.list.iter().find(|t| t.source == path) {
+            Some(t) => t.clone(),
+            None => match Texture::gltf_image(path) {
+                Some((file, image)) => Texture::from_gltf(path, self.gltf.get(&file)?.image(image)?),
+                None => Texture::load(path)?,
+            },
         };
+        texture.lookup = lookup;
         self.list.push(texture);
         Ok((self.list.len() - 1) as u32)
+    }
+
+    /// The index of a checkerboard of `colours` read by `lookup`.
+    fn checkerboard(&mut self, colours: [[f32; 3]; 2], lookup: Lookup) -> u32 {
+        let texture = Texture::checkerboard(colours, lookup);
+        let i = self.list.iter().position(|t| *t == texture).unwrap_or_else(|| {
+            self.list.push(texture);
+            self.list.len() - 1
+        });
+        i as u32
     }
 }
 
@@ -753,14 +786,61 @@ impl Validator<'_> {
             MaterialName::Plastic => [0.5; 3],
             _ => [1.0; 3],
         };
+        // How a texture is read: its uv map (finite), its filter (an
+        // image's).
+        let textured = matches!(d.albedo, Some(AlbedoDef::Texture(_) | AlbedoDef::Checkerboard { .. }));
+        if !textured && d.uv_transform.is_some() {
+            return Err(self.err(
+                m,
+                key("uv_transform"),
+                "maps a texture's uvs: give albedo a texture too".into(),
+            ));
+        }
+        if !matches!(d.albedo, Some(AlbedoDef::Texture(_))) && d.texture_filter.is_some() {
+            return Err(self.err(
+                m,
+                key("texture_filter"),
+                "filters an image texture: give albedo = \"file.png\" too".into(),
+            ));
+        }
+        let mut lookup = Lookup {
+            nearest: d.texture_filter == Some(TextureFilterName::Nearest),
+            ..Lookup::default()
+        };
+        if let Some(rows) = d.uv_transform {
+            for (r, row) in rows.iter().enumerate() {
+                self.finite3(m, &key(&format!("uv_transform[{r}]")), *row)?;
+            }
+            lookup.uv_transform = rows;
+        }
         // A texture's texels are multiplied by `albedo_scale` (glTF's
         // base-colour factor), 1 by default.
         let (albedo, texture, albedo_key) = match (&d.albedo, d.albedo_scale) {
             (Some(AlbedoDef::Texture(file)), scale) => (
                 self.non_negative3(m, &key("albedo_scale"), scale.unwrap_or([1.0; 3]))?,
-                Some(textures.index(&self.base.join(file))?),
+                Some(textures.index_with(&self.base.join(file), lookup)?),
                 "albedo_scale",
             ),
+            (Some(AlbedoDef::Checkerboard { checkerboard }), scale) => {
+                for (c, colour) in checkerboard.iter().enumerate() {
+                    let colour = self.non_negative3(m, &key(&format!("albedo.checkerboard[{c}]")), *colour)?;
+                    if colour.max_element() > 1.0 {
+                        return Err(self.err(
+                            m,
+                            key(&format!("albedo.checkerboard[{c}]")),
+                            format!(
+                                "components must be in [0, 1] (energy conservation), got {:?}",
+                                colour.to_array()
+                            ),
+                        ));
+                    }
+                }
+                (
+                    self.non_negative3(m, &key("albedo_scale"), scale.unwrap_or([1.0; 3]))?,
+                    Some(textures.checkerboard(*checkerboard, lookup)),
+                    "albedo_scale",
+                )
+            }
             (_, Some(_)) => {
                 return Err(self.err(
                     m,

@@ -473,21 +473,61 @@ impl<'a> Converter<'a> {
                         .string(&mut p, "filename")
                         .ok_or_else(|| self.error(node, "a bitmap needs a filename"))?;
                     let path = self.folder(node).join(file);
-                    p.take("filter_type");
+                    let nearest = match self.string(&mut p, "filter_type") {
+                        None => false,
+                        Some((filter, at)) => match filter.as_str() {
+                            "bilinear" => false,
+                            "nearest" => true,
+                            other => {
+                                return Err(self.error(at, format!("filter_type `{other}` is not bilinear or nearest")))
+                            }
+                        },
+                    };
+                    if let Some((mode, at)) = self.string(&mut p, "wrap_mode") {
+                        if mode != "repeat" {
+                            self.warn(at, format!("wrap_mode `{mode}` is read as repeat"));
+                        }
+                    }
                     p.take("raw");
+                    let uv_map = self.uv_map(&mut p)?;
                     self.leftovers(node, &p);
-                    Ok(Colour::Texture(path))
+                    Ok(Colour::Texture { path, uv_map, nearest })
                 }
-                Some("checkerboard") | Some(_) | None => Err(self.error(
+                Some("checkerboard") => {
+                    let mut p = self.params(node);
+                    let mut colour = |p: &mut Params<'a>, name: &str, default: f64| match p.take(name) {
+                        Some(c) => self.rgb(c),
+                        None => Ok([default; 3]),
+                    };
+                    // Mitsuba's defaults.
+                    let colours = [colour(&mut p, "color0", 0.4)?, colour(&mut p, "color1", 0.2)?];
+                    let uv_map = self.uv_map(&mut p)?;
+                    self.leftovers(node, &p);
+                    Ok(Colour::Checkerboard { colours, uv_map })
+                }
+                Some(_) | None => Err(self.error(
                     node,
                     format!(
-                        "texture type `{}` is not supported (bitmap textures are)",
+                        "texture type `{}` is not supported (bitmap and checkerboard textures are)",
                         node.attribute("type").unwrap_or("")
                     ),
                 )),
             },
             other => Err(self.error(node, format!("<{other}> is not a colour"))),
         }
+    }
+
+    /// A texture's `to_uv` as caustica's `uv_transform`: Mitsuba maps its
+    /// uvs (v from the image's top) by the 4x4's rows and columns 0, 1 and 3
+    /// (a 9-number matrix sits in its top left, so its third column is
+    /// dropped, as Mitsuba drops it); caustica's uvs have v up, so the map
+    /// is conjugated by the flip (u, v) -> (u, 1 − v).
+    fn uv_map(&self, p: &mut Params<'a>) -> Result<Option<[[f64; 3]; 2]>> {
+        let Some(t) = p.take("to_uv") else { return Ok(None) };
+        let m = self.transform(t)?;
+        let (a, b, c) = (m.x_axis.x, m.y_axis.x, m.w_axis.x);
+        let (d, e, f) = (m.x_axis.y, m.y_axis.y, m.w_axis.y);
+        Ok(Some([[a, -b, b + c], [-d, e, 1.0 - e - f]]))
     }
 
     /// A `ref` node's target, or the node itself.
@@ -908,7 +948,7 @@ impl<'a> Converter<'a> {
                     Some(r) => self.colour(r)?,
                     None => Colour::Rgb([0.5; 3]),
                 };
-                t.insert("albedo".into(), albedo.value());
+                albedo.put_albedo(&mut t);
             }
             "dielectric" | "roughdielectric" | "thindielectric" => {
                 t.insert("type".into(), "glass".into());
@@ -935,7 +975,7 @@ impl<'a> Converter<'a> {
                             "one tint for reflection and transmission: specular_transmittance's",
                         );
                     }
-                    t.insert("albedo".into(), c.value());
+                    c.put_albedo(&mut t);
                 }
                 if kind == "roughdielectric" {
                     self.roughness(node, &mut p, &mut t)?;
@@ -971,7 +1011,7 @@ impl<'a> Converter<'a> {
                 }
                 if let Some(r) = p.take("specular_reflectance") {
                     let c = self.colour(r)?;
-                    t.insert("albedo".into(), c.value());
+                    c.put_albedo(&mut t);
                 }
                 if kind == "roughconductor" {
                     self.roughness(node, &mut p, &mut t)?;
@@ -983,7 +1023,7 @@ impl<'a> Converter<'a> {
                     Some(r) => self.colour(r)?,
                     None => Colour::Rgb([0.5; 3]),
                 };
-                t.insert("albedo".into(), albedo.value());
+                albedo.put_albedo(&mut t);
                 let int = self.ior(&mut p, "int_ior", 1.49)?;
                 let ext = self.ior(&mut p, "ext_ior", 1.000277)?;
                 t.insert("ior".into(), Value::Float(int));
@@ -1034,16 +1074,16 @@ impl<'a> Converter<'a> {
                         Colour::Rgb(c) => Colour::Rgb(c.map(f64::sqrt)),
                         texture => texture,
                     };
-                    t.insert("albedo".into(), tint.value());
+                    tint.put_albedo(&mut t);
                     "glass"
                 } else if metallic > 0.5 {
                     t.insert("type".into(), "conductor".into());
-                    t.insert("albedo".into(), base.value());
+                    base.put_albedo(&mut t);
                     t.insert("one_sided".into(), Value::Boolean(true));
                     "conductor of F = 1"
                 } else {
                     t.insert("type".into(), "diffuse".into());
-                    t.insert("albedo".into(), base.value());
+                    base.put_albedo(&mut t);
                     t.insert("one_sided".into(), Value::Boolean(true));
                     "diffuse"
                 };
@@ -1081,7 +1121,9 @@ impl<'a> Converter<'a> {
     fn rgb(&mut self, node: Node<'a>) -> Result<[f64; 3]> {
         match self.colour(node)? {
             Colour::Rgb(c) => Ok(c),
-            Colour::Texture(_) => Err(self.error(node, "a texture is not supported here: give a colour")),
+            Colour::Texture { .. } | Colour::Checkerboard { .. } => {
+                Err(self.error(node, "a texture is not supported here: give a colour"))
+            }
         }
     }
 
@@ -1443,17 +1485,53 @@ impl<'a> Converter<'a> {
     }
 }
 
+/// A reflectance: a colour, or a texture and how its uvs map (caustica's
+/// `uv_transform`, see Importer::to_uv).
 #[derive(Clone, Debug, PartialEq)]
 enum Colour {
     Rgb([f64; 3]),
-    Texture(PathBuf),
+    Texture {
+        path: PathBuf,
+        uv_map: Option<[[f64; 3]; 2]>,
+        nearest: bool,
+    },
+    Checkerboard {
+        colours: [[f64; 3]; 2],
+        uv_map: Option<[[f64; 3]; 2]>,
+    },
 }
 
 impl Colour {
-    fn value(&self) -> Value {
-        match self {
-            Colour::Rgb(c) => vec3(*c),
-            Colour::Texture(p) => Value::String(absolute(p)),
+    /// Sets `albedo` in the material table `t` (and, for a texture, how it
+    /// is read).
+    fn put_albedo(&self, t: &mut Table) {
+        let uv_map = match self {
+            Colour::Rgb(c) => {
+                t.insert("albedo".into(), vec3(*c));
+                None
+            }
+            Colour::Texture { path, uv_map, nearest } => {
+                t.insert("albedo".into(), Value::String(absolute(path)));
+                if *nearest {
+                    t.insert("texture_filter".into(), "nearest".into());
+                }
+                *uv_map
+            }
+            Colour::Checkerboard { colours, uv_map } => {
+                let mut board = Table::new();
+                board.insert(
+                    "checkerboard".into(),
+                    Value::Array(colours.iter().map(|&c| vec3(c)).collect()),
+                );
+                t.insert("albedo".into(), Value::Table(board));
+                *uv_map
+            }
+        };
+        if let Some(rows) = uv_map {
+            t.insert(
+                "uv_transform".into(),
+                Value::Array(rows.iter().map(|&r| vec3(r)).collect()),
+            );
         }
     }
 }

@@ -1,17 +1,49 @@
-//! Diffuse textures (an OBJ's `map_Kd`), kept as 8-bit sRGB texels; the
-//! shader decodes to linear and filters bilinearly with repeat wrapping.
+//! Albedo textures (an OBJ's `map_Kd`, a material's image, Mitsuba's
+//! `bitmap` and `checkerboard`): an image kept as 8-bit sRGB texels, which
+//! the shader decodes to linear and filters bilinearly or to the nearest
+//! texel with repeat wrapping, or a two-colour checkerboard evaluated
+//! exactly; either read through an affine map of the uvs.
 
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 
-/// An RGBA8 image, rows from the top, each texel packed as r | g<<8 | b<<16 | a<<24.
+/// An RGBA8 image, rows from the top, each texel packed as r | g<<8 | b<<16 | a<<24,
+/// or a checkerboard (no texels), and how a material reads it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Texture {
     pub source: PathBuf,
     pub width: u32,
     pub height: u32,
     pub texels: Vec<u32>,
+    pub lookup: Lookup,
+    /// A checkerboard's two linear colours (Mitsuba's `checkerboard`):
+    /// `[0]` where the uvs' fractional parts are both below or both above
+    /// one half (v counted from the image's top, as texel rows are), `[1]`
+    /// elsewhere.
+    pub checkerboard: Option<[[f32; 3]; 2]>,
+}
+
+/// How a texture is read: the uvs mapped by `uv_transform` first, then the
+/// image filtered.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lookup {
+    /// Rows of the affine map (u, v) -> (row 0 · (u, v, 1), row 1 · (u, v, 1)),
+    /// on the uvs as caustica keeps them (v up, an OBJ's convention);
+    /// Mitsuba's `to_uv`.
+    pub uv_transform: [[f32; 3]; 2],
+    /// The nearest texel instead of bilinear filtering (Mitsuba's
+    /// `filter_type = "nearest"`).
+    pub nearest: bool,
+}
+
+impl Default for Lookup {
+    fn default() -> Self {
+        Lookup {
+            uv_transform: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            nearest: false,
+        }
+    }
 }
 
 impl Texture {
@@ -35,6 +67,21 @@ impl Texture {
             width,
             height,
             texels: texels.into_iter().map(u32::from_le_bytes).collect(),
+            lookup: Lookup::default(),
+            checkerboard: None,
+        }
+    }
+
+    /// A checkerboard of `colours` (see [`Texture::checkerboard`]), named
+    /// by its colours.
+    pub fn checkerboard(colours: [[f32; 3]; 2], lookup: Lookup) -> Texture {
+        Texture {
+            source: PathBuf::from(format!("checkerboard {colours:?}")),
+            width: 0,
+            height: 0,
+            texels: Vec::new(),
+            lookup,
+            checkerboard: Some(colours),
         }
     }
 
@@ -60,6 +107,8 @@ impl Texture {
             width: rgba.width(),
             height: rgba.height(),
             texels: rgba.pixels().map(|p| u32::from_le_bytes(p.0)).collect(),
+            lookup: Lookup::default(),
+            checkerboard: None,
         })
     }
 }
