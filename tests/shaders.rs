@@ -195,3 +195,37 @@ fn check_layouts(kernel: Kernel, layouts: Vec<caustica::gpu::HostLayout>) {
         );
     }
 }
+
+/// Which scenes defer a bounce's shadow ray to the next step's walk
+/// (`DEFERRED_SHADOWS`, Features::defer_shadow_ray): a triangle BVH lit by
+/// one delta light (fig10, the dragon) or a sky alone, where it measured
+/// faster on lavapipe; not compiled-in or instanced triangles, not two
+/// lights (a second walk would cost more than the pair saves), not area
+/// lights (measured slower).
+#[test]
+fn shadow_rays_are_deferred_where_that_measured_faster() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let load =
+        |text: &str| caustica::scene::parse_in(text, "scene", &root.join("scenes")).unwrap_or_else(|e| panic!("{e}"));
+    let fig10 = std::fs::read_to_string(root.join("scenes/fig10.toml")).unwrap();
+    let deferred = |text: &str| Features::of(&load(text)).is_set("DEFERRED_SHADOWS").unwrap();
+    assert!(deferred(&fig10), "fig10");
+    let sky = fig10.replace(
+        "[[light]]\ntype = \"point\"\nposition = [-10, 20, 40]\npower = 2e10\n",
+        "",
+    ) + "[environment]\nfile = \"env/sky.exr\"\n";
+    assert!(deferred(&sky), "a sky alone");
+    let two = fig10.clone() + "[[light]]\ntype = \"point\"\nposition = [10, 20, 40]\npower = 1e10\n";
+    assert!(!deferred(&two), "two point lights");
+    let lamp = fig10.clone()
+        + "[[material]]\nname = \"lamp\"\ntype = \"diffuse\"\nemission = [5, 5, 5]\n"
+        + "[[sphere]]\ncenter = [0, 30, 0]\nradius = 2\nmaterial = \"lamp\"\n";
+    assert!(!deferred(&lamp), "an area light");
+    let cornell = std::fs::read_to_string(root.join("scenes/cornell-box.toml")).unwrap();
+    assert!(!deferred(&cornell), "compiled-in triangles");
+    for (text, want) in [(&fig10, true), (&two, false)] {
+        let features = Features::of(&load(text));
+        let kernel = compose_kernel(Kernel::Trace, &features, &code(&features)).unwrap();
+        assert_eq!(kernel.contains("fn closest_hit_with_deferred("), want);
+    }
+}

@@ -260,7 +260,7 @@ fn traverse_tree(
 // kernel has one walk of the tree where it had two: a SIMD group walks for
 // as long as its slowest lane, so one loop pays for the longest sum of a
 // lane's two walks instead of the longest of each, and lavapipe compiles
-// one loop nest instead of two (fig10 +12-20%, the dragon +2-14%;
+// one loop nest instead of two (fig10 +13-22%, the dragon about +7%;
 // BENCHMARKS.md, issue 9). Both rays' terms are set up before the loop:
 // code run at the switch would run, under a mask, at every leaf.
 fn traverse_pair(shadow: Ray, t_max: f32, walk_shadow: bool, ray: Ray, walk_ray: bool, hit: ptr<function, Hit>) -> bool {

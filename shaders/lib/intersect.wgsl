@@ -107,7 +107,7 @@ fn closest_hit_paired(ray: Ray, walk_ray: bool, shadow: Ray, t_max: f32, walk_sh
 // A shadow ray deferred to the path's next step, whose closest-hit query
 // walks the world's triangle BVH in the same loop (traverse_pair; path_step in
 // path.wgsl). Compiled in only where a step has one shadow ray
-// (Features::one_shadow_ray), so one slot holds it.
+// (Features::defer_shadow_ray), so one slot holds it.
 struct DeferredShadow {
     ray: Ray,
     t_max: f32,
@@ -171,7 +171,7 @@ fn transmittance(ray: Ray, t_max: f32, toward_light: bool) -> vec3<f32> {
 #endif
 #ifdef DEFERRED_SHADOWS
     // The triangles are left to the next path step (the step's only
-    // shadow ray: Features::one_shadow_ray); the spheres are tested now.
+    // shadow ray: Features::defer_shadow_ray); the spheres are tested now.
     if occluded_outside_pair(ray, t_max) {
         return vec3<f32>(0.0);
     }

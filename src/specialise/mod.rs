@@ -121,13 +121,15 @@ pub struct Features {
     /// Adaptive sampling: each tile's samples end at its own rate times the
     /// dispatch's range (the tile rates binding, src/adaptive.rs).
     pub adaptive: bool,
-    /// A bounce traces at most one shadow ray: one point, spot or
-    /// directional light and no area lights or environment, or area lights
-    /// alone (one sample of them), or an environment alone. With a BVH of
-    /// triangles, that ray then waits for the next step's walk
-    /// (`DEFERRED_SHADOWS`); a second shadow ray would need a walk of its
-    /// own, whose mere presence in the kernel cost fig10 30% on lavapipe.
-    pub one_shadow_ray: bool,
+    /// A bounce's shadow rays are worth deferring: at most one, towards
+    /// one point, spot or directional light (no area lights, no
+    /// environment), or an environment alone. With a BVH of triangles,
+    /// that ray then waits for the next step's walk (`DEFERRED_SHADOWS`).
+    /// Measured on lavapipe (BENCHMARKS.md, issue 9): fig10 +13-22%, the
+    /// bunny under a sky +1-3%, but under a spherical area light −3-6%;
+    /// and a second shadow ray would need a walk of its own, whose mere
+    /// presence in the kernel cost fig10 30%.
+    pub defer_shadow_ray: bool,
 }
 
 impl Features {
@@ -187,11 +189,8 @@ impl Features {
             inline_lights: (1..=INLINE_LIGHTS_MAX).contains(&(scene.lights.len() + scene.directional_lights.len())),
             windows: [1; 3],
             adaptive: scene.render.adaptive,
-            one_shadow_ray: scene.lights.len()
-                + scene.directional_lights.len()
-                + usize::from(emitters)
-                + usize::from(scene.environment.is_some())
-                <= 1,
+            defer_shadow_ray: !emitters
+                && scene.lights.len() + scene.directional_lights.len() + usize::from(scene.environment.is_some()) <= 1,
         }
     }
 
@@ -223,7 +222,7 @@ impl Features {
             inline_lights: false,
             windows: [4; 3],
             adaptive: true,
-            one_shadow_ray: true,
+            defer_shadow_ray: true,
         }
     }
 
@@ -267,7 +266,7 @@ impl Features {
                 _ => [1; 3],
             },
             adaptive: bits % 9 == 2,
-            one_shadow_ray: bits % 3 != 1,
+            defer_shadow_ray: bits % 3 != 1,
         };
         let mixed = (0u32..2048).map(move |bits| make(bits, (bits.wrapping_mul(0x9e37_79b9) >> 26) & 63));
         let late = (0u32..64).flat_map(move |late| [make(0, late), make(2047, late)]);
@@ -316,7 +315,7 @@ impl Features {
             "PAIRED_WALK" => self.paired_walk(),
             // A step's shadow ray waits for the next step's walk, paired
             // with its ray, where a step has no second shadow ray.
-            "DEFERRED_SHADOWS" => self.paired_walk() && self.one_shadow_ray,
+            "DEFERRED_SHADOWS" => self.paired_walk() && self.defer_shadow_ray,
             "INLINE" => self.inline_spheres || self.inline_triangles || self.inline_materials || self.inline_lights,
             "INLINE_TRIANGLES" => self.inline_triangles,
             "INLINE_SPHERES" => self.inline_spheres,
