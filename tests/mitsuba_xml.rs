@@ -245,24 +245,10 @@ fn every_supported_plugin_is_read_with_mitsubas_conventions() {
 /// importer used to, gives 1.2e-3. 2.6e-4 leaves ~45% for the spread.
 #[test]
 fn an_xml_of_many_plugins_renders_as_mitsuba_renders_it() {
-    let Some((device, queue)) = common::gpu() else { return };
-    let reference =
-        caustica::film::Image::load_exr(&root().join("tests/reference/mitsuba-plugins-mitsuba.exr")).unwrap();
-    let s =
-        caustica::scene::load(&root().join("tests/reference/mitsuba-plugins.xml")).unwrap_or_else(|e| panic!("{e}"));
-    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    // Channel means measured within 0.03% (seeds 0-3); 0.3% is ten times
+    // that, and the flat bunny (0.21-0.46%) fails two channels of it.
+    let s = renders_as_mitsuba("mitsuba-plugins", 2.6e-4, 3e-3);
     assert_eq!((s.film.width, s.film.height, s.render.spp), (80, 60, 256));
-    let image = common::render(&device, &queue, &s).image();
-    let err = caustica::metrics::rel_mse(&image, &reference);
-    eprintln!("mitsuba-plugins.xml: relMSE {err:.3e}");
-    assert!(err <= 2.6e-4, "relMSE {err}");
-    for c in 0..3 {
-        let mean = |img: &caustica::film::Image| img.pixels.iter().map(|p| f64::from(p[c])).sum::<f64>();
-        let ratio = mean(&image) / mean(&reference);
-        // Measured within 0.03% (seeds 0-3); 0.3% is ten times that, and
-        // the flat bunny (0.21-0.46%) fails two channels of it.
-        assert!((ratio - 1.0).abs() < 3e-3, "channel {c}: mean ratio {ratio}");
-    }
 }
 
 /// Mitsuba's texture conventions (tests/reference/mitsuba-textures.xml): a
@@ -276,22 +262,30 @@ fn an_xml_of_many_plugins_renders_as_mitsuba_renders_it() {
 /// the flip to caustica's) give 1.24. 1e-4 leaves twice the spread.
 #[test]
 fn mitsuba_textures_read_as_mitsuba_reads_them() {
-    let Some((device, queue)) = common::gpu() else { return };
-    let reference =
-        caustica::film::Image::load_exr(&root().join("tests/reference/mitsuba-textures-mitsuba.exr")).unwrap();
-    let s =
-        caustica::scene::load(&root().join("tests/reference/mitsuba-textures.xml")).unwrap_or_else(|e| panic!("{e}"));
-    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let s = renders_as_mitsuba("mitsuba-textures", 1e-4, 1e-3);
     assert_eq!(s.textures.len(), 4, "two checkerboards, one image read two ways");
+}
+
+/// Loads tests/reference/NAME.xml (no warnings), renders it and compares
+/// it with Mitsuba's render of the same file, NAME-mitsuba.exr: relMSE at
+/// most `bound`, each channel's mean within `mean_tolerance` (relative).
+fn renders_as_mitsuba(name: &str, bound: f64, mean_tolerance: f64) -> caustica::scene::Scene {
+    let s =
+        caustica::scene::load(&root().join(format!("tests/reference/{name}.xml"))).unwrap_or_else(|e| panic!("{e}"));
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let Some((device, queue)) = common::gpu() else { return s };
+    let reference =
+        caustica::film::Image::load_exr(&root().join(format!("tests/reference/{name}-mitsuba.exr"))).unwrap();
     let image = common::render(&device, &queue, &s).image();
     let err = caustica::metrics::rel_mse(&image, &reference);
-    eprintln!("mitsuba-textures.xml: relMSE {err:.3e}");
-    assert!(err <= 1e-4, "relMSE {err}");
+    eprintln!("{name}.xml: relMSE {err:.3e}");
+    assert!(err <= bound, "relMSE {err}");
     for c in 0..3 {
         let mean = |img: &caustica::film::Image| img.pixels.iter().map(|p| f64::from(p[c])).sum::<f64>();
         let ratio = mean(&image) / mean(&reference);
-        assert!((ratio - 1.0).abs() < 1e-3, "channel {c}: mean ratio {ratio}");
+        assert!((ratio - 1.0).abs() < mean_tolerance, "channel {c}: mean ratio {ratio}");
     }
+    s
 }
 
 /// Mitsuba's `mi.cornell_box()` as XML (scenes/mitsuba/cornell-box.xml)
