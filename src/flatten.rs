@@ -17,13 +17,14 @@ use crate::gpu::constants::{
     LIGHT_DIRECTIONAL, LINK_COUNT_MASK, LINK_SHIFT, MATERIAL_CONDUCTOR, MATERIAL_DIFFUSE, MATERIAL_GLASS,
     MATERIAL_MIRROR, MATERIAL_PLASTIC, MICROFACET_BECKMANN, NONE, PRIM_SPHERE, PRIM_TRIANGLE, SCATTER_ONE_SIDED,
     SHADING_SMOOTH, SHADING_UV, SHADING_ZERO_SHIFT, SPOT_FALLOFF_ANGLE, SPOT_FALLOFF_COSINE, TEXTURE_CHECKERBOARD,
-    TEXTURE_NEAREST,
+    TEXTURE_CLAMP, TEXTURE_MIRROR, TEXTURE_NEAREST,
 };
 use crate::gpu::{
     GpuBvhNode, GpuEmitter, GpuEnvCell, GpuEnvironment, GpuFrame, GpuInstance, GpuMaterial, GpuPointLight, GpuSphere,
     GpuTexture, GpuTriangle, GpuTriangleShading,
 };
 use crate::microfacet;
+use crate::scene::texture::Wrap;
 use crate::scene::{CameraBasis, Distribution, Environment, Fresnel, Material, MaterialKind, Mesh, Scene, SpotFalloff};
 use glam::{BVec3, Mat4, Vec3};
 
@@ -280,12 +281,18 @@ pub fn flatten(scene: &Scene) -> Flattened {
     let mut offset = 0u32;
     for t in &scene.textures {
         let [colour0, colour1] = t.checkerboard.unwrap_or_default();
-        let flags = if t.lookup.nearest { TEXTURE_NEAREST } else { 0 }
-            | if t.checkerboard.is_some() {
-                TEXTURE_CHECKERBOARD
-            } else {
-                0
-            };
+        let wrap = match t.lookup.wrap {
+            Wrap::Repeat => 0,
+            Wrap::Clamp => TEXTURE_CLAMP,
+            Wrap::Mirror => TEXTURE_MIRROR,
+        };
+        let nearest = if t.lookup.nearest { TEXTURE_NEAREST } else { 0 };
+        let checkerboard = if t.checkerboard.is_some() {
+            TEXTURE_CHECKERBOARD
+        } else {
+            0
+        };
+        let flags = nearest | checkerboard | wrap;
         out.textures.push(GpuTexture {
             offset,
             width: t.width,

@@ -536,6 +536,11 @@ fn bad_material_keys() {
             &["material[0].texture_filter", "image"][..],
         ),
         (
+            "texture-wrap-without-image",
+            "type = \"diffuse\"\ntexture_wrap = \"clamp\"",
+            &["material[0].texture_wrap", "image"][..],
+        ),
+        (
             "checkerboard-too-bright",
             "type = \"diffuse\"\nalbedo = { checkerboard = [[0.1, 0.1, 0.1], [0.9, 1.5, 0.9]] }",
             &["material[0].albedo.checkerboard[1]", "[0, 1]"][..],

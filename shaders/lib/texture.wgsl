@@ -1,7 +1,8 @@
 // Albedo textures (src/scene/texture.rs): the uvs mapped by the texture's
 // affine map, then RGBA8 sRGB texels decoded to linear and filtered
-// bilinearly or to the nearest texel with repeat wrapping, or a
-// checkerboard of two colours (Mitsuba's `checkerboard`). OBJ texture
+// bilinearly or to the nearest texel, repeated, clamped to the edge or
+// mirrored (Mitsuba's `wrap_mode`), or a checkerboard of two colours
+// (Mitsuba's `checkerboard`). OBJ texture
 // coordinates start at the bottom left; image rows start at the top.
 
 #import scene
@@ -10,20 +11,38 @@ fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
     return select(pow((c + 0.055) / 1.055, vec3<f32>(2.4)), c / 12.92, c <= vec3<f32>(0.04045));
 }
 
+// A texel index wrapped into [0, n) as the texture's wrap mode says.
+fn wrap_index(i: i32, n: i32, flags: u32) -> i32 {
+    if (flags & TEXTURE_CLAMP) != 0u {
+        return clamp(i, 0, n - 1);
+    }
+    if (flags & TEXTURE_MIRROR) != 0u {
+        let p = ((i % (2 * n)) + 2 * n) % (2 * n);
+        return select(p, 2 * n - 1 - p, p >= n);
+    }
+    return ((i % n) + n) % n;
+}
+
 fn texel(t: Texture, x: i32, y: i32) -> vec3<f32> {
-    let w = i32(t.width);
-    let h = i32(t.height);
-    let xi = ((x % w) + w) % w;
-    let yi = ((y % h) + h) % h;
-    return srgb_to_linear(unpack4x8unorm(image_texel_at(t.offset + u32(yi * w + xi))).rgb);
+    let xi = wrap_index(x, i32(t.width), t.flags);
+    let yi = wrap_index(y, i32(t.height), t.flags);
+    return srgb_to_linear(unpack4x8unorm(image_texel_at(t.offset + u32(yi * i32(t.width) + xi))).rgb);
 }
 
 fn texture_sample(index: u32, uv_in: vec2<f32>) -> vec3<f32> {
     let t = texture_at(index);
     let uv = vec2<f32>(dot(t.u_map, vec3<f32>(uv_in, 1.0)), dot(t.v_map, vec3<f32>(uv_in, 1.0)));
-    // fract first: huge coordinates must not overflow the integer texel
-    // index. Image rows (and a checkerboard's v) count from the top.
-    let from_top = vec2<f32>(fract(uv.x), 1.0 - fract(uv.y));
+    // Reduced to one period first (repeat: 1, mirror: 2; clamp: within a
+    // period of the edges), so huge coordinates cannot overflow the
+    // integer texel index. Image rows (and a checkerboard's v) count from
+    // the top.
+    var from_top = vec2<f32>(fract(uv.x), 1.0 - fract(uv.y));
+    if (t.flags & TEXTURE_CLAMP) != 0u {
+        from_top = clamp(vec2<f32>(uv.x, 1.0 - uv.y), vec2<f32>(-1.0), vec2<f32>(2.0));
+    } else if (t.flags & TEXTURE_MIRROR) != 0u {
+        let m = vec2<f32>(uv.x, 1.0 - uv.y);
+        from_top = m - 2.0 * floor(m / 2.0);
+    }
     if (t.flags & TEXTURE_CHECKERBOARD) != 0u {
         // Mitsuba's checkerboard: colour0 where both fractions are on the
         // same side of one half.

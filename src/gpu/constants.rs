@@ -57,9 +57,12 @@ pub const MICROFACET_BECKMANN: u32 = 16;
 pub const GLASS_THIN: u32 = 32;
 
 /// `Texture.flags` bits: the nearest texel instead of bilinear filtering;
-/// a checkerboard of two colours, no texels.
+/// a checkerboard of two colours, no texels; texel indices clamped to the
+/// edge, or mirrored, instead of repeated.
 pub const TEXTURE_NEAREST: u32 = 1;
 pub const TEXTURE_CHECKERBOARD: u32 = 2;
+pub const TEXTURE_CLAMP: u32 = 4;
+pub const TEXTURE_MIRROR: u32 = 8;
 
 /// `PointLight.falloff`: a spot light's intensity between its beam width
 /// and cutoff falls linearly in angle (Mitsuba's `spot`), or as the square
@@ -159,6 +162,8 @@ const SHARED: &[(&str, u32)] = &[
     ("GLASS_THIN", GLASS_THIN),
     ("TEXTURE_NEAREST", TEXTURE_NEAREST),
     ("TEXTURE_CHECKERBOARD", TEXTURE_CHECKERBOARD),
+    ("TEXTURE_CLAMP", TEXTURE_CLAMP),
+    ("TEXTURE_MIRROR", TEXTURE_MIRROR),
     ("SPOT_FALLOFF_ANGLE", SPOT_FALLOFF_ANGLE),
     ("SPOT_FALLOFF_COSINE", SPOT_FALLOFF_COSINE),
     ("LIGHT_POINT", LIGHT_POINT),

@@ -13,7 +13,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::mesh::{self, Placement};
-use super::texture::Lookup;
+use super::texture::{Lookup, Wrap};
 use super::{
     Camera, ConductorIndex, DirectionalLight, Distribution, Environment, Film, Filter, Fresnel, LightSampling,
     Material, MaterialKind, PointLight, RenderSettings, SamplerKind, Scene, Sphere, Texture,
@@ -189,6 +189,7 @@ struct MaterialDef {
     albedo_scale: Option<[f32; 3]>,
     uv_transform: Option<[[f32; 3]; 2]>,
     texture_filter: Option<TextureFilterName>,
+    texture_wrap: Option<TextureWrapName>,
     ior: Option<f32>,
     exterior_ior: Option<f32>,
     fresnel: Option<FresnelName>,
@@ -218,6 +219,14 @@ enum AlbedoDef {
 enum TextureFilterName {
     Bilinear,
     Nearest,
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "lowercase")]
+enum TextureWrapName {
+    Repeat,
+    Clamp,
+    Mirror,
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -796,15 +805,25 @@ impl Validator<'_> {
                 "maps a texture's uvs: give albedo a texture too".into(),
             ));
         }
-        if !matches!(d.albedo, Some(AlbedoDef::Texture(_))) && d.texture_filter.is_some() {
-            return Err(self.err(
-                m,
-                key("texture_filter"),
-                "filters an image texture: give albedo = \"file.png\" too".into(),
-            ));
+        for (name, given) in [
+            ("texture_filter", d.texture_filter.is_some()),
+            ("texture_wrap", d.texture_wrap.is_some()),
+        ] {
+            if given && !matches!(d.albedo, Some(AlbedoDef::Texture(_))) {
+                return Err(self.err(
+                    m,
+                    key(name),
+                    "reads an image texture: give albedo = \"file.png\" too".into(),
+                ));
+            }
         }
         let mut lookup = Lookup {
             nearest: d.texture_filter == Some(TextureFilterName::Nearest),
+            wrap: match d.texture_wrap {
+                None | Some(TextureWrapName::Repeat) => Wrap::Repeat,
+                Some(TextureWrapName::Clamp) => Wrap::Clamp,
+                Some(TextureWrapName::Mirror) => Wrap::Mirror,
+            },
             ..Lookup::default()
         };
         if let Some(rows) = d.uv_transform {

@@ -483,15 +483,26 @@ impl<'a> Converter<'a> {
                             }
                         },
                     };
-                    if let Some((mode, at)) = self.string(&mut p, "wrap_mode") {
-                        if mode != "repeat" {
-                            self.warn(at, format!("wrap_mode `{mode}` is read as repeat"));
-                        }
-                    }
+                    let wrap = match self.string(&mut p, "wrap_mode") {
+                        None => None,
+                        Some((mode, at)) => match mode.as_str() {
+                            "repeat" | "clamp" | "mirror" => Some(mode),
+                            other => {
+                                return Err(
+                                    self.error(at, format!("wrap_mode `{other}` is not repeat, clamp or mirror"))
+                                )
+                            }
+                        },
+                    };
                     p.take("raw");
                     let uv_map = self.uv_map(&mut p)?;
                     self.leftovers(node, &p);
-                    Ok(Colour::Texture { path, uv_map, nearest })
+                    Ok(Colour::Texture {
+                        path,
+                        uv_map,
+                        nearest,
+                        wrap,
+                    })
                 }
                 Some("checkerboard") => {
                     let mut p = self.params(node);
@@ -1494,6 +1505,7 @@ enum Colour {
         path: PathBuf,
         uv_map: Option<[[f64; 3]; 2]>,
         nearest: bool,
+        wrap: Option<String>,
     },
     Checkerboard {
         colours: [[f64; 3]; 2],
@@ -1510,10 +1522,18 @@ impl Colour {
                 t.insert("albedo".into(), vec3(*c));
                 None
             }
-            Colour::Texture { path, uv_map, nearest } => {
+            Colour::Texture {
+                path,
+                uv_map,
+                nearest,
+                wrap,
+            } => {
                 t.insert("albedo".into(), Value::String(absolute(path)));
                 if *nearest {
                     t.insert("texture_filter".into(), "nearest".into());
+                }
+                if let Some(wrap) = wrap {
+                    t.insert("texture_wrap".into(), wrap.as_str().into());
                 }
                 *uv_map
             }

@@ -35,6 +35,19 @@ pub struct Lookup {
     /// The nearest texel instead of bilinear filtering (Mitsuba's
     /// `filter_type = "nearest"`).
     pub nearest: bool,
+    /// Beyond the image's edges (Mitsuba's `wrap_mode`).
+    pub wrap: Wrap,
+}
+
+/// How an image continues past its edges.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Wrap {
+    #[default]
+    Repeat,
+    /// The edge texels.
+    Clamp,
+    /// Reflected at every edge.
+    Mirror,
 }
 
 impl Default for Lookup {
@@ -42,6 +55,7 @@ impl Default for Lookup {
         Lookup {
             uv_transform: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
             nearest: false,
+            wrap: Wrap::Repeat,
         }
     }
 }

@@ -1,12 +1,12 @@
 <scene version="3.0.0">
-    <!-- Mitsuba's texture conventions: a checkerboard on a rectangle and on a sphere, a bitmap read nearest and one bilinear, each through a to_uv map (scale, rotate, translate). tests/mitsuba_xml.rs renders it against tests/reference/mitsuba-textures-mitsuba.exr (Mitsuba 3 llvm_ad_rgb, 4096 spp). -->
+    <!-- Mitsuba's texture conventions: a checkerboard on a rectangle and on a sphere, a bitmap read nearest and one bilinear, each through a to_uv map (scale, rotate, translate), and bitmaps clamped and mirrored past their edges. tests/mitsuba_xml.rs renders it against tests/reference/mitsuba-textures-mitsuba.exr (Mitsuba 3 llvm_ad_rgb, 4096 spp). -->
     <default name="spp" value="256"/>
     <integrator type="path"><integer name="max_depth" value="2"/></integrator>
     <sensor type="perspective">
         <float name="fov" value="40"/>
-        <transform name="to_world"><lookat origin="0, 9, 7" target="0, 0, 0" up="0, 1, 0"/></transform>
+        <transform name="to_world"><lookat origin="0, 14, 10" target="0, 0, 1.4" up="0, 1, 0"/></transform>
         <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
-        <film type="hdrfilm"><integer name="width" value="96"/><integer name="height" value="64"/><rfilter type="box"/></film>
+        <film type="hdrfilm"><integer name="width" value="128"/><integer name="height" value="64"/><rfilter type="box"/></film>
     </sensor>
     <shape type="rectangle">
         <transform name="to_world"><scale value="1.8"/><rotate x="1" angle="-90"/><translate x="-4"/></transform>
@@ -27,6 +27,20 @@
         <bsdf type="diffuse"><texture type="bitmap" name="reflectance">
             <string name="filename" value="texels-4x4.png"/>
             <transform name="to_uv"><translate x="0.3" y="-0.2"/></transform>
+        </texture></bsdf>
+    </shape>
+    <shape type="rectangle">
+        <transform name="to_world"><scale value="1.4"/><rotate x="1" angle="-90"/><translate x="-3.2" z="3.6"/></transform>
+        <bsdf type="diffuse"><texture type="bitmap" name="reflectance">
+            <string name="filename" value="texels-4x4.png"/><string name="wrap_mode" value="clamp"/>
+            <transform name="to_uv"><scale x="2" y="2"/><translate x="-0.5" y="-0.5"/></transform>
+        </texture></bsdf>
+    </shape>
+    <shape type="rectangle">
+        <transform name="to_world"><scale value="1.4"/><rotate x="1" angle="-90"/><translate x="3.2" z="3.6"/></transform>
+        <bsdf type="diffuse"><texture type="bitmap" name="reflectance">
+            <string name="filename" value="texels-4x4.png"/><string name="wrap_mode" value="mirror"/><string name="filter_type" value="nearest"/>
+            <transform name="to_uv"><scale x="2.5" y="2.5"/><translate x="0.1" y="0.3"/></transform>
         </texture></bsdf>
     </shape>
     <shape type="sphere">
