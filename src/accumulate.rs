@@ -329,8 +329,7 @@ impl Renderer {
             return Err(Error::Gpu(e.to_string()));
         }
 
-        let aspect = width as f32 / height as f32;
-        let basis = scene.camera.basis(aspect);
+        let basis = scene.camera.film_basis(&scene.film);
         Ok(Renderer {
             device: device.clone(),
             queue: queue.clone(),
@@ -423,9 +422,8 @@ impl Renderer {
     /// Moves the camera (the live preview's orbit and dolly) and discards
     /// the samples, which showed the old view.
     pub fn set_camera(&mut self, camera: crate::scene::Camera) -> Result<()> {
-        let (w, h) = self.film_size();
         self.scene.camera = camera;
-        self.basis = camera.basis(w as f32 / h as f32);
+        self.basis = camera.film_basis(&self.scene.film);
         self.reset()
     }
 

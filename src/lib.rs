@@ -230,6 +230,13 @@ impl Overrides {
     /// Applies and validates the overrides (errors name the flag).
     pub fn apply(&self, scene: &mut Scene) -> Result<()> {
         let flag = |name: &str, m: String| Error::invalid("command line", name, m);
+        if self.width.is_some() || self.height.is_some() {
+            // The size of the whole film: a crop window is dropped.
+            if let Some(c) = scene.film.crop.take() {
+                scene.film.width = c.full_width;
+                scene.film.height = c.full_height;
+            }
+        }
         if let Some(w) = self.width {
             scene::file::check_dimension(w).map_err(|m| flag("--width", m))?;
             scene.film.width = w;

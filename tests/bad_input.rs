@@ -127,6 +127,20 @@ fn negative_radius() {
     );
 }
 
+/// A crop window must be non-empty and inside the film.
+#[test]
+fn crop_windows_outside_the_film() {
+    for (name, crop) in [("crop-past-edge", "[4, 0, 5, 8]"), ("crop-empty", "[0, 0, 0, 8]")] {
+        let text = GOOD.replace("height = 8", &format!("height = 8\ncrop = {crop}"));
+        expect_error(
+            name,
+            Some(&text),
+            &[],
+            &["scene.toml", "film.crop", "inside the 8x8 film"],
+        );
+    }
+}
+
 #[test]
 fn zero_size_in_file_and_on_command_line() {
     let text = GOOD.replace("width = 8", "width = 0");

@@ -117,3 +117,50 @@ fn out_of_focus_an_edge_blurs_over_the_circle_of_confusion() {
     // The disk spans ~6 columns here: the edge is really blurred.
     assert!(blurred >= 4, "only {blurred} columns in the blur");
 }
+
+/// A crop window (`[film] crop`, Mitsuba's `crop_*`) renders the same
+/// pixels as that window of the whole film: a checkerboard plane under a
+/// uniform background, one bounce (ρ·L exactly, see materials.rs), so a
+/// pixel inside one square is that colour in both renders, and the two
+/// agree everywhere within the jitter of the squares' edges. With the
+/// window's offset ignored (the crop's own aspect, or its centre at the
+/// film's), whole squares move and most pixels disagree. With a thin lens
+/// too, which must still focus on its plane.
+#[test]
+fn a_crop_window_renders_that_window_of_the_film() {
+    let Some((device, queue)) = gpu() else { return };
+    for lens in ["", "aperture = 0.05\nfocus_distance = 3\n"] {
+        let text = |film: &str| {
+            format!(
+                "[camera]\nposition = [0.3, -0.2, 3]\nlook_at = [0.3, -0.2, 0]\nvfov = 30\n{lens}\
+                 [film]\nwidth = 96\nheight = 64\n{film}\n\
+                 [render]\nspp = 64\nmax_bounces = 1\nbackground = [1, 1, 1]\n\
+                 [[material]]\nname = \"board\"\ntype = \"diffuse\"\n\
+                 albedo = {{ checkerboard = [[0.8, 0.2, 0.1], [0.1, 0.3, 0.7]] }}\n\
+                 uv_transform = [[4, 0, 0], [0, 4, 0]]\n\
+                 [[mesh]]\nshape = \"rectangle\"\nmaterial = \"board\"\nscale = 3\n"
+            )
+        };
+        let full = common::render(&device, &queue, &common::scene(&text(""))).image();
+        let (x0, y0, w, h) = (50usize, 10usize, 40usize, 24usize);
+        let scene = common::scene(&text(&format!("crop = [{x0}, {y0}, {w}, {h}]")));
+        assert_eq!((scene.film.width, scene.film.height), (w as u32, h as u32));
+        let crop = common::render(&device, &queue, &scene).image();
+        let (mut same, mut close) = (0, 0);
+        for y in 0..h {
+            for x in 0..w {
+                let a = crop.pixels[y * w + x];
+                let b = full.pixels[(y + y0) * 96 + x + x0];
+                let d = (0..3).map(|k| (a[k] - b[k]).abs()).fold(0.0f32, f32::max);
+                same += usize::from(d <= 1e-5);
+                close += usize::from(d <= 0.1);
+            }
+        }
+        let n = w * h;
+        // Inside the squares (about 30 pixels wide: 96% of the pixels
+        // measured) the two are equal, on the edges within the jitter's
+        // noise; the window's offset ignored left 38% equal, 46% close.
+        assert!(same > n * 4 / 5, "lens {lens:?}: {same} of {n} pixels equal");
+        assert!(close > n * 19 / 20, "lens {lens:?}: {close} of {n} pixels within 0.1");
+    }
+}

@@ -83,6 +83,11 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             "sampler": {"type": "independent", "sample_count": spp or render.get("spp", 64)},
         },
     }
+    if "crop" in film and not (width or height):
+        # The window of the whole film (a size given here replaces the
+        # film and drops the crop, as caustica's --width/--height do).
+        x, y, cw, ch = film["crop"]
+        scene["sensor"]["film"].update(crop_offset_x=x, crop_offset_y=y, crop_width=cw, crop_height=ch)
     bg = render.get("background", [0, 0, 0])
     env = s.get("environment")
     if env:

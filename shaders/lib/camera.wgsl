@@ -31,7 +31,9 @@ fn camera_ray(pixel: vec2<u32>, rng: ptr<function, Rng>) -> Ray {
     // Screen coordinates in [-1, 1], +y at the top row.
     let sx = 2.0 * film.x / size.x - 1.0;
     let sy = 1.0 - 2.0 * film.y / size.y;
-    // frame.forward is unit, so d reaches the focus plane at FOCUS_DISTANCE·d.
+    // frame.forward's component along the view is 1 (it is the unit view
+    // direction, moved within the image plane for a crop window:
+    // Camera::film_basis), so d reaches the focus plane at FOCUS_DISTANCE·d.
     let d = frame.forward + sx * frame.right + sy * frame.up;
 #ifdef THIN_LENS
     let lens = APERTURE * sample_concentric_disk(rand2(rng));

@@ -34,6 +34,30 @@ pub struct CameraBasis {
 }
 
 impl Camera {
+    /// The image-plane basis for `film`: its aspect ratio, and for a crop
+    /// window the basis of the full film remapped so that the window's
+    /// own screen coordinates (-1 to 1 across it) reach the window's part
+    /// of the full film's image plane: `right` and `up` scaled by the
+    /// window's share of the film, `forward` moved to the window's centre
+    /// (its component along the view stays 1, so a thin lens still
+    /// focuses on the same plane).
+    pub fn film_basis(&self, film: &super::Film) -> CameraBasis {
+        let Some(c) = film.crop else {
+            return self.basis(film.width as f32 / film.height as f32);
+        };
+        let (w, h) = (film.width as f32, film.height as f32);
+        let (fw, fh) = (c.full_width as f32, c.full_height as f32);
+        let full = self.basis(fw / fh);
+        let ox = (w + 2.0 * c.x as f32) / fw - 1.0;
+        let oy = 1.0 - (h + 2.0 * c.y as f32) / fh;
+        CameraBasis {
+            origin: full.origin,
+            forward: full.forward + ox * full.right + oy * full.up,
+            right: full.right * (w / fw),
+            up: full.up * (h / fh),
+        }
+    }
+
     /// Builds the image-plane basis for an image of the given aspect ratio
     /// (width / height). The scene loader has already rejected degenerate
     /// cameras (up parallel to the view direction, fov out of range).

@@ -15,7 +15,7 @@ use toml::Spanned;
 use super::mesh::{self, Placement};
 use super::texture::{Lookup, Wrap};
 use super::{
-    Camera, ConductorIndex, DirectionalLight, Distribution, Environment, Film, Filter, Fresnel, LightSampling,
+    Camera, ConductorIndex, Crop, DirectionalLight, Distribution, Environment, Film, Filter, Fresnel, LightSampling,
     Material, MaterialKind, PointLight, RenderSettings, SamplerKind, Scene, Sphere, Texture,
 };
 use crate::error::{Error, Result};
@@ -138,6 +138,7 @@ struct FilmDef {
     height: Option<u32>,
     exposure: Option<f32>,
     gamma: Option<f32>,
+    crop: Option<[u32; 4]>,
 }
 
 #[derive(Deserialize, Default)]
@@ -727,11 +728,38 @@ impl Validator<'_> {
                 format!("must be a finite number > 0, got {gamma}"),
             ));
         }
+        // A crop window [x, y, width, height] inside the film: the image
+        // rendered.
+        let (mut width, mut height, mut crop) = (width, height, None);
+        if let Some([x, y, w, h]) = d.crop {
+            let inside = w >= 1
+                && h >= 1
+                && u64::from(x) + u64::from(w) <= u64::from(width)
+                && u64::from(y) + u64::from(h) <= u64::from(height);
+            if !inside {
+                return Err(self.err(
+                    f,
+                    "film.crop".into(),
+                    format!(
+                        "[x, y, width, height] = {:?} must be a non-empty window inside the {width}x{height} film",
+                        [x, y, w, h]
+                    ),
+                ));
+            }
+            crop = Some(Crop {
+                x,
+                y,
+                full_width: width,
+                full_height: height,
+            });
+            (width, height) = (w, h);
+        }
         Ok(Film {
             width,
             height,
             exposure,
             gamma,
+            crop,
         })
     }
 

@@ -732,6 +732,18 @@ impl<'a> Converter<'a> {
             height = self.float(&mut f, "height", 576.0)?;
             self.film.insert("width".into(), Value::Integer(width as i64));
             self.film.insert("height".into(), Value::Integer(height as i64));
+            // A crop window (Mitsuba renders only it): caustica's film.crop.
+            let crop_given = ["crop_offset_x", "crop_offset_y", "crop_width", "crop_height"]
+                .iter()
+                .any(|&n| f.values.iter().any(|(name, _, _)| name == n));
+            if crop_given {
+                let x = self.float(&mut f, "crop_offset_x", 0.0)?;
+                let y = self.float(&mut f, "crop_offset_y", 0.0)?;
+                let w = self.float(&mut f, "crop_width", width)?;
+                let h = self.float(&mut f, "crop_height", height)?;
+                let window = [x, y, w, h].map(|v| Value::Integer(v as i64));
+                self.film.insert("crop".into(), Value::Array(window.to_vec()));
+            }
             if let Some(filter) = film.children().find(|c| c.tag_name().name() == "rfilter") {
                 match filter.attribute("type") {
                     Some("box") => {

@@ -59,12 +59,26 @@ pub struct Scene {
 /// Output image size and display transform.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Film {
+    /// The image rendered, in pixels: the crop window's size when cropped.
     pub width: u32,
     pub height: u32,
     /// Linear multiplier applied to radiance before gamma (display only).
     pub exposure: f32,
     /// Display gamma: `display = clamp(exposure * L, 0, 1)^(1/gamma)`.
     pub gamma: f32,
+    /// Only a window of a larger film is rendered (Mitsuba's `crop_*`).
+    pub crop: Option<Crop>,
+}
+
+/// A film's crop window: the rendered image is the `width` x `height`
+/// pixels from (x, y) (from the top left) of a film of `full_width` x
+/// `full_height`, which sets the camera's aspect.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Crop {
+    pub x: u32,
+    pub y: u32,
+    pub full_width: u32,
+    pub full_height: u32,
 }
 
 /// How the image is sampled.
