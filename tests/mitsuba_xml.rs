@@ -689,3 +689,40 @@ fn mesh_uvs_read_as_mitsuba_reads_each_format() {
         }
     }
 }
+
+/// A film's crop window is read as `[film] crop` (the image is the window;
+/// Mitsuba's defaults: offsets 0, the window the film's size), and one
+/// that leaves the film is an error naming the key, as Mitsuba refuses it
+/// (an offset alone leaves it too: its window keeps the film's size).
+#[test]
+fn film_crop_windows_are_read() {
+    let d = Dir::new("mitsuba-crop");
+    let scene = |film: &str| {
+        format!(
+            "<scene version=\"3.0.0\"><sensor type=\"perspective\"><transform name=\"to_world\">\
+             <lookat origin=\"0, 0, 5\" target=\"0, 0, 0\"/></transform>\
+             <film type=\"hdrfilm\"><integer name=\"width\" value=\"64\"/><integer name=\"height\" value=\"48\"/>{film}</film>\
+             </sensor></scene>"
+        )
+    };
+    let s = load(
+        &d,
+        "crop.xml",
+        &scene(
+            "<integer name=\"crop_offset_x\" value=\"8\"/><integer name=\"crop_offset_y\" value=\"4\"/>\
+         <integer name=\"crop_width\" value=\"20\"/><integer name=\"crop_height\" value=\"10\"/>",
+        ),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    assert_eq!((s.film.width, s.film.height), (20, 10));
+    let crop = s.film.crop.expect("a crop");
+    assert_eq!((crop.x, crop.y, crop.full_width, crop.full_height), (8, 4, 64, 48));
+    for (name, film) in [
+        ("outside.xml", "<integer name=\"crop_width\" value=\"80\"/>"),
+        ("offset.xml", "<integer name=\"crop_offset_x\" value=\"16\"/>"),
+    ] {
+        let e = load(&d, name, &scene(film)).unwrap_err();
+        assert!(e.to_string().contains("film.crop"), "{name}: {e}");
+    }
+}
