@@ -17,7 +17,7 @@ use crate::gpu::constants::{
     LIGHT_DIRECTIONAL, LINK_COUNT_MASK, LINK_SHIFT, MATERIAL_CONDUCTOR, MATERIAL_DIFFUSE, MATERIAL_GLASS,
     MATERIAL_MIRROR, MATERIAL_PLASTIC, MICROFACET_BECKMANN, NONE, PRIM_SPHERE, PRIM_TRIANGLE, SCATTER_ONE_SIDED,
     SHADING_SMOOTH, SHADING_UV, SHADING_ZERO_SHIFT, SPOT_FALLOFF_ANGLE, SPOT_FALLOFF_COSINE, TEXTURE_CHECKERBOARD,
-    TEXTURE_CLAMP, TEXTURE_MIRROR, TEXTURE_NEAREST,
+    TEXTURE_CLAMP, TEXTURE_LINEAR, TEXTURE_MIRROR, TEXTURE_NEAREST,
 };
 use crate::gpu::{
     GpuBvhNode, GpuEmitter, GpuEnvCell, GpuEnvironment, GpuFrame, GpuInstance, GpuMaterial, GpuPointLight, GpuSphere,
@@ -292,7 +292,8 @@ pub fn flatten(scene: &Scene) -> Flattened {
         } else {
             0
         };
-        let flags = nearest | checkerboard | wrap;
+        let linear = if t.lookup.linear { TEXTURE_LINEAR } else { 0 };
+        let flags = nearest | checkerboard | wrap | linear;
         out.textures.push(GpuTexture {
             offset,
             width: t.width,

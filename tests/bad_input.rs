@@ -550,6 +550,11 @@ fn bad_material_keys() {
             &["material[0].texture_filter", "image"][..],
         ),
         (
+            "texture-linear-without-image",
+            "type = \"diffuse\"\ntexture_linear = true",
+            &["material[0].texture_linear", "image"][..],
+        ),
+        (
             "texture-wrap-without-image",
             "type = \"diffuse\"\ntexture_wrap = \"clamp\"",
             &["material[0].texture_wrap", "image"][..],

@@ -253,15 +253,15 @@ fn an_xml_of_many_plugins_renders_as_mitsuba_renders_it() {
 
 /// Mitsuba's texture conventions (tests/reference/mitsuba-textures.xml): a
 /// checkerboard on a rectangle and on a sphere, a 4x4 bitmap read nearest
-/// and bilinear, clamped and mirrored past its edges, each through a
-/// `to_uv` map (scale, rotate, translate), read as Mitsuba reads them and
-/// rendered at 256 spp against Mitsuba 3's render of the same file
-/// (llvm_ad_rgb, 4096 spp). Measured on lavapipe, seeds 0-3: relMSE
-/// 5.5e-5 to 5.9e-5 (caustica's noise and the reference's; the lit
-/// surfaces see a uniform sky), channel means within 0.014%; the uv maps
-/// applied to Mitsuba's v (not conjugated by the flip to caustica's) give
-/// 1.24, every image repeated past its edges 0.39. 1e-4 leaves ~70% for
-/// the spread.
+/// and bilinear, clamped and mirrored past its edges and once raw
+/// (linear), each through a `to_uv` map (scale, rotate, translate), read
+/// as Mitsuba reads them and rendered at 256 spp against Mitsuba 3's
+/// render of the same file (llvm_ad_rgb, 4096 spp). Measured on lavapipe,
+/// seeds 0-3: relMSE 5.4e-5 to 5.8e-5 (caustica's noise and the
+/// reference's; the lit surfaces see a uniform sky), channel means within
+/// 0.014%; the uv maps applied to Mitsuba's v (not conjugated by the flip
+/// to caustica's) give 1.24, every image repeated past its edges 0.39,
+/// the raw one decoded as sRGB 0.031. 1e-4 leaves ~70% for the spread.
 #[test]
 fn mitsuba_textures_read_as_mitsuba_reads_them() {
     let s = renders_as_mitsuba("mitsuba-textures", 1e-4, 1e-3);

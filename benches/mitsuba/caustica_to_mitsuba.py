@@ -121,6 +121,7 @@ def load(path, width=None, height=None, spp=None, max_bounces=None):
             if m.get("texture_filter", "bilinear") == "nearest":
                 colour["filter_type"] = "nearest"
             colour["wrap_mode"] = m.get("texture_wrap", "repeat")
+            colour["raw"] = bool(m.get("texture_linear", False))
         elif isinstance(albedo, dict):
             c0, c1 = albedo["checkerboard"]
             colour = {"type": "checkerboard", "color0": {"type": "rgb", "value": c0}, "color1": {"type": "rgb", "value": c1}}

@@ -1,5 +1,6 @@
 // Albedo textures (src/scene/texture.rs): the uvs mapped by the texture's
-// affine map, then RGBA8 sRGB texels decoded to linear and filtered
+// affine map, then RGBA8 sRGB texels decoded to linear (or read as linear
+// values: Mitsuba's `raw`) and filtered
 // bilinearly or to the nearest texel, repeated, clamped to the edge or
 // mirrored (Mitsuba's `wrap_mode`), or a checkerboard of two colours
 // (Mitsuba's `checkerboard`). OBJ texture
@@ -26,7 +27,8 @@ fn wrap_index(i: i32, n: i32, flags: u32) -> i32 {
 fn texel(t: Texture, x: i32, y: i32) -> vec3<f32> {
     let xi = wrap_index(x, i32(t.width), t.flags);
     let yi = wrap_index(y, i32(t.height), t.flags);
-    return srgb_to_linear(unpack4x8unorm(image_texel_at(t.offset + u32(yi * i32(t.width) + xi))).rgb);
+    let c = unpack4x8unorm(image_texel_at(t.offset + u32(yi * i32(t.width) + xi))).rgb;
+    return select(srgb_to_linear(c), c, (t.flags & TEXTURE_LINEAR) != 0u);
 }
 
 fn texture_sample(index: u32, uv_in: vec2<f32>) -> vec3<f32> {

@@ -63,6 +63,9 @@ pub const TEXTURE_NEAREST: u32 = 1;
 pub const TEXTURE_CHECKERBOARD: u32 = 2;
 pub const TEXTURE_CLAMP: u32 = 4;
 pub const TEXTURE_MIRROR: u32 = 8;
+/// `Texture.flags` bit: the texels hold linear values, not sRGB-encoded
+/// ones (Mitsuba's `raw`).
+pub const TEXTURE_LINEAR: u32 = 16;
 
 /// `PointLight.falloff`: a spot light's intensity between its beam width
 /// and cutoff falls linearly in angle (Mitsuba's `spot`), or as the square
@@ -164,6 +167,7 @@ const SHARED: &[(&str, u32)] = &[
     ("TEXTURE_CHECKERBOARD", TEXTURE_CHECKERBOARD),
     ("TEXTURE_CLAMP", TEXTURE_CLAMP),
     ("TEXTURE_MIRROR", TEXTURE_MIRROR),
+    ("TEXTURE_LINEAR", TEXTURE_LINEAR),
     ("SPOT_FALLOFF_ANGLE", SPOT_FALLOFF_ANGLE),
     ("SPOT_FALLOFF_COSINE", SPOT_FALLOFF_COSINE),
     ("LIGHT_POINT", LIGHT_POINT),

@@ -191,6 +191,7 @@ struct MaterialDef {
     uv_transform: Option<[[f32; 3]; 2]>,
     texture_filter: Option<TextureFilterName>,
     texture_wrap: Option<TextureWrapName>,
+    texture_linear: Option<bool>,
     ior: Option<f32>,
     exterior_ior: Option<f32>,
     fresnel: Option<FresnelName>,
@@ -836,6 +837,7 @@ impl Validator<'_> {
         for (name, given) in [
             ("texture_filter", d.texture_filter.is_some()),
             ("texture_wrap", d.texture_wrap.is_some()),
+            ("texture_linear", d.texture_linear.is_some()),
         ] {
             if given && !matches!(d.albedo, Some(AlbedoDef::Texture(_))) {
                 return Err(self.err(
@@ -852,6 +854,7 @@ impl Validator<'_> {
                 Some(TextureWrapName::Clamp) => Wrap::Clamp,
                 Some(TextureWrapName::Mirror) => Wrap::Mirror,
             },
+            linear: d.texture_linear.unwrap_or(false),
             ..Lookup::default()
         };
         if let Some(rows) = d.uv_transform {

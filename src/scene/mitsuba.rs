@@ -494,7 +494,7 @@ impl<'a> Converter<'a> {
                             }
                         },
                     };
-                    p.take("raw");
+                    let linear = self.boolean(&mut p, "raw", false)?;
                     let uv_map = self.uv_map(&mut p)?;
                     self.leftovers(node, &p);
                     Ok(Colour::Texture {
@@ -502,6 +502,7 @@ impl<'a> Converter<'a> {
                         uv_map,
                         nearest,
                         wrap,
+                        linear,
                     })
                 }
                 Some("checkerboard") => {
@@ -1518,6 +1519,7 @@ enum Colour {
         uv_map: Option<[[f64; 3]; 2]>,
         nearest: bool,
         wrap: Option<String>,
+        linear: bool,
     },
     Checkerboard {
         colours: [[f64; 3]; 2],
@@ -1539,8 +1541,12 @@ impl Colour {
                 uv_map,
                 nearest,
                 wrap,
+                linear,
             } => {
                 t.insert("albedo".into(), Value::String(absolute(path)));
+                if *linear {
+                    t.insert("texture_linear".into(), Value::Boolean(true));
+                }
                 if *nearest {
                     t.insert("texture_filter".into(), "nearest".into());
                 }

@@ -37,6 +37,8 @@ pub struct Lookup {
     pub nearest: bool,
     /// Beyond the image's edges (Mitsuba's `wrap_mode`).
     pub wrap: Wrap,
+    /// The texels are linear values, not sRGB-encoded (Mitsuba's `raw`).
+    pub linear: bool,
 }
 
 /// How an image continues past its edges.
@@ -56,6 +58,7 @@ impl Default for Lookup {
             uv_transform: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
             nearest: false,
             wrap: Wrap::Repeat,
+            linear: false,
         }
     }
 }

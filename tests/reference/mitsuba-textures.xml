@@ -1,5 +1,5 @@
 <scene version="3.0.0">
-    <!-- Mitsuba's texture conventions: a checkerboard on a rectangle and on a sphere, a bitmap read nearest and one bilinear, each through a to_uv map (scale, rotate, translate), and bitmaps clamped and mirrored past their edges. tests/mitsuba_xml.rs renders it against tests/reference/mitsuba-textures-mitsuba.exr (Mitsuba 3 llvm_ad_rgb, 4096 spp). -->
+    <!-- Mitsuba's texture conventions: a checkerboard on a rectangle and on a sphere, a bitmap read nearest and one bilinear, each through a to_uv map (scale, rotate, translate), bitmaps clamped and mirrored past their edges, and one read raw (linear). tests/mitsuba_xml.rs renders it against tests/reference/mitsuba-textures-mitsuba.exr (Mitsuba 3 llvm_ad_rgb, 4096 spp). -->
     <default name="spp" value="256"/>
     <integrator type="path"><integer name="max_depth" value="2"/></integrator>
     <sensor type="perspective">
@@ -25,7 +25,7 @@
     <shape type="rectangle">
         <transform name="to_world"><scale value="1.8"/><rotate x="1" angle="-90"/><translate x="4"/></transform>
         <bsdf type="diffuse"><texture type="bitmap" name="reflectance">
-            <string name="filename" value="texels-4x4.png"/>
+            <string name="filename" value="texels-4x4.png"/><boolean name="raw" value="true"/>
             <transform name="to_uv"><translate x="0.3" y="-0.2"/></transform>
         </texture></bsdf>
     </shape>
