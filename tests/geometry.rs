@@ -338,7 +338,9 @@ fn paired_walks_answer_as_separate_walks() {
             assert_eq!(p.t.to_bits(), s.t.to_bits(), "{}", what());
             assert_eq!((p.kind, p.occluded), (s.kind, s.occluded), "{}", what());
             if p.prim != s.prim {
-                // A tie on a shared edge: the other triangle at the same t.
+                // A tie on a shared edge: the other triangle at the same t,
+                // by the CPU twin's test of it to 1e-5 of t (as in
+                // gpu_hits_match_cpu: the GPU may fuse multiply-adds).
                 assert_eq!(s.kind, 2, "{}", what());
                 let r = &rays[k];
                 let frame = RayFrame::new(Vec3::from(r.origin), Vec3::from(r.dir));
@@ -351,6 +353,9 @@ fn paired_walks_answer_as_separate_walks() {
             triangle_hits += usize::from(s.kind == 2);
             occluded += usize::from(s.occluded != 0);
         }
+        // Both queries are exercised: measured 825 and 607 triangle hits,
+        // 928 and 892 occluded; the bounds only rule out rays that all
+        // miss, or all are blocked.
         assert!(
             triangle_hits > 400 && occluded > 400 && occluded < rays.len() - 400,
             "{name}: {triangle_hits} triangle hits, {occluded} occluded of {}",

@@ -1,10 +1,10 @@
 // Albedo textures (src/scene/texture.rs): the uvs mapped by the texture's
 // affine map, then RGBA8 sRGB texels decoded to linear (or read as linear
-// values: Mitsuba's `raw`) and filtered
-// bilinearly or to the nearest texel, repeated, clamped to the edge or
-// mirrored (Mitsuba's `wrap_mode`), or a checkerboard of two colours
-// (Mitsuba's `checkerboard`). OBJ texture
-// coordinates start at the bottom left; image rows start at the top.
+// values: Mitsuba's `raw`) and filtered bilinearly or to the nearest
+// texel, repeated, clamped to the edge or mirrored (Mitsuba's
+// `wrap_mode`); or a checkerboard of two colours (Mitsuba's
+// `checkerboard`). OBJ texture coordinates start at the bottom left; image
+// rows start at the top.
 
 #import scene
 

@@ -157,7 +157,8 @@ struct Texture {
     offset: u32,
     width: u32,
     height: u32,
-    // TEXTURE_NEAREST | TEXTURE_CHECKERBOARD.
+    // TEXTURE_NEAREST | TEXTURE_CHECKERBOARD | TEXTURE_CLAMP |
+    // TEXTURE_MIRROR | TEXTURE_LINEAR.
     flags: u32,
     // The uv map's rows: u' = u_map · (u, v, 1), v' = v_map · (u, v, 1).
     u_map: vec3<f32>,

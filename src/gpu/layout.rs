@@ -230,7 +230,8 @@ pub struct GpuTexture {
     pub offset: u32,
     pub width: u32,
     pub height: u32,
-    /// TEXTURE_NEAREST | TEXTURE_CHECKERBOARD.
+    /// TEXTURE_NEAREST | TEXTURE_CHECKERBOARD | TEXTURE_CLAMP |
+    /// TEXTURE_MIRROR | TEXTURE_LINEAR.
     pub flags: u32,
     /// The uv map's rows: u' = u_map · (u, v, 1), v' = v_map · (u, v, 1).
     pub u_map: [f32; 3],

@@ -472,8 +472,8 @@ impl Textures {
         self.index_with(path, Lookup::default())
     }
 
-    /// The index of the texture loaded from `path` and read by `lookup`,
-    /// its image loaded once for each lookup.
+    /// The index of the texture loaded from `path` and read by `lookup`:
+    /// the image is read once, its texels copied for each further lookup.
     fn index_with(&mut self, path: &Path, lookup: Lookup) -> Result<u32> {
         let found = |t: &Texture| t.source == path && t.lookup == lookup;
         if let Some(i) = self.list.iter().position(found) {
@@ -645,6 +645,19 @@ impl Validator<'_> {
         let v3 = self.finite3(at, key, v)?;
         if v3.min_element() < 0.0 {
             return Err(self.err(at, key.into(), format!("components must be >= 0, got {v:?}")));
+        }
+        Ok(v3)
+    }
+
+    /// A reflectance: finite, each component in [0, 1].
+    fn reflectance3<T>(&self, at: &Spanned<T>, key: &str, v: [f32; 3]) -> Result<Vec3> {
+        let v3 = self.non_negative3(at, key, v)?;
+        if v3.max_element() > 1.0 {
+            return Err(self.err(
+                at,
+                key.into(),
+                format!("components must be in [0, 1] (energy conservation), got {v:?}"),
+            ));
         }
         Ok(v3)
     }
@@ -865,30 +878,18 @@ impl Validator<'_> {
         }
         // A texture's texels are multiplied by `albedo_scale` (glTF's
         // base-colour factor), 1 by default.
-        let (albedo, texture, albedo_key) = match (&d.albedo, d.albedo_scale) {
+        let (albedo, texture) = match (&d.albedo, d.albedo_scale) {
             (Some(AlbedoDef::Texture(file)), scale) => (
-                self.non_negative3(m, &key("albedo_scale"), scale.unwrap_or([1.0; 3]))?,
+                self.reflectance3(m, &key("albedo_scale"), scale.unwrap_or([1.0; 3]))?,
                 Some(textures.index_with(&self.base.join(file), lookup)?),
-                "albedo_scale",
             ),
             (Some(AlbedoDef::Checkerboard { checkerboard }), scale) => {
                 for (c, colour) in checkerboard.iter().enumerate() {
-                    let colour = self.non_negative3(m, &key(&format!("albedo.checkerboard[{c}]")), *colour)?;
-                    if colour.max_element() > 1.0 {
-                        return Err(self.err(
-                            m,
-                            key(&format!("albedo.checkerboard[{c}]")),
-                            format!(
-                                "components must be in [0, 1] (energy conservation), got {:?}",
-                                colour.to_array()
-                            ),
-                        ));
-                    }
+                    self.reflectance3(m, &key(&format!("albedo.checkerboard[{c}]")), *colour)?;
                 }
                 (
-                    self.non_negative3(m, &key("albedo_scale"), scale.unwrap_or([1.0; 3]))?,
+                    self.reflectance3(m, &key("albedo_scale"), scale.unwrap_or([1.0; 3]))?,
                     Some(textures.checkerboard(*checkerboard, lookup)),
-                    "albedo_scale",
                 )
             }
             (_, Some(_)) => {
@@ -898,19 +899,9 @@ impl Validator<'_> {
                     "scales an albedo texture: give albedo = \"file.png\" too".into(),
                 ))
             }
-            (Some(AlbedoDef::Colour(c)), None) => (self.non_negative3(m, &key("albedo"), *c)?, None, "albedo"),
-            (None, None) => (self.non_negative3(m, &key("albedo"), default_albedo)?, None, "albedo"),
+            (Some(AlbedoDef::Colour(c)), None) => (self.reflectance3(m, &key("albedo"), *c)?, None),
+            (None, None) => (self.reflectance3(m, &key("albedo"), default_albedo)?, None),
         };
-        if albedo.max_element() > 1.0 {
-            return Err(self.err(
-                m,
-                key(albedo_key),
-                format!(
-                    "components must be in [0, 1] (energy conservation), got {:?}",
-                    albedo.to_array()
-                ),
-            ));
-        }
         // Each key only where its material kind reads it.
         let given = [
             ("ior", d.ior.is_some()),

@@ -233,6 +233,11 @@ struct Params<'a> {
 }
 
 impl<'a> Params<'a> {
+    /// Whether `name` is given (taken or not).
+    fn has(&self, name: &str) -> bool {
+        self.values.iter().any(|(n, _, _)| n == name)
+    }
+
     fn take(&mut self, name: &str) -> Option<Node<'a>> {
         self.values.iter_mut().find(|(n, _, used)| n == name && !used).map(|v| {
             v.2 = true;
@@ -736,7 +741,7 @@ impl<'a> Converter<'a> {
             // A crop window (Mitsuba renders only it): caustica's film.crop.
             let crop_given = ["crop_offset_x", "crop_offset_y", "crop_width", "crop_height"]
                 .iter()
-                .any(|&n| f.values.iter().any(|(name, _, _)| name == n));
+                .any(|&n| f.has(n));
             if crop_given {
                 let x = self.float(&mut f, "crop_offset_x", 0.0)?;
                 let y = self.float(&mut f, "crop_offset_y", 0.0)?;
@@ -1509,8 +1514,8 @@ impl<'a> Converter<'a> {
     }
 }
 
-/// A reflectance: a colour, or a texture and how its uvs map (caustica's
-/// `uv_transform`, see Importer::to_uv).
+/// A reflectance: a colour, or a texture and how it is read (its uv map as
+/// caustica's `uv_transform`, see Converter::uv_map).
 #[derive(Clone, Debug, PartialEq)]
 enum Colour {
     Rgb([f64; 3]),

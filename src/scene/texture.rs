@@ -1,8 +1,9 @@
 //! Albedo textures (an OBJ's `map_Kd`, a material's image, Mitsuba's
-//! `bitmap` and `checkerboard`): an image kept as 8-bit sRGB texels, which
-//! the shader decodes to linear and filters bilinearly or to the nearest
-//! texel with repeat wrapping, or a two-colour checkerboard evaluated
-//! exactly; either read through an affine map of the uvs.
+//! `bitmap` and `checkerboard`): an image kept as 8-bit texels, sRGB or
+//! linear, which the shader decodes and filters bilinearly or to the
+//! nearest texel, repeated, clamped or mirrored past its edges; or a
+//! two-colour checkerboard evaluated exactly; either read through an
+//! affine map of the uvs.
 
 use std::path::{Path, PathBuf};
 
@@ -42,9 +43,8 @@ pub struct Lookup {
 }
 
 /// How an image continues past its edges.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Wrap {
-    #[default]
     Repeat,
     /// The edge texels.
     Clamp,
