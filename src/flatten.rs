@@ -274,6 +274,7 @@ pub fn flatten(scene: &Scene) -> Flattened {
     };
     flatten_triangles(scene, &mut out);
     flatten_spheres(scene, &mut out);
+    pick_by_power(scene, &mut out.lights);
     flatten_emitters(scene, &mut out);
     if let Some(env) = &scene.environment {
         flatten_environment(env, &mut out);
@@ -470,6 +471,81 @@ fn append_nodes(nodes: &[bvh::Node], boxes: &[[f32; 3]], out: &mut Flattened, fi
     out.nodes[base + 1].min = nodes[0].max;
     debug_assert!(nodes.len() == 1 || next == out.nodes.len());
     base as u32
+}
+
+/// Each delta light's `pick_cdf` (one-light selection): the lights picked
+/// with probability proportional to their power, as pbrt-v4's
+/// `PowerLightSampler` picks them (the mean over the three channels of
+/// each one's `Phi`: a point light's 4π·I, a spot light's
+/// 2π·I·(1 − (cos beam + cos cutoff)/2), a directional light's π·r²·E for
+/// the radius r of the scene's bounding sphere), uniformly when none has
+/// power. The last light's is exactly 1, so a number below 1 always
+/// picks one.
+fn pick_by_power(scene: &Scene, lights: &mut [GpuPointLight]) {
+    if lights.is_empty() {
+        return;
+    }
+    let radius = if scene.directional_lights.is_empty() {
+        0.0
+    } else {
+        let b = scene_bounds(scene);
+        if b.min.cmple(b.max).all() {
+            0.5 * (b.max - b.min).length()
+        } else {
+            0.0
+        }
+    };
+    let power = |l: &GpuPointLight| {
+        let i = Vec3::from(l.intensity).element_sum() / 3.0;
+        let phi = if l.kind == LIGHT_DIRECTIONAL {
+            std::f32::consts::PI * radius * radius * i
+        } else if l.cos_cutoff < -1.0 {
+            4.0 * std::f32::consts::PI * i
+        } else {
+            2.0 * std::f32::consts::PI * i * (1.0 - 0.5 * (l.cos_beam + l.cos_cutoff))
+        };
+        f64::from(phi.max(0.0))
+    };
+    let powers: Vec<f64> = lights.iter().map(power).collect();
+    let total: f64 = powers.iter().sum();
+    let mut sum = 0.0;
+    for (i, (l, p)) in lights.iter_mut().zip(&powers).enumerate() {
+        sum += if total > 0.0 && total.is_finite() {
+            p / total
+        } else {
+            1.0 / powers.len() as f64
+        };
+        l.pick_cdf = if i + 1 == powers.len() {
+            1.0
+        } else {
+            sum.min(1.0) as f32
+        };
+    }
+}
+
+/// The box around every sphere and triangle of the scene, placements
+/// included (empty when there is nothing).
+fn scene_bounds(scene: &Scene) -> Aabb {
+    let mut b = Aabb::EMPTY;
+    for s in &scene.spheres {
+        b = b.union(Aabb {
+            min: s.center - Vec3::splat(s.radius),
+            max: s.center + Vec3::splat(s.radius),
+        });
+    }
+    for m in &scene.meshes {
+        b = m.positions.iter().fold(b, |b, &p| b.grow(p));
+    }
+    for m in &scene.instanced {
+        let own = m.mesh.positions.iter().fold(Aabb::EMPTY, |b, &p| b.grow(p));
+        for i in &m.instances {
+            b = (0..8).fold(b, |acc, c| {
+                let corner = Vec3::select(BVec3::new(c & 1 != 0, c & 2 != 0, c & 4 != 0), own.max, own.min);
+                acc.grow(i.to_world.transform_point3(corner))
+            });
+        }
+    }
+    b
 }
 
 /// Builds a BVH over the triangles of `meshes` and appends it: triangles
@@ -1003,5 +1079,33 @@ mod tests {
                 assert!((f64::from(table[i].0) - want).abs() < 1e-6);
             }
         }
+    }
+
+    /// One-light selection by power: each light's share is its power's
+    /// (a point light's 4π·I, a spot's 2π·I·(1 − (cos beam + cos cutoff)/2),
+    /// a directional light's π·r²·E over the scene's bounding sphere), the
+    /// cumulative sums in light order, the last exactly 1.
+    #[test]
+    fn lights_are_picked_by_power() {
+        let text = "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\n\
+            [[material]]\nname = \"m\"\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]\n\
+            [[sphere]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n\
+            [[light]]\ntype = \"point\"\nposition = [0, 3, 0]\npower = [3, 6, 9]\n\
+            [[light]]\ntype = \"spot\"\nposition = [0, 3, 0]\nlook_at = [0, 0, 0]\ncutoff = 60\nbeam_width = 30\npower = 12\n\
+            [[light]]\ntype = \"directional\"\ndirection = [0, -1, 0]\nirradiance = 2\n";
+        let scene = crate::scene::parse_in(text, "scene", std::path::Path::new(".")).unwrap();
+        let flat = super::flatten(&scene);
+        let pi = std::f64::consts::PI;
+        let spot = 12.0 / (4.0 * pi) * 2.0 * pi * (1.0 - 0.5 * (30f64.to_radians().cos() + 60f64.to_radians().cos()));
+        // The unit sphere's box has half-diagonal sqrt(3).
+        let powers = [6.0, spot, pi * 3.0 * 2.0];
+        let total: f64 = powers.iter().sum();
+        let cdf: Vec<f32> = flat.lights.iter().map(|l| l.pick_cdf).collect();
+        assert!((f64::from(cdf[0]) - powers[0] / total).abs() < 1e-6, "{cdf:?}");
+        assert!(
+            (f64::from(cdf[1]) - (powers[0] + powers[1]) / total).abs() < 1e-6,
+            "{cdf:?}"
+        );
+        assert_eq!(cdf[2], 1.0);
     }
 }

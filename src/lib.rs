@@ -222,6 +222,7 @@ pub struct Overrides {
     pub seed: Option<u32>,
     pub max_bounces: Option<u32>,
     pub sampler: Option<scene::SamplerKind>,
+    pub light_selection: Option<scene::LightSelection>,
     /// Adaptive sampling on (`--adaptive`); `None` keeps the scene's.
     pub adaptive: Option<bool>,
 }
@@ -257,6 +258,9 @@ impl Overrides {
         }
         if let Some(sampler) = self.sampler {
             scene.render.sampler = sampler;
+        }
+        if let Some(selection) = self.light_selection {
+            scene.render.light_selection = selection;
         }
         if let Some(adaptive) = self.adaptive {
             scene.render.adaptive = adaptive;

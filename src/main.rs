@@ -227,6 +227,10 @@ struct OverrideArgs {
     /// Sample generator (default: the scene's, else sobol).
     #[arg(long, value_enum)]
     sampler: Option<caustica::scene::SamplerKind>,
+    /// Which delta lights each path vertex sends a shadow ray to (default:
+    /// the scene's, else auto).
+    #[arg(long, value_enum)]
+    light_selection: Option<caustica::scene::LightSelection>,
     /// Adaptive sampling: each 8x8 tile renders at its own rate, from its
     /// estimated error; --spp is then the mean over the image.
     #[arg(long)]
@@ -242,6 +246,7 @@ impl OverrideArgs {
             seed: self.seed,
             max_bounces: self.max_bounces,
             sampler: self.sampler,
+            light_selection: self.light_selection,
             adaptive: self.adaptive.then_some(true),
         }
     }

@@ -429,7 +429,7 @@ fn bench_rays_checks_input_and_counts_hits_like_brute_force() {
 /// naming the key, before any work.
 #[test]
 fn bad_emission_light_sampling_and_lens_values() {
-    let cases: [(&str, String, &[&str]); 7] = [
+    let cases: [(&str, String, &[&str]); 8] = [
         (
             "negative-emission",
             GOOD.replace("type = \"diffuse\"", "type = \"diffuse\"\nemission = [1, -1, 1]"),
@@ -449,6 +449,11 @@ fn bad_emission_light_sampling_and_lens_values() {
             "unknown-light-sampling",
             format!("{GOOD}\n[render]\nlight_sampling = \"sometimes\"\n"),
             &["light_sampling"],
+        ),
+        (
+            "unknown-light-selection",
+            format!("{GOOD}\n[render]\nlight_selection = \"some\"\n"),
+            &["light_selection", "importance"],
         ),
         (
             "negative-aperture",

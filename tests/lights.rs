@@ -480,3 +480,100 @@ fn directional_lights_light_by_their_irradiance_and_cast_shadows() {
         assert!(e.contains("directional.toml"), "{e}");
     }
 }
+
+/// Delta lights over the floor, each `light_selection` against the closed
+/// form ρ/π·(Σ I·cos θ/d² + E·cos θ): three point lights, a spot light
+/// whose cone covers the floor (hard-edged: full intensity within it) and
+/// a directional light, nothing to shadow them. Summing every light is
+/// noise-free; so is the pick by unshadowed light when the lights are
+/// white, since every light then brings the same colour and only
+/// visibility is left to chance (none here). With coloured lights both
+/// picks reach the closed form within their own noise (the band and the
+/// bias each would show are check_strategies'), and the pick by unshadowed
+/// light has less noise than the pick by power.
+#[test]
+fn one_delta_light_a_vertex_reaches_the_closed_form() {
+    let Some((device, queue)) = gpu() else { return };
+    let dir = Dir::new("delta-lights");
+    dir.write("floor.obj", floor_obj());
+    let (eye, look_at) = ([0.0, 3.0, 4.5], [0.0, 0.0, 0.0]);
+    let spot_at: V = [0.5, 2.0, -0.5];
+    let (sun_dir, sun_e): (V, f64) = (norm([0.3, -1.0, 0.2]), 0.8);
+    let render_with = |colours: [V; 4], selection: &str| {
+        let points: [V; 3] = [[-1.5, 1.0, 0.5], [2.0, 0.6, -1.0], [0.0, 2.5, 2.5]];
+        let powers = [20.0, 6.0, 40.0];
+        let mut text = format!(
+            "[camera]\nposition = {eye:?}\nlook_at = {look_at:?}\nvfov = {VFOV}\n[film]\nwidth = {W}\nheight = {H}\n\
+             [render]\nspp = 256\nfilter = \"point\"\nindirect = false\nlight_selection = \"{selection}\"\n\
+             [[material]]\nname = \"floor\"\ntype = \"diffuse\"\nalbedo = {RHO:?}\n\
+             [[mesh]]\nfile = \"floor.obj\"\nmaterial = \"floor\"\n"
+        );
+        for k in 0..3 {
+            let power = colours[k].map(|c| c * powers[k]);
+            text += &format!(
+                "[[light]]\ntype = \"point\"\nposition = {:?}\npower = {power:?}\n",
+                points[k]
+            );
+        }
+        let spot_power = colours[3].map(|c| c * 10.0);
+        text += &format!(
+            "[[light]]\ntype = \"spot\"\nposition = {spot_at:?}\nlook_at = [0.5, 0.0, -0.5]\ncutoff = 80\nbeam_width = 80\npower = {spot_power:?}\n\
+             [[light]]\ntype = \"directional\"\ndirection = {sun_dir:?}\nirradiance = [{sun_e}, {sun_e}, {sun_e}]\n"
+        );
+        let path = dir.write("scene.toml", text);
+        let scene = caustica::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let acc = common::render(&device, &queue, &scene);
+        let estimate = estimated_rel_mse(&acc).unwrap();
+        // The closed form at each pixel centre's floor point.
+        let intensity =
+            |k: usize| colours[k].map(|c| c * if k < 3 { powers[k] } else { 10.0 } / (4.0 * std::f64::consts::PI));
+        let expected: Vec<V> = rays(eye, look_at)
+            .into_iter()
+            .map(|(o, d)| match floor_hit(o, d) {
+                Some((_, p)) => {
+                    let mut e = [sun_e * -sun_dir[1]; 3];
+                    for (k, at) in points.iter().chain([&spot_at]).enumerate() {
+                        let to = sub(*at, p);
+                        let d2 = dot(to, to);
+                        let cos = to[1] / d2.sqrt();
+                        let i = intensity(k);
+                        for c in 0..3 {
+                            e[c] += i[c] * cos / d2;
+                        }
+                    }
+                    [0, 1, 2].map(|c| RHO[c] / std::f64::consts::PI * e[c])
+                }
+                None => [0.0; 3],
+            })
+            .collect();
+        let err = rel_mse(&acc.image(), &image_of(expected));
+        eprintln!("{selection} {colours:?}: relMSE {err:.3e}, estimated {estimate:.3e}");
+        (err, estimate)
+    };
+    let white = [[1.0; 3]; 4];
+    for selection in ["all", "importance"] {
+        let (err, estimate) = render_with(white, selection);
+        // Exact to f32 rounding (a bias of 5% would be ~2.5e-3).
+        assert!(
+            err < 1e-9 && estimate < 1e-9,
+            "{selection}, white lights: relMSE {err:.3e}, estimated {estimate:.3e}"
+        );
+    }
+    let coloured = [[1.0, 0.2, 0.1], [0.1, 1.0, 0.3], [0.3, 0.3, 1.0], [1.0, 1.0, 0.2]];
+    let (err, estimate) = render_with(coloured, "all");
+    assert!(err < 1e-9 && estimate < 1e-9, "all, coloured lights: relMSE {err:.3e}");
+    let mut noise = Vec::new();
+    for selection in ["importance", "power"] {
+        let (err, estimate) = render_with(coloured, selection);
+        let ratio = err / estimate;
+        assert!(
+            (0.4..=2.5).contains(&ratio),
+            "{selection}: relMSE {err:.3e} against its noise {estimate:.3e}"
+        );
+        noise.push(err);
+    }
+    assert!(
+        noise[0] < noise[1],
+        "the pick by unshadowed light is the less noisy: {noise:?}"
+    );
+}

@@ -198,10 +198,11 @@ fn check_layouts(kernel: Kernel, layouts: Vec<caustica::gpu::HostLayout>) {
 
 /// Which scenes defer a bounce's shadow ray to the next step's walk
 /// (`DEFERRED_SHADOWS`, Features::defer_shadow_ray): a triangle BVH lit by
-/// one delta light (fig10, the dragon) or a sky alone, where it measured
-/// faster on lavapipe; not compiled-in or instanced triangles, not two
-/// lights (a second walk would cost more than the pair saves), not area
-/// lights (measured slower).
+/// one delta light (fig10, the dragon), by one picked among several
+/// (`light_selection`), or a sky alone, where it measured faster on
+/// lavapipe; not compiled-in or instanced triangles, not two lights summed
+/// (a second walk would cost more than the pair saves), not area lights
+/// (measured slower).
 #[test]
 fn shadow_rays_are_deferred_where_that_measured_faster() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -216,7 +217,11 @@ fn shadow_rays_are_deferred_where_that_measured_faster() {
     ) + "[environment]\nfile = \"env/sky.exr\"\n";
     assert!(deferred(&sky), "a sky alone");
     let two = fig10.clone() + "[[light]]\ntype = \"point\"\nposition = [10, 20, 40]\npower = 1e10\n";
-    assert!(!deferred(&two), "two point lights");
+    // Two lights: one picked per bounce by default, so its ray defers;
+    // summed, there would be two rays a bounce.
+    assert!(deferred(&two), "two point lights, one picked a bounce");
+    let two = two.replace("[render]\n", "[render]\nlight_selection = \"all\"\n");
+    assert!(!deferred(&two), "two point lights summed");
     let lamp = fig10.clone()
         + "[[material]]\nname = \"lamp\"\ntype = \"diffuse\"\nemission = [5, 5, 5]\n"
         + "[[sphere]]\ncenter = [0, 30, 0]\nradius = 2\nmaterial = \"lamp\"\n";

@@ -1,6 +1,6 @@
 // Next-event estimation: point, spot and directional lights (delta lights:
-// every one is sampled at every non-delta vertex; no MIS, a BSDF-sampled
-// ray never hits one) and area lights (one light sample per vertex,
+// every one, or with ONE_LIGHT one picked by power, is sampled at every
+// non-delta vertex; no MIS, a BSDF-sampled ray never hits one) and area lights (one light sample per vertex,
 // weighted against BSDF sampling by the power heuristic).
 
 #import scene
@@ -67,54 +67,117 @@ fn light_count() -> u32 {
 #endif
 #endif
 
-// Sum over the lights of f·|cos θ|·I/d², with a shadow ray per light unless
-// SHADOWS is off. For a diffuse surface this is the seed's
-// P·albedo·max(N·ω, 0)/(4π²d²). The BSDF says which side it takes light
-// from (reflectors only the viewer's); shadow rays leave towards the light
-// (see ShadowOrigin).
-fn point_lights(b: Bsdf, f: BsdfFrame, o: ShadowOrigin) -> vec3<f32> {
+// One delta light's f·|cos θ|·I/d² at a surface point (a directional
+// light's f·|cos θ|·E), unshadowed. For a diffuse surface and a point
+// light this is the seed's P·albedo·max(N·ω, 0)/(4π²d²). The BSDF says
+// which side it takes light from (reflectors only the viewer's).
+fn delta_light_unshadowed(b: Bsdf, f: BsdfFrame, p: vec3<f32>, light: PointLight) -> vec3<f32> {
+#ifdef DIRECTIONAL_LIGHTS
+    if light.kind == LIGHT_DIRECTIONAL {
+        // Irradiance E from one direction.
+        return bsdf_eval(b, f, -light.direction) * light.intensity;
+    }
+#endif
+    let to_light = light.position - p;
+    let d2 = dot(to_light, to_light);
+    let wi = to_light * inverseSqrt(d2);
+    return bsdf_eval(b, f, wi) * spot_falloff(light, -wi) * light.intensity / d2;
+}
+
+// `c`, a delta light's unshadowed light at o.p, times what its shadow ray
+// lets through (unless SHADOWS is off); the ray leaves towards the light
+// (see ShadowOrigin), and waits for the next step where deferred.
+fn delta_light_shadowed(o: ShadowOrigin, light: PointLight, c: vec3<f32>) -> vec3<f32> {
+    if !SHADOWS {
+        return c;
+    }
+#ifdef DIRECTIONAL_LIGHTS
+    if light.kind == LIGHT_DIRECTIONAL {
+        // Its shadow ray goes to infinity (as an environment's, it may
+        // meet anything).
+        return deferred_claim(c * transmittance(shadow_ray_along(o, -light.direction), T_INFINITY, false));
+    }
+#endif
+    // Stop short of the light by a few ulps of the distance (1 − 2^-21),
+    // so the rounding of a surface through the light itself does not
+    // shadow it, while a wall 1e-5 in front of a light still does (a fixed
+    // 1e-5 of the distance let light leak through it).
+    let sr = shadow_ray_to(o, light.position);
+    return deferred_claim(c * transmittance(sr.ray, sr.dist * SHADOW_END, true));
+}
+
+// The delta lights' light at a surface point. By default the sum over
+// every light, a shadow ray each. With ONE_LIGHT, one shadow ray however
+// many lights: one light picked by `u`, its light over the probability
+// of the pick. The probability is proportional to each light's unshadowed
+// light here (pbrt-v4's ExhaustiveLightSampler with exact importance: only
+// visibility is left to chance), found in one pass by weighted reservoir
+// sampling (Chao 1982) on the one number; with POWER_PICK it is by power
+// alone (the lights' `pick_cdf`, flatten's pick_by_power: pbrt-v4's
+// PowerLightSampler), which fetches log2 of the lights instead of all.
+fn point_lights(b: Bsdf, f: BsdfFrame, o: ShadowOrigin, u: f32) -> vec3<f32> {
     var l = vec3<f32>(0.0);
 #ifdef LIGHTS
-    let p = o.p;
+#ifdef ONE_LIGHT
+#ifdef POWER_PICK
+    // The first light whose cumulative probability exceeds u.
+    var lo = 0u;
+    var hi = light_count() - 1u;
+    loop {
+        if lo >= hi {
+            break;
+        }
+        let mid = (lo + hi) / 2u;
+        if u < light_at(mid).pick_cdf {
+            hi = mid;
+        } else {
+            lo = mid + 1u;
+        }
+    }
+    let light = light_at(lo);
+    let pmf = light.pick_cdf - select(0.0, light_at(max(lo, 1u) - 1u).pick_cdf, lo > 0u);
+    let c = delta_light_unshadowed(b, f, o.p, light);
+    if pmf > 0.0 && any(c != vec3<f32>(0.0)) {
+        l = delta_light_shadowed(o, light, c / pmf);
+    }
+#else
+    // Light i is kept with probability w_i / (w_0 + .. + w_i), w its
+    // unshadowed light's channel sum, u rescaled to what is left of its
+    // interval at each choice.
+    var total = 0.0;
+    var picked = 0u;
+    var picked_c = vec3<f32>(0.0);
+    var picked_w = 0.0;
+    var v = u;
+    for (var i = 0u; i < light_count(); i++) {
+        let c = delta_light_unshadowed(b, f, o.p, light_at(i));
+        let w = c.x + c.y + c.z;
+        if w > 0.0 {
+            total += w;
+            let keep = w / total;
+            if v < keep {
+                picked = i;
+                picked_c = c;
+                picked_w = w;
+                v = v / keep;
+            } else {
+                v = min((v - keep) / (1.0 - keep), 0.99999994);
+            }
+        }
+    }
+    if total > 0.0 {
+        l = delta_light_shadowed(o, light_at(picked), picked_c * (total / picked_w));
+    }
+#endif
+#else
     for (var i = 0u; i < light_count(); i++) {
         let light = light_at(i);
-#ifdef DIRECTIONAL_LIGHTS
-        if light.kind == LIGHT_DIRECTIONAL {
-            // Irradiance E from one direction: f·|cos θ|·E, its shadow ray
-            // to infinity (as an environment's, it may meet anything).
-            let wi = -light.direction;
-            let fcos = bsdf_eval(b, f, wi);
-            if all(fcos == vec3<f32>(0.0)) {
-                continue;
-            }
-            if SHADOWS {
-                let tr = transmittance(shadow_ray_along(o, wi), T_INFINITY, false);
-                l += deferred_claim(fcos * light.intensity * tr);
-                continue;
-            }
-            l += fcos * light.intensity;
-            continue;
+        let c = delta_light_unshadowed(b, f, o.p, light);
+        if any(c != vec3<f32>(0.0)) {
+            l += delta_light_shadowed(o, light, c);
         }
-#endif
-        let to_light = light.position - p;
-        let d2 = dot(to_light, to_light);
-        let wi = to_light * inverseSqrt(d2);
-        let fcos = bsdf_eval(b, f, wi) * spot_falloff(light, -wi);
-        if all(fcos == vec3<f32>(0.0)) {
-            continue;
-        }
-        if SHADOWS {
-            // Stop short of the light by a few ulps of the distance (1 −
-            // 2^-21), so the rounding of a surface through the light itself
-            // does not shadow it, while a wall 1e-5 in front of a light still
-            // does (a fixed 1e-5 of the distance let light leak through it).
-            let sr = shadow_ray_to(o, light.position);
-            let tr = transmittance(sr.ray, sr.dist * SHADOW_END, true);
-            l += deferred_claim(fcos * light.intensity * tr / d2);
-            continue;
-        }
-        l += fcos * light.intensity / d2;
     }
+#endif
 #endif
     return l;
 }

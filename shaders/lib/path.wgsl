@@ -191,7 +191,12 @@ fn path_shade(path: ptr<function, Path>, hit: Hit, rng: ptr<function, Rng>) -> b
     let b = bsdf_at(m, surf.uv);
     if !bsdf_is_delta(b) {
         let o = ShadowOrigin(p, n, surf.ng, surf.offset_scale, surf.error, hit.kind, hit.prim, hit.instance);
-        (*path).radiance += (*path).throughput * point_lights(b, f, o);
+        // The number that picks a light (ONE_LIGHT); drawn only then.
+        var u_light = 0.0;
+#ifdef ONE_LIGHT
+        u_light = rand(rng);
+#endif
+        (*path).radiance += (*path).throughput * point_lights(b, f, o, u_light);
 #ifdef EMITTERS
         if LIGHT_SAMPLING != LIGHT_SAMPLING_BSDF {
             let u = rand2(rng);

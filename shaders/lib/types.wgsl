@@ -196,7 +196,9 @@ struct PointLight {
     // LIGHT_POINT, or LIGHT_DIRECTIONAL: then `direction` is the way its
     // light travels, `intensity` its irradiance (W/m²), `position` unused.
     kind: u32,
-    _pad2: f32,
+    // One-light selection (ONE_LIGHT): the probability of picking this
+    // light or one before it (by power; the last light's is 1).
+    pick_cdf: f32,
 }
 
 // The share of a light's intensity it sends along unit `d` (from the

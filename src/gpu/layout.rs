@@ -147,7 +147,11 @@ pub struct GpuPointLight {
     /// `direction` is the way its light travels, `intensity` its
     /// irradiance in W/m², and `position` unused).
     pub kind: u32,
-    pub _pad2: f32,
+    /// The probability that one-light selection (`[render]
+    /// light_selection`, feature ONE_LIGHT) picks this light or one before
+    /// it: cumulative over the lights in order, by power (flatten's
+    /// `pick_by_power`); the last light's is 1.
+    pub pick_cdf: f32,
 }
 
 /// Mirror of WGSL `Triangle`: world-space vertices, in BVH leaf order.
@@ -445,7 +449,7 @@ pub fn host_layouts() -> Vec<HostLayout> {
                 cos_beam,
                 falloff,
                 kind,
-                _pad2
+                pick_cdf
             ]
         ),
         host_layout!(GpuStats, "Stats", [nonfinite, truncated, unfinished, skipped]),

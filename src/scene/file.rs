@@ -16,7 +16,7 @@ use super::mesh::{self, Placement};
 use super::texture::{Lookup, Wrap};
 use super::{
     Camera, ConductorIndex, Crop, DirectionalLight, Distribution, Environment, Film, Filter, Fresnel, LightSampling,
-    Material, MaterialKind, PointLight, RenderSettings, SamplerKind, Scene, Sphere, Texture,
+    LightSelection, Material, MaterialKind, PointLight, RenderSettings, SamplerKind, Scene, Sphere, Texture,
 };
 use crate::error::{Error, Result};
 use crate::gpu::GpuTriangle;
@@ -154,7 +154,17 @@ struct RenderDef {
     shadows: Option<bool>,
     sampler: Option<SamplerName>,
     light_sampling: Option<LightSamplingName>,
+    light_selection: Option<LightSelectionName>,
     adaptive: Option<bool>,
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "lowercase")]
+enum LightSelectionName {
+    Auto,
+    All,
+    Importance,
+    Power,
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -820,6 +830,12 @@ impl Validator<'_> {
                 Some(LightSamplingName::Nee) => LightSampling::Nee,
                 Some(LightSamplingName::Bsdf) => LightSampling::Bsdf,
                 Some(LightSamplingName::Mis) | None => LightSampling::Mis,
+            },
+            light_selection: match d.light_selection {
+                Some(LightSelectionName::All) => LightSelection::All,
+                Some(LightSelectionName::Importance) => LightSelection::Importance,
+                Some(LightSelectionName::Power) => LightSelection::Power,
+                Some(LightSelectionName::Auto) | None => LightSelection::Auto,
             },
             adaptive: d.adaptive.unwrap_or(false),
         })

@@ -105,6 +105,8 @@ pub struct RenderSettings {
     pub sampler: SamplerKind,
     /// How paths find area lights.
     pub light_sampling: LightSampling,
+    /// Which delta lights a path's vertex sends shadow rays to.
+    pub light_selection: LightSelection,
     /// Adaptive sampling (`[render] adaptive`, `--adaptive`): each 8x8
     /// tile of the film renders at a rate of its own, set from its
     /// estimated error (src/adaptive.rs); `spp` is then the mean over the
@@ -126,6 +128,47 @@ pub enum LightSampling {
     Nee,
     /// BSDF sampling alone: no shadow rays to area lights.
     Bsdf,
+}
+
+/// Which of the point, spot and directional lights each path vertex sends
+/// a shadow ray to (`[render] light_selection`, `--light-selection`). All
+/// converge to the same image: summing every light costs a shadow ray per
+/// light, picking one costs one shadow ray however many lights there are
+/// (and lets it share the next ray's BVH walk, bvh.wgsl's `traverse_pair`)
+/// for the noise of the pick (light.wgsl's `point_lights`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum LightSelection {
+    /// `importance` for scenes of more than [`LightSelection::AUTO_ALL_MAX`]
+    /// delta lights, else `all` (measured: BENCHMARKS.md, issue 9).
+    #[default]
+    Auto,
+    /// Every delta light at every vertex.
+    All,
+    /// One delta light per vertex, picked with probability proportional to
+    /// its unshadowed light there (pbrt-v4's exhaustive light sampler, with
+    /// exact importance): only visibility is left to chance; every light
+    /// is looked at, one shadow ray is traced.
+    Importance,
+    /// One delta light per vertex, picked with probability proportional to
+    /// its power alone (pbrt-v4's `PowerLightSampler`): noisier where
+    /// lights are far apart, but a pick reads log2 of the lights, for
+    /// scenes of very many.
+    Power,
+}
+
+impl LightSelection {
+    /// `auto` sums up to this many delta lights.
+    pub const AUTO_ALL_MAX: usize = 1;
+
+    /// Whether a scene of `delta_lights` delta lights picks one per vertex.
+    pub fn picks_one(self, delta_lights: usize) -> bool {
+        delta_lights > 1
+            && match self {
+                LightSelection::Auto => delta_lights > Self::AUTO_ALL_MAX,
+                LightSelection::All => false,
+                LightSelection::Importance | LightSelection::Power => true,
+            }
+    }
 }
 
 /// The sample generator (`[render] sampler`, `--sampler`).

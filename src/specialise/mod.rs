@@ -15,7 +15,7 @@ use crate::gpu::constants::{
     self, FILTER_BOX, FILTER_GAUSSIAN, FILTER_POINT, LIGHT_SAMPLING_BSDF, LIGHT_SAMPLING_MIS, LIGHT_SAMPLING_NEE,
     SAMPLER_INDEPENDENT, SAMPLER_SOBOL,
 };
-use crate::scene::{Distribution, Filter, LightSampling, MaterialKind, SamplerKind, Scene};
+use crate::scene::{Distribution, Filter, LightSampling, LightSelection, MaterialKind, SamplerKind, Scene};
 pub use scene_code::SceneCode;
 use scene_code::{INLINE_LIGHTS_MAX, INLINE_MATERIALS_MAX, INLINE_SPHERES_MAX, INLINE_TRIANGLES_MAX};
 
@@ -114,6 +114,12 @@ pub struct Features {
     pub inline_materials: bool,
     /// So are the point, spot and directional lights.
     pub inline_lights: bool,
+    /// Each path vertex sends one shadow ray to one delta light
+    /// (`[render] light_selection`, [`crate::scene::LightSelection`]),
+    /// instead of one to every delta light: picked by its unshadowed light
+    /// there, or with `power_pick` by its power.
+    pub one_light: bool,
+    pub power_pick: bool,
     /// How many bindings the triangles, the BVH nodes and the shading
     /// records each take (0 or 1: one; see src/gpu/split.rs):
     /// `TRIANGLES_2` .. `TRIANGLES_4` and the like.
@@ -122,7 +128,8 @@ pub struct Features {
     /// dispatch's range (the tile rates binding, src/adaptive.rs).
     pub adaptive: bool,
     /// A bounce's shadow rays are worth deferring: at most one, towards
-    /// one point, spot or directional light (no area lights, no
+    /// one point, spot or directional light (the scene's only one, or one
+    /// picked among several: `one_light`; no area lights, no
     /// environment), or an environment alone. With a BVH of triangles,
     /// that ray then waits for the next step's walk (`DEFERRED_SHADOWS`).
     /// Measured on lavapipe (BENCHMARKS.md, issue 9): fig10 +13-22%, the
@@ -156,6 +163,8 @@ impl Features {
         let index_matched = used(|k| k.index_matched());
         let world_triangles: usize = scene.meshes.iter().map(|m| m.triangles.len()).sum();
         let emitters = used_materials.iter().any(|&m| scene.materials[m as usize].emits());
+        let delta_lights = scene.lights.len() + scene.directional_lights.len();
+        let one_light = scene.render.light_selection.picks_one(delta_lights);
         Features {
             spheres: !scene.spheres.is_empty(),
             triangles: meshes().next().is_some(),
@@ -186,11 +195,15 @@ impl Features {
                 && (1..=INLINE_TRIANGLES_MAX).contains(&world_triangles),
             inline_spheres: !index_matched && (1..=INLINE_SPHERES_MAX).contains(&scene.spheres.len()),
             inline_materials: (1..=INLINE_MATERIALS_MAX).contains(&scene.materials.len()),
-            inline_lights: (1..=INLINE_LIGHTS_MAX).contains(&(scene.lights.len() + scene.directional_lights.len())),
+            inline_lights: (1..=INLINE_LIGHTS_MAX).contains(&delta_lights),
             windows: [1; 3],
             adaptive: scene.render.adaptive,
+            one_light,
+            power_pick: one_light && scene.render.light_selection == LightSelection::Power,
             defer_shadow_ray: !emitters
-                && scene.lights.len() + scene.directional_lights.len() + usize::from(scene.environment.is_some()) <= 1,
+                && usize::from(delta_lights > 0).max(if one_light { 0 } else { delta_lights })
+                    + usize::from(scene.environment.is_some())
+                    <= 1,
         }
     }
 
@@ -220,6 +233,8 @@ impl Features {
             inline_spheres: false,
             inline_materials: false,
             inline_lights: false,
+            one_light: true,
+            power_pick: true,
             windows: [4; 3],
             adaptive: true,
             defer_shadow_ray: true,
@@ -258,6 +273,8 @@ impl Features {
             inline_spheres: bits & 1 != 0 && bits % 3 == 1,
             inline_materials: bits % 4 == 1,
             inline_lights: bits & 16 != 0 && bits % 6 == 1,
+            one_light: bits & 16 != 0 && bits % 5 == 3,
+            power_pick: bits & 16 != 0 && bits % 5 == 3 && bits % 7 < 4,
             // Windowed arrays in one of four variants.
             windows: match bits % 7 {
                 0 => [2, 1, 1],
@@ -321,6 +338,8 @@ impl Features {
             "INLINE_SPHERES" => self.inline_spheres,
             "INLINE_MATERIALS" => self.inline_materials,
             "INLINE_LIGHTS" => self.inline_lights,
+            "ONE_LIGHT" => self.one_light,
+            "POWER_PICK" => self.one_light && self.power_pick,
             // A BSDF that picks a lobe with a number of its own.
             "LOBE_CHOICE" => self.microfacet || self.plastic,
             "SHADING" => self.shading,

@@ -356,7 +356,7 @@ fn materials(out: &mut String, materials: &[GpuMaterial]) {
 fn lights(out: &mut String, lights: &[GpuPointLight]) {
     let record = |l: &GpuPointLight| {
         format!(
-            "PointLight({}, {}, {}, {}, {}, {}, {}, {}u, {}u, 0.0f)",
+            "PointLight({}, {}, {}, {}, {}, {}, {}, {}u, {}u, {})",
             vec3(l.position),
             literal(l.cos_cutoff),
             vec3(l.intensity),
@@ -366,6 +366,7 @@ fn lights(out: &mut String, lights: &[GpuPointLight]) {
             literal(l.cos_beam),
             l.falloff,
             l.kind,
+            literal(l.pick_cdf),
         )
     };
     pick(out, "light_at", "PointLight", lights.iter().map(record));
