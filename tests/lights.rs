@@ -490,7 +490,8 @@ fn directional_lights_light_by_their_irradiance_and_cast_shadows() {
 /// visibility is left to chance (none here). With coloured lights both
 /// picks reach the closed form within their own noise (the band and the
 /// bias each would show are check_strategies'), and the pick by unshadowed
-/// light has less noise than the pick by power.
+/// light has less noise than the pick by power. The same with each point
+/// light split into six (20 lights: their records fetched, not compiled in).
 #[test]
 fn one_delta_light_a_vertex_reaches_the_closed_form() {
     let Some((device, queue)) = gpu() else { return };
@@ -499,7 +500,10 @@ fn one_delta_light_a_vertex_reaches_the_closed_form() {
     let (eye, look_at) = ([0.0, 3.0, 4.5], [0.0, 0.0, 0.0]);
     let spot_at: V = [0.5, 2.0, -0.5];
     let (sun_dir, sun_e): (V, f64) = (norm([0.3, -1.0, 0.2]), 0.8);
-    let render_with = |colours: [V; 4], selection: &str| {
+    // Each point light may be given as `copies` lights at one place, each
+    // of its power over `copies` (the same closed form): 6 makes 20 lights,
+    // more than scene code compiles in, so their records are fetched.
+    let render_with = |colours: [V; 4], selection: &str, copies: usize| {
         let points: [V; 3] = [[-1.5, 1.0, 0.5], [2.0, 0.6, -1.0], [0.0, 2.5, 2.5]];
         let powers = [20.0, 6.0, 40.0];
         let mut text = format!(
@@ -509,11 +513,13 @@ fn one_delta_light_a_vertex_reaches_the_closed_form() {
              [[mesh]]\nfile = \"floor.obj\"\nmaterial = \"floor\"\n"
         );
         for k in 0..3 {
-            let power = colours[k].map(|c| c * powers[k]);
-            text += &format!(
-                "[[light]]\ntype = \"point\"\nposition = {:?}\npower = {power:?}\n",
-                points[k]
-            );
+            let power = colours[k].map(|c| c * powers[k] / copies as f64);
+            for _ in 0..copies {
+                text += &format!(
+                    "[[light]]\ntype = \"point\"\nposition = {:?}\npower = {power:?}\n",
+                    points[k]
+                );
+            }
         }
         let spot_power = colours[3].map(|c| c * 10.0);
         text += &format!(
@@ -547,33 +553,46 @@ fn one_delta_light_a_vertex_reaches_the_closed_form() {
             })
             .collect();
         let err = rel_mse(&acc.image(), &image_of(expected));
-        eprintln!("{selection} {colours:?}: relMSE {err:.3e}, estimated {estimate:.3e}");
+        eprintln!("{selection} {colours:?} x{copies}: relMSE {err:.3e}, estimated {estimate:.3e}");
         (err, estimate)
     };
     let white = [[1.0; 3]; 4];
-    for selection in ["all", "importance"] {
-        let (err, estimate) = render_with(white, selection);
-        // Exact to f32 rounding (a bias of 5% would be ~2.5e-3).
+    let coloured = [[1.0, 0.2, 0.1], [0.1, 1.0, 0.3], [0.3, 0.3, 1.0], [1.0, 1.0, 0.2]];
+    let mut noise = Vec::new();
+    for copies in [1, 6] {
+        for selection in ["all", "importance"] {
+            let (err, estimate) = render_with(white, selection, copies);
+            // Exact to f32 rounding (a bias of 5% would be ~2.5e-3).
+            assert!(
+                err < 1e-9 && estimate < 1e-9,
+                "{selection}, white lights x{copies}: relMSE {err:.3e}, estimated {estimate:.3e}"
+            );
+        }
+        let (err, estimate) = render_with(coloured, "all", copies);
         assert!(
             err < 1e-9 && estimate < 1e-9,
-            "{selection}, white lights: relMSE {err:.3e}, estimated {estimate:.3e}"
+            "all, coloured lights x{copies}: relMSE {err:.3e}"
         );
+        for selection in ["importance", "power"] {
+            let (err, estimate) = render_with(coloured, selection, copies);
+            let ratio = err / estimate;
+            assert!(
+                (0.4..=2.5).contains(&ratio),
+                "{selection} x{copies}: relMSE {err:.3e} against its noise {estimate:.3e}"
+            );
+            noise.push((copies, selection, err));
+        }
     }
-    let coloured = [[1.0, 0.2, 0.1], [0.1, 1.0, 0.3], [0.3, 0.3, 1.0], [1.0, 1.0, 0.2]];
-    let (err, estimate) = render_with(coloured, "all");
-    assert!(err < 1e-9 && estimate < 1e-9, "all, coloured lights: relMSE {err:.3e}");
-    let mut noise = Vec::new();
-    for selection in ["importance", "power"] {
-        let (err, estimate) = render_with(coloured, selection);
-        let ratio = err / estimate;
-        assert!(
-            (0.4..=2.5).contains(&ratio),
-            "{selection}: relMSE {err:.3e} against its noise {estimate:.3e}"
-        );
-        noise.push(err);
-    }
+    // noise: (1, importance), (1, power), (6, importance), (6, power).
+    // A light split into six at one place changes neither pick's
+    // distribution, and the importance pick keeps the numbers' strata (a
+    // one-pass reservoir pick had ten times the noise with the six).
     assert!(
-        noise[0] < noise[1],
+        noise[2].2 < 1.5 * noise[0].2,
+        "importance pick, lights split in six: {noise:?}"
+    );
+    assert!(
+        noise[0].2 < noise[1].2,
         "the pick by unshadowed light is the less noisy: {noise:?}"
     );
 }

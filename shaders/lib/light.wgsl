@@ -111,8 +111,8 @@ fn delta_light_shadowed(o: ShadowOrigin, light: PointLight, c: vec3<f32>) -> vec
 // many lights: one light picked by `u`, its light over the probability
 // of the pick. The probability is proportional to each light's unshadowed
 // light here (pbrt-v4's ExhaustiveLightSampler with exact importance: only
-// visibility is left to chance), found in one pass by weighted reservoir
-// sampling (Chao 1982) on the one number; with POWER_PICK it is by power
+// visibility is left to chance), the number inverting the lights' running
+// sum in a second pass over them; with POWER_PICK it is by power
 // alone (the lights' `pick_cdf`, flatten's pick_by_power: pbrt-v4's
 // PowerLightSampler), which fetches log2 of the lights instead of all.
 fn point_lights(b: Bsdf, f: BsdfFrame, o: ShadowOrigin, u: f32) -> vec3<f32> {
@@ -141,31 +141,39 @@ fn point_lights(b: Bsdf, f: BsdfFrame, o: ShadowOrigin, u: f32) -> vec3<f32> {
         l = delta_light_shadowed(o, light, c / pmf);
     }
 #else
-    // Light i is kept with probability w_i / (w_0 + .. + w_i), w its
-    // unshadowed light's channel sum, u rescaled to what is left of its
-    // interval at each choice.
+    // Two passes: the weights' sum (w, a light's unshadowed light's
+    // channel sum), then the light whose share of it holds u·sum. Each
+    // light keeps one interval of u, in light order, so stratified
+    // numbers stay stratified across the lights (a one-pass reservoir
+    // pick, Chao 1982, splits them into ever finer pieces: ten times the
+    // noise with 20 lights, measured).
     var total = 0.0;
-    var picked = 0u;
-    var picked_c = vec3<f32>(0.0);
-    var picked_w = 0.0;
-    var v = u;
     for (var i = 0u; i < light_count(); i++) {
         let c = delta_light_unshadowed(b, f, o.p, light_at(i));
         let w = c.x + c.y + c.z;
         if w > 0.0 {
             total += w;
-            let keep = w / total;
-            if v < keep {
-                picked = i;
-                picked_c = c;
-                picked_w = w;
-                v = v / keep;
-            } else {
-                v = min((v - keep) / (1.0 - keep), 0.99999994);
-            }
         }
     }
     if total > 0.0 {
+        let goal = u * total;
+        var sum = 0.0;
+        var found = false;
+        var picked = 0u;
+        var picked_c = vec3<f32>(0.0);
+        var picked_w = 0.0;
+        for (var i = 0u; i < light_count(); i++) {
+            let c = delta_light_unshadowed(b, f, o.p, light_at(i));
+            let w = c.x + c.y + c.z;
+            if w > 0.0 && !found {
+                sum += w;
+                // The last light with light, should u·sum round up to sum.
+                picked = i;
+                picked_c = c;
+                picked_w = w;
+                found = goal < sum;
+            }
+        }
         l = delta_light_shadowed(o, light_at(picked), picked_c * (total / picked_w));
     }
 #endif
