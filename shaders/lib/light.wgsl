@@ -1,7 +1,8 @@
 // Next-event estimation: point, spot and directional lights (delta lights:
-// every one, or with ONE_LIGHT one picked by power, is sampled at every
-// non-delta vertex; no MIS, a BSDF-sampled ray never hits one) and area lights (one light sample per vertex,
-// weighted against BSDF sampling by the power heuristic).
+// every one, or with ONE_LIGHT one picked per vertex, is sampled at every
+// non-delta vertex; no MIS, a BSDF-sampled ray never hits one) and area
+// lights (one light sample per vertex, weighted against BSDF sampling by
+// the power heuristic).
 
 #import scene
 #import material
@@ -167,7 +168,8 @@ fn point_lights(b: Bsdf, f: BsdfFrame, o: ShadowOrigin, u: f32) -> vec3<f32> {
             let w = c.x + c.y + c.z;
             if w > 0.0 && !found {
                 sum += w;
-                // The last light with light, should u·sum round up to sum.
+                // Kept until the sum passes u·total; should u·total round
+                // up to the total, the last light with any light keeps it.
                 picked = i;
                 picked_c = c;
                 picked_w = w;
