@@ -293,7 +293,12 @@ pub fn flatten(scene: &Scene) -> Flattened {
         } else {
             0
         };
-        let linear = if t.lookup.linear { TEXTURE_LINEAR } else { 0 };
+        // A float image's texels are sRGB-encoded whatever the lookup says.
+        let linear = if t.lookup.linear && !t.from_float {
+            TEXTURE_LINEAR
+        } else {
+            0
+        };
         let flags = nearest | checkerboard | wrap | linear;
         out.textures.push(GpuTexture {
             offset,

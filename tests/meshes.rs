@@ -324,6 +324,50 @@ fn texture_colour_is_decoded_from_srgb() {
     }
 }
 
+/// A float image (OpenEXR) as an albedo texture holds linear values: a
+/// furnace render of a quad textured with one linear colour returns that
+/// colour, through the MTL's map_Kd and through a material's `albedo`
+/// with `texture_linear` (Mitsuba's `raw`, which a float image ignores).
+/// Its texels are kept as 8-bit sRGB codes (within half a step, 0.6-1.1%
+/// at these values, as any 8-bit texture): the render equals each value's
+/// nearest code decoded, to the 1e-5 of the shader's decode. Read as
+/// 8-bit codes of the linear values, as before, the colour came out
+/// 0.216, 0.033, 0.004.
+#[test]
+fn float_textures_are_linear() {
+    let Some((device, queue)) = common::gpu() else { return };
+    let d = Dir::new("float-texture");
+    let colour = [0.5f32, 0.2, 0.05];
+    let exr = image::Rgba32FImage::from_pixel(2, 2, image::Rgba([colour[0], colour[1], colour[2], 1.0]));
+    image::DynamicImage::ImageRgba32F(exr).save(d.0.join("t.exr")).unwrap();
+    d.write("t.mtl", "newmtl t\nKd 1 1 1\nmap_Kd t.exr\n");
+    d.write(
+        "quad.obj",
+        "mtllib t.mtl\nv -4 -4 0\nv 4 -4 0\nv 4 4 0\nv -4 4 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl t\nf 1/1 2/2 3/3 4/4\n",
+    );
+    let head = "[camera]\nposition = [0, 0, 3]\nlook_at = [0, 0, 0]\n[film]\nwidth = 8\nheight = 8\n\
+                [render]\nspp = 4\nbackground = [1, 1, 1]\n";
+    let by_mtl = format!("{head}[[mesh]]\nfile = \"quad.obj\"\n");
+    let raw = format!(
+        "{head}[[material]]\nname = \"t\"\ntype = \"diffuse\"\nalbedo = \"t.exr\"\ntexture_linear = true\n\
+         [[mesh]]\nfile = \"quad.obj\"\nmaterial = \"t\"\n"
+    );
+    // The nearest 8-bit sRGB code of each value (IEC 61966-2-1), decoded.
+    let want = colour.map(|v| {
+        let encoded = 1.055 * f64::from(v).powf(1.0 / 2.4) - 0.055;
+        common::srgb_to_linear((255.0 * encoded).round() as u8)
+    });
+    for text in [by_mtl, raw] {
+        let s = load(&d, &text).unwrap();
+        let img = common::render(&device, &queue, &s).image();
+        for p in &img.pixels {
+            for c in 0..3 {
+                assert!((p[c] - want[c]).abs() < 1e-5, "{p:?} vs {want:?} (of {colour:?})");
+            }
+        }
+    }
+}
+
 /// One shape of a Mitsuba `serialized` file: version 3 or 4, its
 /// vertices (f32, or f64 with `double`), optional normals and uvs, a
 /// colour per vertex when `colours` (skipped by readers), and triangles.

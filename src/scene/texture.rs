@@ -1,6 +1,7 @@
 //! Albedo textures (an OBJ's `map_Kd`, a material's image, Mitsuba's
 //! `bitmap` and `checkerboard`): an image kept as 8-bit texels, sRGB or
-//! linear, which the shader decodes and filters bilinearly or to the
+//! linear (a float image's linear values stored sRGB-encoded), which the
+//! shader decodes and filters bilinearly or to the
 //! nearest texel, repeated, clamped or mirrored past its edges; or a
 //! two-colour checkerboard evaluated exactly; either read through an
 //! affine map of the uvs.
@@ -23,6 +24,12 @@ pub struct Texture {
     /// one half (v counted from the image's top, as texel rows are), `[1]`
     /// elsewhere.
     pub checkerboard: Option<[[f32; 3]; 2]>,
+    /// The file held linear floats (OpenEXR, Radiance HDR): its texels are
+    /// those values clamped to [0, 1] and sRGB-encoded (8 bits where they
+    /// keep the most precision), so the shader decodes them as sRGB
+    /// whatever `lookup.linear` says (Mitsuba's `raw` changes nothing for
+    /// a float bitmap either).
+    pub from_float: bool,
 }
 
 /// How a texture is read: the uvs mapped by `uv_transform` first, then the
@@ -86,6 +93,7 @@ impl Texture {
             texels: texels.into_iter().map(u32::from_le_bytes).collect(),
             lookup: Lookup::default(),
             checkerboard: None,
+            from_float: false,
         }
     }
 
@@ -99,6 +107,7 @@ impl Texture {
             texels: Vec::new(),
             lookup,
             checkerboard: Some(colours),
+            from_float: false,
         }
     }
 
@@ -118,14 +127,40 @@ impl Texture {
                 message: format!("not a readable texture image: {other}"),
             },
         })?;
-        let rgba = img.to_rgba8();
+        let from_float = matches!(img.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F);
+        let (width, height) = (img.width(), img.height());
+        let texels = if from_float {
+            let unit = |v: f32| if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+            let byte = |v: f32| (255.0 * v + 0.5) as u8;
+            img.to_rgba32f()
+                .pixels()
+                .map(|p| {
+                    let [r, g, b, a] = p.0;
+                    let c = [r, g, b].map(|v| byte(srgb_encode(unit(v))));
+                    u32::from_le_bytes([c[0], c[1], c[2], byte(unit(a))])
+                })
+                .collect()
+        } else {
+            img.to_rgba8().pixels().map(|p| u32::from_le_bytes(p.0)).collect()
+        };
         Ok(Texture {
             source: path.to_owned(),
-            width: rgba.width(),
-            height: rgba.height(),
-            texels: rgba.pixels().map(|p| u32::from_le_bytes(p.0)).collect(),
+            width,
+            height,
+            texels,
             lookup: Lookup::default(),
             checkerboard: None,
+            from_float,
         })
+    }
+}
+
+/// The sRGB transfer function (IEC 61966-2-1) of a linear value in [0, 1];
+/// the shader's `srgb_to_linear` (texture.wgsl) inverts it.
+fn srgb_encode(v: f32) -> f32 {
+    if v <= 0.003_130_8 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
     }
 }
