@@ -111,8 +111,9 @@ impl Texture {
         }
     }
 
-    /// Loads any image the image crate reads (PNG, JPEG), or, named
-    /// `file.glb#imageN` (or `.gltf`), image N of a glTF file.
+    /// Loads any image the image crate reads (PNG, JPEG, OpenEXR, Radiance
+    /// HDR: see [`Texture::from_float`]), or, named `file.glb#imageN` (or
+    /// `.gltf`), image N of a glTF file.
     pub fn load(path: &Path) -> Result<Texture> {
         if let Some((file, index)) = Texture::gltf_image(path) {
             return Ok(Texture::from_gltf(path, super::gltf::read_image(&file, index)?));
