@@ -200,7 +200,7 @@ const PARALLEL_BINNING_MIN: usize = 65_536;
 
 impl Bvh {
     /// Builds a binned-SAH BVH over primitive boxes (at least one) with
-    /// leaves of at most `max_leaf` primitives (nodes of up to [`SWEEP_MAX`]
+    /// leaves of at most `max_leaf` primitives (nodes of up to `SWEEP_MAX`
     /// primitives split by an exact sweep instead). Every axis is binned in one
     /// pass over contiguous primitive records, each side's box comes from
     /// its bins (no pass over the primitives to bound a child), and large

@@ -7,14 +7,14 @@
 /// primitive).
 pub const NONE: u32 = u32::MAX;
 
-/// `Material.kind` tags ([`crate::scene::MaterialKind::tag`]).
+/// `Material.kind` tags (set from [`crate::scene::MaterialKind`] by flatten).
 pub const MATERIAL_DIFFUSE: u32 = 0;
 pub const MATERIAL_MIRROR: u32 = 1;
 pub const MATERIAL_GLASS: u32 = 2;
 pub const MATERIAL_CONDUCTOR: u32 = 3;
 pub const MATERIAL_PLASTIC: u32 = 4;
 
-/// `Material.fresnel` tags ([`crate::scene::Fresnel::tag`]).
+/// `Material.fresnel` tags (set from [`crate::scene::Fresnel`] by flatten).
 pub const FRESNEL_EXACT: u32 = 0;
 pub const FRESNEL_SCHLICK: u32 = 1;
 pub const FRESNEL_NONE: u32 = 2;

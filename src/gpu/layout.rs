@@ -44,7 +44,7 @@ pub struct GpuMaterial {
     pub emission: [f32; 3],
     /// [`EMIT_TWO_SIDED`](super::constants::EMIT_TWO_SIDED).
     pub flags: u32,
-    /// Glass: the relative index inside / outside ([`MaterialKind::relative_ior`]).
+    /// Glass: the relative index inside / outside ([`crate::scene::MaterialKind::relative_ior`]).
     pub ior: f32,
     pub fresnel: u32,
     /// Index into the textures, or [`NONE`](super::constants::NONE).
