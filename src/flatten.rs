@@ -26,7 +26,7 @@ use crate::gpu::{
 use crate::microfacet;
 use crate::scene::texture::Wrap;
 use crate::scene::{CameraBasis, Distribution, Environment, Fresnel, Material, MaterialKind, Mesh, Scene, SpotFalloff};
-use glam::{BVec3, Mat4, Vec3};
+use glam::{Mat4, Vec3};
 
 /// Up to this many spheres form a single leaf: a sphere test is cheap next to
 /// a traversal step, so a root box test and a plain loop beat a tree.
@@ -351,12 +351,7 @@ fn flatten_triangles(scene: &Scene, out: &mut Flattened) {
     }
     let world_bounds: Vec<Aabb> = blas
         .iter()
-        .map(|&(_, b, to_world, _, _)| {
-            (0..8).fold(Aabb::EMPTY, |acc, c| {
-                let corner = Vec3::select(BVec3::new(c & 1 != 0, c & 2 != 0, c & 4 != 0), b.max, b.min);
-                acc.grow(to_world.transform_point3(corner))
-            })
-        })
+        .map(|&(_, b, to_world, _, _)| b.transformed(&to_world))
         .collect();
     // One placement per leaf: each costs a ray transform and a BVH of its
     // own, so SAH should weigh them one by one.
@@ -539,15 +534,12 @@ fn scene_bounds(scene: &Scene) -> Aabb {
         });
     }
     for m in &scene.meshes {
-        b = m.positions.iter().fold(b, |b, &p| b.grow(p));
+        b = b.union(Aabb::of_points(&m.positions));
     }
     for m in &scene.instanced {
-        let own = m.mesh.positions.iter().fold(Aabb::EMPTY, |b, &p| b.grow(p));
+        let own = Aabb::of_points(&m.mesh.positions);
         for i in &m.instances {
-            b = (0..8).fold(b, |acc, c| {
-                let corner = Vec3::select(BVec3::new(c & 1 != 0, c & 2 != 0, c & 4 != 0), own.max, own.min);
-                acc.grow(i.to_world.transform_point3(corner))
-            });
+            b = b.union(own.transformed(&i.to_world));
         }
     }
     b

@@ -500,6 +500,8 @@ fn one_delta_light_a_vertex_reaches_the_closed_form() {
     let (eye, look_at) = ([0.0, 3.0, 4.5], [0.0, 0.0, 0.0]);
     let spot_at: V = [0.5, 2.0, -0.5];
     let (sun_dir, sun_e): (V, f64) = (norm([0.3, -1.0, 0.2]), 0.8);
+    // The spot light's power (that of the point light of its intensity).
+    const SPOT_WATTS: f64 = 10.0;
     // Each point light may be given as `copies` lights at one place, each
     // of its power over `copies` (the same closed form): 6 makes 20 lights,
     // more than scene code compiles in, so their records are fetched.
@@ -521,7 +523,7 @@ fn one_delta_light_a_vertex_reaches_the_closed_form() {
                 );
             }
         }
-        let spot_power = colours[3].map(|c| c * 10.0);
+        let spot_power = colours[3].map(|c| c * SPOT_WATTS);
         text += &format!(
             "[[light]]\ntype = \"spot\"\nposition = {spot_at:?}\nlook_at = [0.5, 0.0, -0.5]\ncutoff = 80\nbeam_width = 80\npower = {spot_power:?}\n\
              [[light]]\ntype = \"directional\"\ndirection = {sun_dir:?}\nirradiance = [{sun_e}, {sun_e}, {sun_e}]\n"
@@ -531,8 +533,9 @@ fn one_delta_light_a_vertex_reaches_the_closed_form() {
         let acc = common::render(&device, &queue, &scene);
         let estimate = estimated_rel_mse(&acc).unwrap();
         // The closed form at each pixel centre's floor point.
-        let intensity =
-            |k: usize| colours[k].map(|c| c * if k < 3 { powers[k] } else { 10.0 } / (4.0 * std::f64::consts::PI));
+        let intensity = |k: usize| {
+            colours[k].map(|c| c * if k < 3 { powers[k] } else { SPOT_WATTS } / (4.0 * std::f64::consts::PI))
+        };
         let expected: Vec<V> = rays(eye, look_at)
             .into_iter()
             .map(|(o, d)| match floor_hit(o, d) {
@@ -585,8 +588,11 @@ fn one_delta_light_a_vertex_reaches_the_closed_form() {
     }
     // noise: (1, importance), (1, power), (6, importance), (6, power).
     // A light split into six at one place changes neither pick's
-    // distribution, and the importance pick keeps the numbers' strata (a
-    // one-pass reservoir pick had ten times the noise with the six).
+    // distribution, and the importance pick keeps the numbers' strata: the
+    // same number picks a sixth of the light for six times its share, the
+    // same image to the rounding of the sums (equal to four digits,
+    // measured). 1.5 leaves that rounding room and still fails a one-pass
+    // reservoir pick, which had ten times the noise with the six.
     assert!(
         noise[2].2 < 1.5 * noise[0].2,
         "importance pick, lights split in six: {noise:?}"

@@ -6,7 +6,7 @@
 //! and a CPU twin of the shader's traversal used by tests to check the GPU
 //! against brute force.
 
-use glam::{Vec3, Vec4};
+use glam::{BVec3, Mat4, Vec3, Vec4};
 
 /// A node of the host's tree, depth first: an interior node (`count == 0`)
 /// has its left child next and its right child at `left_or_first`; a leaf
@@ -70,6 +70,14 @@ impl Aabb {
 
     pub fn center(self) -> Vec3 {
         0.5 * (self.min + self.max)
+    }
+
+    /// The box around this one's eight corners placed by `to_world`.
+    pub fn transformed(self, to_world: &Mat4) -> Aabb {
+        (0..8).fold(Aabb::EMPTY, |acc, c| {
+            let corner = Vec3::select(BVec3::new(c & 1 != 0, c & 2 != 0, c & 4 != 0), self.max, self.min);
+            acc.grow(to_world.transform_point3(corner))
+        })
     }
 }
 

@@ -216,8 +216,8 @@ struct MaterialDef {
     thin: Option<bool>,
 }
 
-/// A material's albedo: a colour, an image file (PNG or JPEG, sRGB), or a
-/// checkerboard of two colours.
+/// A material's albedo: a colour, an image file (PNG or JPEG, sRGB;
+/// OpenEXR or Radiance HDR, linear), or a checkerboard of two colours.
 #[derive(Deserialize)]
 #[serde(untagged)]
 enum AlbedoDef {

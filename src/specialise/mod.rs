@@ -165,6 +165,8 @@ impl Features {
         let emitters = used_materials.iter().any(|&m| scene.materials[m as usize].emits());
         let delta_lights = scene.lights.len() + scene.directional_lights.len();
         let one_light = scene.render.light_selection.picks_one(delta_lights);
+        // Shadow rays a bounce traces to delta lights.
+        let delta_rays = if one_light { 1 } else { delta_lights };
         Features {
             spheres: !scene.spheres.is_empty(),
             triangles: meshes().next().is_some(),
@@ -200,10 +202,7 @@ impl Features {
             adaptive: scene.render.adaptive,
             one_light,
             power_pick: one_light && scene.render.light_selection == LightSelection::Power,
-            defer_shadow_ray: !emitters
-                && usize::from(delta_lights > 0).max(if one_light { 0 } else { delta_lights })
-                    + usize::from(scene.environment.is_some())
-                    <= 1,
+            defer_shadow_ray: !emitters && delta_rays + usize::from(scene.environment.is_some()) <= 1,
         }
     }
 
