@@ -366,16 +366,28 @@ fn paired_walks_answer_as_separate_walks() {
 
 /// A small scene's primitives compiled into the shader as literals (scene
 /// code, src/specialise/scene_code.rs) give the same hits as the same
-/// primitives read from their buffers through a BVH and a list: the same
-/// arithmetic on the same values, so the same t to the bit, primitive,
-/// kind and occlusion answer, on camera rays and on random rays from inside
-/// the Cornell box (30 triangles, 28 of them tested as coplanar pairs;
-/// three spheres, one of them cut by a wall), the any-hit query at a
-/// random t_max.
+/// primitives read from their buffers through a BVH and a list, on camera
+/// rays and on random rays from inside the Cornell box (30 triangles, 28 of
+/// them tested as coplanar pairs; three spheres, one of them cut by a
+/// wall), the any-hit query at a random t_max. Spheres: the same
+/// arithmetic on the same values, so the same t to the bit. Triangles:
+/// scene code tests each in its own plane (`plane_test`), the buffers by
+/// Woop's watertight test, so the same primitive and kind, and t to within
+/// rounding: |Δt|·|n̂·d| (how far apart the two hit points are across the
+/// plane) at most 1e-3 mm, where the offset n̂·(a − o) of a box a few
+/// hundred mm across rounds by ~6e-5 (an ulp of 1000) in either test. The
+/// occlusion answers agree but where t_max lies within that of the hit.
 #[test]
 fn scene_code_hits_equal_buffer_hits() {
     let Some((device, queue)) = common::gpu() else { return };
     let root = env!("CARGO_MANIFEST_DIR");
+    // A tilted flat quad too, whose second triangle starts at another
+    // corner than the first (its barycentrics offset from the first's).
+    let dir = common::Dir::new("scene-code-hits");
+    let quad = dir.write(
+        "quad.obj",
+        "v 100 300 100\nv 300 350 150\nv 320 450 350\nv 120 400 300\nf 1 2 3\nf 3 4 1\n",
+    );
     let text = format!(
         r#"
         [camera]
@@ -386,6 +398,9 @@ fn scene_code_hits_equal_buffer_hits() {
         type = "diffuse"
         [[mesh]]
         file = "{root}/scenes/meshes/cornell-box.obj"
+        material = "m"
+        [[mesh]]
+        file = "{}"
         material = "m"
         [[sphere]]
         center = [150, 100, 300]
@@ -399,16 +414,29 @@ fn scene_code_hits_equal_buffer_hits() {
         center = [540, 200, 400]
         radius = 50
         material = "m"
-        "#
+        "#,
+        quad.display()
     );
     let scene = common::scene(&text);
     let features = caustica::specialise::Features::of(&scene);
     assert!(features.inline_triangles && features.inline_spheres, "{features:?}");
     let flat = caustica::flatten::flatten(&scene);
-    // 14 of the box's 15 quads are flat, so scene code tests them as
-    // pairs (intersect_pair): these rays check that path too.
+    // 14 of the box's 15 quads are flat, and the tilted one, so scene code
+    // tests them as pairs: these rays check that path too.
     let paired = caustica::specialise::scene_code::coplanar_pairs(&flat.triangles[..flat.world_triangles]);
-    assert_eq!(paired.iter().filter(|p| p.is_some()).count(), 28, "{paired:?}");
+    assert_eq!(paired.iter().filter(|p| p.is_some()).count(), 30, "{paired:?}");
+    // The tilted quad's triangles (their normal along (5, -39, 19)).
+    let tilted = |prim: u32| {
+        let t = &flat.triangles[prim as usize];
+        let [v0, v1, v2] = [t.v0, t.v1, t.v2].map(Vec3::from);
+        (v1 - v0)
+            .cross(v2 - v0)
+            .normalize()
+            .dot(Vec3::new(5.0, -39.0, 19.0).normalize())
+            .abs()
+            > 0.999
+    };
+    let mut tilted_hits = 0;
     let origin = scene.origin.as_vec3();
     let mut rng = Rand(0x9e37_79b9_7f4a_7c15);
     let mut rays = Vec::new();
@@ -445,18 +473,56 @@ fn scene_code_hits_equal_buffer_hits() {
     let buffered = run(Probe::with_options(&device, &queue, &scene, &flat, Query::Both, buffered).unwrap());
     let mut kinds = [0usize; 3];
     let mut occluded = 0;
+    let mut near_t_max = 0;
     for (k, (a, b)) in compiled.iter().zip(&buffered).enumerate() {
-        assert_eq!(
-            (a.t.to_bits(), a.prim, a.kind, a.occluded),
-            (b.t.to_bits(), b.prim, b.kind, b.occluded),
-            "ray {k}: compiled-in {a:?}, buffered {b:?}"
-        );
+        assert_eq!(a.kind, b.kind, "ray {k}: compiled-in {a:?}, buffered {b:?}");
+        if a.kind == 2 {
+            let (o, d) = (Vec3::from(rays[k].origin), Vec3::from(rays[k].dir));
+            let corners = |prim: u32| {
+                let tri = &flat.triangles[prim as usize];
+                [tri.v0, tri.v1, tri.v2].map(Vec3::from)
+            };
+            tilted_hits += usize::from(tilted(a.prim));
+            let [v0, v1, v2] = corners(a.prim);
+            let cos = (v1 - v0).cross(v2 - v0).normalize().dot(d).abs();
+            let apart = (a.t - b.t).abs() * cos;
+            assert!(apart <= 1e-3, "ray {k}: hit points {apart} mm apart: {a:?}, {b:?}");
+            if a.prim != b.prim {
+                // A tie where triangles meet (the camera rays aimed at the
+                // back wall's edges): the point lies on both, to within
+                // 1e-3 mm of each one's edges and plane.
+                let p = o + a.t * d;
+                for prim in [a.prim, b.prim] {
+                    let [v0, v1, v2] = corners(prim);
+                    let n = (v1 - v0).cross(v2 - v0).normalize();
+                    let inside = [(v0, v1), (v1, v2), (v2, v0)]
+                        .iter()
+                        .all(|&(e0, e1)| n.cross(e1 - e0).normalize().dot(p - e0) >= -1e-3);
+                    assert!(
+                        inside && n.dot(p - v0).abs() <= 1e-3,
+                        "ray {k}: the hit {p} is not on triangle {prim}: {a:?}, {b:?}"
+                    );
+                }
+            }
+        } else {
+            assert_eq!(
+                a.t.to_bits(),
+                b.t.to_bits(),
+                "ray {k}: compiled-in {a:?}, buffered {b:?}"
+            );
+        }
+        if a.occluded != b.occluded {
+            assert!((a.t - rays[k].t_max).abs() <= 1e-2, "ray {k}: occlusion {a:?}, {b:?}");
+            near_t_max += 1;
+        }
         kinds[a.kind as usize] += 1;
         occluded += (a.occluded & 1) as usize;
     }
     // Both kinds met often, and the any-hit answer both ways.
     assert!(kinds[1] > 300 && kinds[2] > 3000, "hits by kind {kinds:?}");
     assert!(occluded > 1000 && occluded < rays.len() - 1000, "{occluded} occluded");
+    assert!(near_t_max <= 2, "{near_t_max} occlusion answers differ");
+    assert!(tilted_hits > 40, "{tilted_hits} hits on the tilted quad");
 }
 
 /// Whole renders agree too, secondary and shadow rays (with their
@@ -465,10 +531,12 @@ fn scene_code_hits_equal_buffer_hits() {
 /// material spheres under a sky (every material kind, rough and smooth,
 /// GGX and Beckmann: each record field in use), and the Cornell box under
 /// two spot lights (both falloffs) and a point light, each with its primitives
-/// and records compiled in and read from buffers, the same dispatches:
-/// the same paths, so the same image up to the f32 rounding of the running
-/// means (the only arithmetic the compiled-in constants may fold
-/// differently: a few 1e-7 relative, see common::max_relative_difference).
+/// and records compiled in and read from buffers, the same dispatches.
+/// Without compiled-in triangles: the same paths, so the same image up to
+/// the f32 rounding of the running means (the only arithmetic the
+/// compiled-in constants may fold differently: a few 1e-7 relative, see
+/// common::max_relative_difference). With them: the same paths until a
+/// hit rounds differently, so most pixels equal and the same sum.
 #[test]
 fn scene_code_renders_equal_buffered_renders() {
     use caustica::accumulate::{Renderer, Split};
@@ -525,8 +593,44 @@ fn scene_code_renders_equal_buffered_renders() {
             r.read_back().unwrap().image()
         };
         let (a, b) = (render(true), render(false));
-        let worst = common::max_relative_difference(&a, &b);
-        assert!(worst <= 1e-6, "{name}: compiled-in vs buffered: {worst}");
+        if features.inline_triangles {
+            // Compiled-in triangles are tested in their own planes, the
+            // buffered ones by Woop's test (see scene_code_hits_equal_buffer_hits):
+            // a path follows its buffered twin until a hit's rounding
+            // sends it another way, which at 8 spp leaves most pixels equal.
+            let channels: Vec<(f32, f32)> = a
+                .pixels
+                .iter()
+                .zip(&b.pixels)
+                .flat_map(|(p, q)| (0..3).map(move |c| (p[c], q[c])))
+                .collect();
+            let differ = channels
+                .iter()
+                .filter(|(p, q)| (p - q).abs() > 1e-6 * p.abs().max(q.abs()).max(1e-3))
+                .count();
+            let (sum_a, sum_b) = channels
+                .iter()
+                .fold((0.0, 0.0), |(x, y), (p, q)| (x + f64::from(*p), y + f64::from(*q)));
+            // Measured: 85 (cornell-area) and 216 (spots) of 3840. A
+            // diverged path's sample differs by that path's own noise:
+            // 216 channels of ~0.06 with a relative error of ~0.35 at 8 spp
+            // move the sum by ~0.3 of its 237 as a standard deviation, so
+            // 5e-3 is four of them (measured 3e-6: paths part late, where
+            // they carry little); a wrong hit, or a missing or misplaced
+            // triangle, changes most pixels and the sum by far more.
+            assert!(
+                differ * 10 <= channels.len(),
+                "{name}: {differ} of {} channels differ",
+                channels.len()
+            );
+            assert!(
+                (sum_a - sum_b).abs() <= 5e-3 * sum_b,
+                "{name}: sums {sum_a} and {sum_b}"
+            );
+        } else {
+            let worst = common::max_relative_difference(&a, &b);
+            assert!(worst <= 1e-6, "{name}: compiled-in vs buffered: {worst}");
+        }
         assert!(a.pixels.iter().any(|p| p[0] > 0.01), "{name}: a black image");
     }
 }

@@ -103,7 +103,7 @@ fn test_leaf(ray: Ray, frame: RayFrame, first: u32, count: u32, kind: u32, hit: 
         if kind == PRIM_TRIANGLE {
             // A ray leaving a triangle's plane never meets it again.
             let tri = triangle_at(i);
-            let r = intersect_triangle(frame, tri.v0, tri.v1, tri.v2, (*hit).t, true);
+            let r = intersect_triangle(frame, tri.v0, tri.v1, tri.v2, (*hit).t);
             t = select(r.x, T_INFINITY, i == self_index);
             bary = r.yz;
         }

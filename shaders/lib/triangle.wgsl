@@ -65,68 +65,32 @@ fn outside_edges(u: f32, v: f32, w: f32) -> bool {
 }
 
 // (t, b1, b2) of a hit on the triangle (v0, v1, v2) in (0, t_max), or
-// t = T_INFINITY. Vertices, not a record: the traversal passes loaded ones,
-// scene code (src/specialise/scene_code.rs) literal ones. With
-// `early_exits` a miss returns as soon as it is known (the traversal's
-// loops); without, every step is computed and the answer selected at the
-// end (scene code's straight-line tests, where each exit would be a masked
-// branch around the rest: 7-43% faster there on lavapipe). A literal at
-// each call site, so the compiler keeps one form. The same arithmetic
-// either way, the same answer.
-fn intersect_triangle(r: RayFrame, v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, t_max: f32, early_exits: bool) -> vec3<f32> {
+// t = T_INFINITY; a miss returns as soon as it is known. Vertices, not a
+// record: the traversal passes loaded ones (scene code, with literal
+// ones, tests in each triangle's own plane instead:
+// src/specialise/scene_code.rs).
+fn intersect_triangle(r: RayFrame, v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, t_max: f32) -> vec3<f32> {
     let a = project_vertex(r, v0);
     let b = project_vertex(r, v1);
     let c = project_vertex(r, v2);
-    return hit_from_edges(edge_function(b, c), edge_function(c, a), edge_function(a, b), vec3<f32>(a.z, b.z, c.z), t_max, early_exits);
-}
-
-// The test's end on a triangle's edge functions (u, v, w opposite its
-// corners v0, v1, v2) and its corners' scaled depths z: (t, b1, b2) of a
-// hit in (0, t_max), or t = T_INFINITY.
-fn hit_from_edges(u: f32, v: f32, w: f32, z: vec3<f32>, t_max: f32, early_exits: bool) -> vec3<f32> {
+    // The edge functions u, v, w opposite v0, v1, v2.
+    let u = edge_function(b, c);
+    let v = edge_function(c, a);
+    let w = edge_function(a, b);
     let miss = vec3<f32>(T_INFINITY, 0.0, 0.0);
-    let outside = outside_edges(u, v, w);
-    if early_exits && outside {
+    if outside_edges(u, v, w) {
         return miss;
     }
     let det = u + v + w;
-    if early_exits && det == 0.0 {
+    if det == 0.0 {
         return miss;
     }
-    let t = u * z.x + v * z.y + w * z.z;
+    let t = u * a.z + v * b.z + w * c.z;
     // t/det in (0, t_max) without dividing: signs follow det.
-    let out_of_range = (det < 0.0 && (t >= 0.0 || t <= t_max * det)) || (det > 0.0 && (t <= 0.0 || t >= t_max * det));
-    if early_exits && out_of_range {
+    if (det < 0.0 && (t >= 0.0 || t <= t_max * det)) || (det > 0.0 && (t <= 0.0 || t >= t_max * det)) {
         return miss;
     }
-    let inv = 1.0 / select(det, 1.0, det == 0.0);
-    return select(vec3<f32>(t * inv, v * inv, w * inv), miss, outside || det == 0.0 || out_of_range);
-}
-
-// Two coplanar triangles sharing an edge, each on the other side of it
-// (scene code pairs them, src/specialise/scene_code.rs: a quad): the
-// ray's projection falls in at most one of them, so the one it is not
-// outside of is finished alone, one depth, division and range test for
-// two triangles (on the shared edge itself, in both, the first is taken:
-// the same point up to rounding). (t, b1, b2, which): `which` is 0 for
-// the first, 1 for the second; each is the arithmetic intersect_triangle
-// does on it, in its own corner order, so the answer is the same to the
-// bit.
-fn intersect_pair(r: RayFrame, a0: vec3<f32>, a1: vec3<f32>, a2: vec3<f32>, b0: vec3<f32>, b1: vec3<f32>, b2: vec3<f32>, t_max: f32) -> vec4<f32> {
-    let p0 = project_vertex(r, a0);
-    let p1 = project_vertex(r, a1);
-    let p2 = project_vertex(r, a2);
-    let q0 = project_vertex(r, b0);
-    let q1 = project_vertex(r, b1);
-    let q2 = project_vertex(r, b2);
-    let ua = edge_function(p1, p2);
-    let va = edge_function(p2, p0);
-    let wa = edge_function(p0, p1);
-    let second = outside_edges(ua, va, wa);
-    let u = select(ua, edge_function(q1, q2), second);
-    let v = select(va, edge_function(q2, q0), second);
-    let w = select(wa, edge_function(q0, q1), second);
-    let z = select(vec3<f32>(p0.z, p1.z, p2.z), vec3<f32>(q0.z, q1.z, q2.z), second);
-    return vec4<f32>(hit_from_edges(u, v, w, z, t_max, false), select(0.0, 1.0, second));
+    let inv = 1.0 / det;
+    return vec3<f32>(t * inv, v * inv, w * inv);
 }
 #endif

@@ -12,7 +12,10 @@
 //! all without a loop beats visiting a few nodes and leaves of a tree. The
 //! buffers stay, for what is read once per hit by index (a hit's material,
 //! normals, emitter) and for light sampling; the hits are the same
-//! primitives with the same indices, found by the same arithmetic. A record
+//! primitives with the same indices. Spheres are found by the same
+//! arithmetic; a triangle is tested in the frame of its own plane, whose
+//! map is literals ([`plane_test`]), not in the ray's as the traversal
+//! does, and so has a fraction of the work per ray. A record
 //! picked from a few literals by a chain of selects (one vector operation
 //! per word and record, on all lanes at once) costs less than the same
 //! record loaded word by word, lane by lane.
@@ -108,62 +111,153 @@ fn vec3(v: [f32; 3]) -> String {
 }
 
 /// `name(ray, hit)` (`inline_triangles`): every triangle that `keep`
-/// names tested in index order, the nearest hit below hit.t kept (as
-/// `test_leaf` does, so ties go the same way); true when something was
-/// hit. Two coplanar triangles sharing an edge (a mesh's quad,
-/// [`coplanar_pairs`]) are tested as one pair, at the first one's place:
-/// `intersect_pair` finishes only the one the ray can be in (one depth,
-/// range test and division for two), and the hit is updated once (the
-/// Cornell box's 30 triangles are 14 pairs and 2 triangles, and it renders
-/// 14% faster: BENCHMARKS.md, session 13); a pair is kept when either of
-/// its triangles is.
+/// names tested in index order by [`plane_test`], the nearest hit below
+/// hit.t kept (ties go to the first, as in `test_leaf`); true when
+/// something was hit. Two coplanar triangles sharing an edge (a mesh's
+/// quad, [`coplanar_pairs`]) are one test at the first one's place; a
+/// pair is kept when either of its triangles is.
 fn triangles(out: &mut String, name: &str, triangles: &[GpuTriangle], keep: &[bool]) {
     let _ = write!(
         out,
         "\nfn {name}(ray: Ray, hit: ptr<function, Hit>) -> bool {{
-    let frame = ray_frame(ray);
+    let o = ray.origin;
+    let d = ray.dir;
+    let inv_d = 1.0 / ray.dir;
     // Self-exclusion: the triangle the ray was spawned from (Ray.source).
     let self_index = select(NONE, ray.source >> 2u, ray.source != NONE && (ray.source & 1u) != 0u);
     let t_start = (*hit).t;
-    var r: vec3<f32>;
-    var q: vec4<f32>;
+    var w: vec3<f32>;
+    var t: f32;
+    var s: vec2<f32>;
+    var b: vec2<f32>;
+    var c: vec2<f32>;
+    var second: bool;
 ",
     );
     let partner = coplanar_pairs(triangles);
-    for (i, t) in triangles.iter().enumerate() {
+    for (i, tri) in triangles.iter().enumerate() {
         match partner[i] {
             // Tested with its partner, earlier in the order.
             Some(j) if j < i => {}
             Some(j) if !keep[i] && !keep[j] => {}
             None if !keep[i] => {}
-            Some(j) => {
-                let u = &triangles[j];
-                let _ = writeln!(
-                    out,
-                    "    q = intersect_pair(frame, {}, {}, {}, {}, {}, {}, (*hit).t);\n    \
-                     if q.x < (*hit).t && self_index != select({i}u, {j}u, q.w != 0.0) {{ \
-                     *hit = Hit(q.x, select({i}u, {j}u, q.w != 0.0), PRIM_TRIANGLE, q.yz, NONE); }}",
-                    vec3(t.v0),
-                    vec3(t.v1),
-                    vec3(t.v2),
-                    vec3(u.v0),
-                    vec3(u.v1),
-                    vec3(u.v2),
-                );
-            }
-            None => {
-                let _ = writeln!(
-                    out,
-                    "    r = intersect_triangle(frame, {}, {}, {}, (*hit).t, false);\n    \
-                     if r.x < (*hit).t && self_index != {i}u {{ *hit = Hit(r.x, {i}u, PRIM_TRIANGLE, r.yz, NONE); }}",
-                    vec3(t.v0),
-                    vec3(t.v1),
-                    vec3(t.v2),
-                );
-            }
+            other => plane_test(out, i, tri, other.map(|j| (j, &triangles[j]))),
         }
     }
     out.push_str("    return (*hit).t < t_start;\n}\n");
+}
+
+/// How far a plane test's triangles reach past their edges, in
+/// barycentric units (2^-20 of their size): two triangles that share an
+/// edge but not a plane compute it in two frames, whose roundings could
+/// leave a crack a ray slips through; they overlap by this instead, and
+/// the closest hit takes either.
+const PLANE_SLACK: f64 = 1.0 / 1_048_576.0;
+
+/// WGSL for Σ kᵢ·termᵢ + constant with the kᵢ as f32 literals, the zero
+/// ones left out and a unit one not multiplied: the kernel's float
+/// arithmetic may not drop a product by zero itself (0·∞ is NaN), and an
+/// axis-aligned wall's tests are mostly such products.
+fn sum(terms: &[(f64, &str)], constant: f64) -> String {
+    let mut parts: Vec<String> = terms
+        .iter()
+        .filter(|&&(k, _)| k as f32 != 0.0)
+        .map(|&(k, term)| {
+            if k as f32 == 1.0 {
+                term.to_string()
+            } else {
+                format!("{} * {term}", literal(k as f32))
+            }
+        })
+        .collect();
+    if parts.is_empty() || constant as f32 != 0.0 {
+        parts.push(literal(constant as f32));
+    }
+    parts.join(" + ")
+}
+
+/// Triangle `i`'s test, or that of it and its coplanar `partner`, in the
+/// frame of its own plane: what a ray-dependent frame (Woop et al.'s
+/// watertight test, the traversal's) computes per ray and vertex is here a
+/// literal per triangle. With k the normal's dominant axis and (u, v) the
+/// other two, the plane is n̂·x = n̂·a with n̂ = n / n_k, so
+/// t = n̂·(a − o) / n̂·d (on an axis-aligned wall (a_k − o_k) / d_k, by
+/// the ray's reciprocal); the hit's offset s from the corner a in (u, v)
+/// gives the barycentrics b₁, b₂ as two fixed linear functions of s (in
+/// the spirit of Baldwin & Weber, "Fast Ray-Triangle Intersections by
+/// Coordinate Transformation", JCGT 5(3), 2016, who store that map in a
+/// record; here it is code). A pair shares the plane (its partner lies in
+/// it within [`coplanar_pairs`]' tolerance) and takes the partner's
+/// barycentrics where the hit is outside the first triangle. A hit in
+/// (0, hit.t), inside within [`PLANE_SLACK`], not the ray's own triangle,
+/// becomes the hit. About a fifth of the Woop test's operations and far
+/// fewer live values across the sequence of tests (which spilled: the
+/// point-lit Cornell box renders 2.2 times as fast, BENCHMARKS.md, session
+/// 20). Not watertight by construction, hence the slack. A triangle of no
+/// area (which Woop's test never hits) or whose map overflows f32 emits
+/// nothing.
+fn plane_test(out: &mut String, i: usize, tri: &GpuTriangle, partner: Option<(usize, &GpuTriangle)>) {
+    let [a, b, c] = corners(tri);
+    let n = normal(tri);
+    if n == DVec3::ZERO {
+        return;
+    }
+    let k = n.abs().max_position();
+    let (u, v) = ((k + 1) % 3, (k + 2) % 3);
+    let m = n / n[k];
+    // b₁, b₂ of the triangle p as linear functions of s (Cramer's rule on
+    // s + (a − p₀) = b₁ (p₁ − p₀) + b₂ (p₂ − p₀) in (u, v)); None when they
+    // overflow f32.
+    let map = |p: [DVec3; 3]| {
+        let (e1, e2, off) = (p[1] - p[0], p[2] - p[0], a - p[0]);
+        let det = e1[u] * e2[v] - e1[v] * e2[u];
+        let rows = [(e2[v] / det, -e2[u] / det), (-e1[v] / det, e1[u] / det)];
+        let finite = rows
+            .iter()
+            .all(|&(x, y)| (x as f32).is_finite() && (y as f32).is_finite());
+        finite.then(|| {
+            let [b1, b2] = rows.map(|(x, y)| sum(&[(x, "s.x"), (y, "s.y")], x * off[u] + y * off[v]));
+            format!("vec2<f32>({b1}, {b2})")
+        })
+    };
+    let (Some(first), partner) = (map([a, b, c]), partner.map(|(j, p)| (j, map(corners(p))))) else {
+        return;
+    };
+    let [ku, kv, kk] = [u, v, k].map(|axis| ["x", "y", "z"][axis]);
+    let _ = writeln!(out, "    w = {} - o;", vec3(tri.v0));
+    if m[u] as f32 == 0.0 && m[v] as f32 == 0.0 {
+        let _ = writeln!(out, "    t = w.{kk} * inv_d.{kk};");
+    } else {
+        let (wu, wv, wk) = (format!("w.{ku}"), format!("w.{kv}"), format!("w.{kk}"));
+        let (du, dv, dk) = (format!("d.{ku}"), format!("d.{kv}"), format!("d.{kk}"));
+        let _ = writeln!(
+            out,
+            "    t = ({}) / ({});",
+            sum(&[(1.0, &wk), (m[u], &wu), (m[v], &wv)], 0.0),
+            sum(&[(1.0, &dk), (m[u], &du), (m[v], &dv)], 0.0)
+        );
+    }
+    let _ = writeln!(
+        out,
+        "    s = vec2<f32>(t * d.{ku} - w.{ku}, t * d.{kv} - w.{kv});\n    b = {first};"
+    );
+    let index = match partner {
+        Some((j, Some(other))) => {
+            let _ = writeln!(
+                out,
+                "    c = {other};\n    second = b.x < 0.0 || b.y < 0.0 || b.x + b.y > 1.0;\n    b = select(b, c, second);"
+            );
+            format!("select({i}u, {j}u, second)")
+        }
+        _ => format!("{i}u"),
+    };
+    let _ = writeln!(
+        out,
+        "    if t > 0.0 && t < (*hit).t && min(b.x, b.y) >= {} && b.x + b.y <= {} && self_index != {index} {{ \
+         *hit = Hit(t, {index}, PRIM_TRIANGLE, b, NONE); }}",
+        literal(-PLANE_SLACK as f32),
+        literal((1.0 + PLANE_SLACK) as f32)
+    );
 }
 
 /// A point in f64.
@@ -190,8 +284,8 @@ fn normal(t: &GpuTriangle) -> DVec3 {
 /// spheres' box corners) and every surface point a shadow ray starts from
 /// (every triangle's corners, every sphere's box corners) lies on one
 /// closed side of its plane: a segment between two points of a closed half
-/// space meets the plane only at an end or inside it, where the watertight
-/// test finds no hit. A closed room's walls, seen from inside, are such
+/// space meets the plane only at an end or inside it, where the test finds
+/// no hit in (0, t_max). A closed room's walls, seen from inside, are such
 /// triangles; the objects standing in it are not. What is left out could
 /// only have given a hit at a shadow ray's very start, where its origin's
 /// offset rounded across a neighbouring surface's plane. Environment and
@@ -249,16 +343,16 @@ pub fn light_occluders(triangles: &[GpuTriangle], flat: &Flattened) -> Vec<bool>
         .collect()
 }
 
-/// Each triangle's partner for `intersect_pair`, if any: another triangle
+/// Each triangle's partner for [`plane_test`], if any: another triangle
 /// that shares one of its edges (the same two corners, bit for bit, run
 /// the other way, as in a consistently wound mesh) and lies in the same
 /// plane on the other side of it (normals within 1e-6 rad and facing the
-/// same way). Then a ray's projection (an affine map of that plane) can
-/// fall in only one of the two, so testing the one it is not outside of
-/// is testing both; paired greedily in index order. The tolerance admits
-/// quads that rounding bent (a rotated mesh's f32 corners), whose planes
-/// part by a millionth of their size, and no more: a ray within that
-/// angle of grazing such a quad may be given its farther triangle.
+/// same way). Then a ray meets both in one point of that plane, inside at
+/// most one of them, so one plane and one point serve both; paired
+/// greedily in index order. The tolerance admits quads that rounding bent
+/// (a rotated mesh's f32 corners), whose planes part by a millionth of
+/// their size, and no more: the second triangle's hit, found in the
+/// first's plane, moves off its own by at most that.
 pub fn coplanar_pairs(triangles: &[GpuTriangle]) -> Vec<Option<usize>> {
     let bits = |t: &GpuTriangle| [t.v0, t.v1, t.v2].map(|v| v.map(f32::to_bits));
     let normals: Vec<DVec3> = triangles.iter().map(normal).collect();
