@@ -37,7 +37,11 @@ use crate::flatten::Flattened;
 use crate::gpu::{GpuMaterial, GpuPointLight, GpuSphere, GpuTriangle};
 
 /// Scenes of at most this many world-space triangles are compiled in.
-pub const INLINE_TRIANGLES_MAX: usize = 64;
+/// Measured with plane tests (BENCHMARKS.md, session 20: the Cornell box
+/// and a sphere mesh): 110 and 126 triangles render 2.0-2.2 times as fast
+/// as through the BVH for 0.6-0.75 s more compilation, 198 only 1.2 times
+/// for 1.8 s more.
+pub const INLINE_TRIANGLES_MAX: usize = 128;
 
 /// And at most this many spheres.
 pub const INLINE_SPHERES_MAX: usize = 16;
