@@ -194,10 +194,11 @@ fn sum(terms: &[(f64, &str)], constant: f64) -> String {
 /// it within [`coplanar_pairs`]' tolerance) and takes the partner's
 /// barycentrics where the hit is outside the first triangle. A hit in
 /// (0, hit.t), inside within [`PLANE_SLACK`], not the ray's own triangle,
-/// becomes the hit. About a fifth of the Woop test's operations and far
-/// fewer live values across the sequence of tests (which spilled: the
-/// point-lit Cornell box renders 2.2 times as fast, BENCHMARKS.md, session
-/// 20). Not watertight by construction, hence the slack. A triangle of no
+/// becomes the hit. No vertex is projected per ray, so there are far
+/// fewer operations and far fewer live values across the sequence of tests
+/// (which spilled), and the point-lit Cornell box renders twice as fast
+/// (BENCHMARKS.md, session 20). Not watertight by construction, hence the
+/// slack. A triangle of no
 /// area (which Woop's test never hits) or whose map overflows f32 emits
 /// nothing.
 fn plane_test(out: &mut String, i: usize, tri: &GpuTriangle, partner: Option<(usize, &GpuTriangle)>) {
@@ -498,6 +499,31 @@ mod tests {
             v2,
             ..Default::default()
         }
+    }
+
+    /// Plane tests as code: a floor quad (y = 0) is one test, its t by the
+    /// ray's reciprocal, with no product by a zero coefficient; a tilted
+    /// triangle divides by n̂·d; a triangle of no area emits no test.
+    #[test]
+    fn plane_tests_leave_out_zero_terms() {
+        let floor = [
+            triangle([0.0, 0.0, 0.0], [0.0, 0.0, 2.0], [3.0, 0.0, 2.0]),
+            triangle([0.0, 0.0, 0.0], [3.0, 0.0, 2.0], [3.0, 0.0, 0.0]),
+        ];
+        let mut out = String::new();
+        triangles(&mut out, "floor", &floor, &[true, true]);
+        assert_eq!(out.matches("if t > 0.0").count(), 1, "{out}");
+        assert!(out.contains("t = w.y * inv_d.y;"), "{out}");
+        assert!(!out.contains("0f *") && !out.contains("/ ("), "{out}");
+        let tilted = [triangle([0.0, 0.0, 0.0], [1.0, 0.2, 0.0], [0.0, 0.3, 1.0])];
+        let mut out = String::new();
+        triangles(&mut out, "tilted", &tilted, &[true]);
+        assert_eq!(out.matches("if t > 0.0").count(), 1, "{out}");
+        assert!(out.contains(") / (") && !out.contains("inv_d.y;"), "{out}");
+        let flat = [triangle([0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [2.0, 2.0, 2.0])];
+        let mut out = String::new();
+        triangles(&mut out, "none", &flat, &[true]);
+        assert!(!out.contains("if t > 0.0"), "{out}");
     }
 
     /// The walls of a closed unit cube, seen from a point light inside it,
