@@ -19,6 +19,27 @@
 // surface) the near root, the spawn point itself up to rounding, is skipped.
 fn intersect_sphere(ray: Ray, center: vec3<f32>, radius: f32, t_max: f32, far_only: bool, early_exits: bool) -> f32 {
     let f = ray.origin - center;
+    // The rounding error e of o − centre; c is corrected by 2 f·e below.
+    let e = vec3<f32>(
+        two_sum_error(ray.origin.x, -center.x, f.x),
+        two_sum_error(ray.origin.y, -center.y, f.y),
+        two_sum_error(ray.origin.z, -center.z, f.z),
+    );
+    return sphere_hit(ray, f, 2.0 * dot(f, e), radius, t_max, far_only, early_exits);
+}
+
+// The rounding error of s = a + b (Knuth's TwoSum): exact, so that
+// a + b = s + error.
+fn two_sum_error(a: f32, b: f32, s: f32) -> f32 {
+    let v = s - a;
+    return (a - (s - v)) + (b - v);
+}
+
+// The test on f = o − centre as rounded and on `correction` = 2 f·e, e the
+// rounding error of f (both from intersect_sphere; scene code writes them
+// per compiled-in sphere, where a centre coordinate of 0 makes that
+// component of f exact and of e zero, so its terms are left out).
+fn sphere_hit(ray: Ray, f: vec3<f32>, correction: f32, radius: f32, t_max: f32, far_only: bool, early_exits: bool) -> f32 {
     let b = -dot(f, ray.dir);
     let l = f + b * ray.dir;
     let disc = radius * radius - dot(l, l);
@@ -29,16 +50,13 @@ fn intersect_sphere(ray: Ray, center: vec3<f32>, radius: f32, t_max: f32, far_on
     // huge sphere's surface). The largest component m of |f| is taken out as
     // (m − r)(m + r), exact in m − r when m is near r (smallpt's walls), where
     // Haines' (‖f‖ − r)(‖f‖ + r) loses the rounding of ‖f‖; and f itself is
-    // corrected to first order by the rounding error e of o − centre,
-    // recovered exactly by Knuth's TwoSum: c += 2 f·e.
-    let v = f - ray.origin;
-    let e = (ray.origin - (f - v)) + (-center - v);
+    // corrected to first order by the rounding error e of o − centre:
+    // c += 2 f·e.
     let af = abs(f);
     let sq = f * f;
     let m = max(af.x, max(af.y, af.z));
     let rest = select(select(sq.x + sq.y, sq.x + sq.z, af.y == m), sq.y + sq.z, af.x == m);
     let d2 = (m - radius) * (m + radius);
-    let correction = 2.0 * dot(f, e);
     let c = d2 + rest + correction;
     // Origin outside (c > 0) and the sphere behind it (b < 0): no hit ahead.
     let behind = c > 0.0 && b < 0.0;

@@ -397,15 +397,38 @@ fn spheres(out: &mut String, spheres: &[GpuSphere]) {
     let self_index = select(NONE, ray.source >> 2u, ray.source != NONE && (ray.source & 1u) == 0u);
     let leaving = (ray.source & 2u) == 0u;
     let t_start = (*hit).t;
+    let o = ray.origin;
+    var fc: vec3<f32>;
     var t: f32;
 ",
     );
     for (i, s) in spheres.iter().enumerate() {
+        // intersect_sphere's f = o − centre and correction 2 f·e (e the
+        // TwoSum error of f), per component: a centre coordinate of 0
+        // leaves o's exact and adds no term (the kernel's float arithmetic
+        // cannot fold x − x to 0 or a product by 0 itself).
+        let mut f = Vec::new();
+        let mut terms = Vec::new();
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            if s.center[k] == 0.0 {
+                f.push(format!("o.{axis}"));
+            } else {
+                let minus_c = literal(-s.center[k]);
+                f.push(format!("o.{axis} + {minus_c}"));
+                terms.push(format!("fc.{axis} * two_sum_error(o.{axis}, {minus_c}, fc.{axis})"));
+            }
+        }
+        let correction = if terms.is_empty() {
+            "0.0".to_string()
+        } else {
+            format!("2.0 * ({})", terms.join(" + "))
+        };
         let _ = writeln!(
             out,
-            "    t = intersect_sphere(ray, {}, {}, (*hit).t, self_index == {i}u, false);\n    \
+            "    fc = vec3<f32>({});\n    \
+             t = sphere_hit(ray, fc, {correction}, {}, (*hit).t, self_index == {i}u, false);\n    \
              if t < (*hit).t && !(leaving && self_index == {i}u) {{ *hit = Hit(t, {i}u, PRIM_SPHERE, vec2<f32>(0.0), NONE); }}",
-            vec3(s.center),
+            f.join(", "),
             literal(s.radius),
         );
     }
