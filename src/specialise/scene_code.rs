@@ -391,6 +391,10 @@ pub fn coplanar_pairs(triangles: &[GpuTriangle]) -> Vec<Option<usize>> {
 
 /// `inline_spheres(ray, hit)`: the same for spheres, with the sphere's own
 /// self-exclusion (leaving it outward: skipped; entering it: its far side).
+/// `intersect_sphere`'s arithmetic, but the offset o − centre and its
+/// TwoSum correction written per sphere without the terms of zero centre
+/// coordinates (a room's wall spheres have two: fig7 renders 24% faster,
+/// BENCHMARKS.md, session 20), which give the same bits.
 fn spheres(out: &mut String, spheres: &[GpuSphere]) {
     out.push_str(
         "\nfn inline_spheres(ray: Ray, hit: ptr<function, Hit>) -> bool {
