@@ -14,7 +14,7 @@
 //! normals, emitter) and for light sampling; the hits are the same
 //! primitives with the same indices. Spheres are found by the same
 //! arithmetic; a triangle is tested in the frame of its own plane, whose
-//! map is literals ([`plane_test`]), not in the ray's as the traversal
+//! map is literals (`plane_test`), not in the ray's as the traversal
 //! does, and so has a fraction of the work per ray. A record
 //! picked from a few literals by a chain of selects (one vector operation
 //! per word and record, on all lanes at once) costs less than the same
@@ -348,7 +348,7 @@ pub fn light_occluders(triangles: &[GpuTriangle], flat: &Flattened) -> Vec<bool>
         .collect()
 }
 
-/// Each triangle's partner for [`plane_test`], if any: another triangle
+/// Each triangle's partner for `plane_test`, if any: another triangle
 /// that shares one of its edges (the same two corners, bit for bit, run
 /// the other way, as in a consistently wound mesh) and lies in the same
 /// plane on the other side of it (normals within 1e-6 rad and facing the
