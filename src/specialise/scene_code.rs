@@ -43,8 +43,12 @@ use crate::gpu::{GpuMaterial, GpuPointLight, GpuSphere, GpuTriangle};
 /// for 1.8 s more.
 pub const INLINE_TRIANGLES_MAX: usize = 128;
 
-/// And at most this many spheres.
-pub const INLINE_SPHERES_MAX: usize = 16;
+/// And at most this many spheres. Measured (BENCHMARKS.md, session 20:
+/// fig7 and small spheres added): 17, 25 and 33 spheres render 2.3, 2.0
+/// and 1.7 times as fast compiled in as through the sphere BVH (whose
+/// top holds the room's huge walls) for up to 0.35 s more compilation;
+/// 49 as fast for 0.9 s more.
+pub const INLINE_SPHERES_MAX: usize = 32;
 
 /// Scenes of at most this many materials have them as literals.
 pub const INLINE_MATERIALS_MAX: usize = 16;
