@@ -376,7 +376,7 @@ fn paired_walks_answer_as_separate_walks() {
 /// rounding: |Δt|·|n̂·d| (how far apart the two hit points are across the
 /// plane) at most 1e-3 mm, where the offset n̂·(a − o) of a box a few
 /// hundred mm across rounds by ~6e-5 (an ulp of 1000) in either test. The
-/// occlusion answers agree but where t_max lies within that of the hit.
+/// occlusion answers agree but where t_max falls between the two hits.
 #[test]
 fn scene_code_hits_equal_buffer_hits() {
     let Some((device, queue)) = common::gpu() else { return };
@@ -425,17 +425,16 @@ fn scene_code_hits_equal_buffer_hits() {
     // tests them as pairs: these rays check that path too.
     let paired = caustica::specialise::scene_code::coplanar_pairs(&flat.triangles[..flat.world_triangles]);
     assert_eq!(paired.iter().filter(|p| p.is_some()).count(), 30, "{paired:?}");
-    // The tilted quad's triangles (their normal along (5, -39, 19)).
-    let tilted = |prim: u32| {
-        let t = &flat.triangles[prim as usize];
-        let [v0, v1, v2] = [t.v0, t.v1, t.v2].map(Vec3::from);
-        (v1 - v0)
-            .cross(v2 - v0)
-            .normalize()
-            .dot(Vec3::new(5.0, -39.0, 19.0).normalize())
-            .abs()
-            > 0.999
+    let corners = |prim: u32| {
+        let tri = &flat.triangles[prim as usize];
+        [tri.v0, tri.v1, tri.v2].map(Vec3::from)
     };
+    let unit_normal = |prim: u32| {
+        let [v0, v1, v2] = corners(prim);
+        (v1 - v0).cross(v2 - v0).normalize()
+    };
+    // The tilted quad's triangles (their normal along (5, -39, 19)).
+    let tilted = |prim: u32| unit_normal(prim).dot(Vec3::new(5.0, -39.0, 19.0).normalize()).abs() > 0.999;
     let mut tilted_hits = 0;
     let origin = scene.origin.as_vec3();
     let mut rng = Rand(0x9e37_79b9_7f4a_7c15);
@@ -478,13 +477,8 @@ fn scene_code_hits_equal_buffer_hits() {
         assert_eq!(a.kind, b.kind, "ray {k}: compiled-in {a:?}, buffered {b:?}");
         if a.kind == 2 {
             let (o, d) = (Vec3::from(rays[k].origin), Vec3::from(rays[k].dir));
-            let corners = |prim: u32| {
-                let tri = &flat.triangles[prim as usize];
-                [tri.v0, tri.v1, tri.v2].map(Vec3::from)
-            };
             tilted_hits += usize::from(tilted(a.prim));
-            let [v0, v1, v2] = corners(a.prim);
-            let cos = (v1 - v0).cross(v2 - v0).normalize().dot(d).abs();
+            let cos = unit_normal(a.prim).dot(d).abs();
             let apart = (a.t - b.t).abs() * cos;
             assert!(apart <= 1e-3, "ray {k}: hit points {apart} mm apart: {a:?}, {b:?}");
             if a.prim != b.prim {
@@ -494,7 +488,7 @@ fn scene_code_hits_equal_buffer_hits() {
                 let p = o + a.t * d;
                 for prim in [a.prim, b.prim] {
                     let [v0, v1, v2] = corners(prim);
-                    let n = (v1 - v0).cross(v2 - v0).normalize();
+                    let n = unit_normal(prim);
                     let inside = [(v0, v1), (v1, v2), (v2, v0)]
                         .iter()
                         .all(|&(e0, e1)| n.cross(e1 - e0).normalize().dot(p - e0) >= -1e-3);
@@ -512,7 +506,13 @@ fn scene_code_hits_equal_buffer_hits() {
             );
         }
         if a.occluded != b.occluded {
-            assert!((a.t - rays[k].t_max).abs() <= 1e-2, "ray {k}: occlusion {a:?}, {b:?}");
+            // Each answer is whether its own closest hit lies before
+            // t_max, so they part only where t_max falls between the two.
+            let t_max = rays[k].t_max;
+            assert!(
+                a.t.min(b.t) <= t_max && t_max <= a.t.max(b.t),
+                "ray {k}: occlusion {a:?}, {b:?} at t_max {t_max}"
+            );
             near_t_max += 1;
         }
         kinds[a.kind as usize] += 1;
@@ -521,6 +521,8 @@ fn scene_code_hits_equal_buffer_hits() {
     // Both kinds met often, and the any-hit answer both ways.
     assert!(kinds[1] > 300 && kinds[2] > 3000, "hits by kind {kinds:?}");
     assert!(occluded > 1000 && occluded < rays.len() - 1000, "{occluded} occluded");
+    // t_max is uniform over hundreds of mm and the two hits ~1e-4 mm
+    // apart: a split answer is a one-in-a-million event per ray.
     assert!(near_t_max <= 2, "{near_t_max} occlusion answers differ");
     assert!(tilted_hits > 40, "{tilted_hits} hits on the tilted quad");
 }
